@@ -1,0 +1,150 @@
+//! Whole-image back-projection with rays computed once per camera.
+//!
+//! Undistortion costs a Newton solve per pixel, but the answer depends only
+//! on the pixel, not the depth. A [`RayTable`] holds each pixel's plane
+//! coordinates `(x/z, y/z)` so turning a depth image into a point cloud is
+//! three multiplies per pixel. Values are `f32`: at 10 m that is still
+//! sub-micrometre resolution, and it halves the memory traffic.
+
+use crate::depth::{DepthError, DepthRange, DepthScale};
+use crate::{Camera, Pixel};
+use reachline_frames::CameraOptical;
+
+/// Per-pixel plane coordinates of a camera; NaN where a pixel has no valid
+/// ray in front of the camera (no convergence, outside the field of view, or
+/// beyond 90° on a fisheye).
+#[derive(Debug, Clone)]
+pub struct RayTable {
+    width: u32,
+    height: u32,
+    x: Vec<f32>,
+    y: Vec<f32>,
+}
+
+impl RayTable {
+    /// Computes every pixel's ray (a one-off cost of one undistortion per pixel).
+    pub fn new(camera: &Camera) -> Self {
+        let (w, h) = (camera.width(), camera.height());
+        let n = w as usize * h as usize;
+        let (mut x, mut y) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for v in 0..h {
+            for u in 0..w {
+                let ray = camera.unproject_ray::<CameraOptical>(Pixel::new(u as f64, v as f64)).ok();
+                match ray.map(|r| r.coords()).filter(|r| r.z > 1e-12) {
+                    Some(r) => {
+                        x.push((r.x / r.z) as f32);
+                        y.push((r.y / r.z) as f32);
+                    }
+                    None => {
+                        x.push(f32::NAN);
+                        y.push(f32::NAN);
+                    }
+                }
+            }
+        }
+        Self { width: w, height: h, x, y }
+    }
+
+    /// Width, pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Number of pixels with a valid ray.
+    pub fn valid_rays(&self) -> usize {
+        self.x.iter().filter(|v| !v.is_nan()).count()
+    }
+
+    /// Back-projects a `u16` depth image into an organised point cloud
+    /// (`out[i]` belongs to pixel i, row-major). Invalid depth (0 or outside
+    /// `range`) and pixels without a ray give NaN points; returns the count of
+    /// valid points.
+    pub fn backproject_u16(
+        &self,
+        depth: &[u16],
+        scale: DepthScale,
+        range: &DepthRange,
+        out: &mut [[f32; 3]],
+    ) -> Result<usize, DepthError> {
+        let n = self.x.len();
+        if depth.len() != n || out.len() != n {
+            return Err(DepthError::BufferSize { len: depth.len().min(out.len()), width: self.width, height: self.height });
+        }
+        let inv = (1.0 / scale.units_per_metre()) as f32;
+        // Raw bounds: a u16 test is cheaper than float compares and exact.
+        let lo = ((range.min_m() * scale.units_per_metre()).ceil().max(1.0)).min(65536.0) as u32;
+        let hi = (range.max_m() * scale.units_per_metre()).floor().min(65535.0) as u32;
+        let mut valid = 0usize;
+        for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
+            let ok = (d as u32) >= lo && (d as u32) <= hi;
+            let z = if ok { d as f32 * inv } else { f32::NAN };
+            *p = [x * z, y * z, z];
+            valid += (ok && !x.is_nan()) as usize;
+        }
+        Ok(valid)
+    }
+
+    /// Back-projects an `f32` metres depth image (NaN or 0 for no return).
+    pub fn backproject_f32(
+        &self,
+        depth: &[f32],
+        range: &DepthRange,
+        out: &mut [[f32; 3]],
+    ) -> Result<usize, DepthError> {
+        let n = self.x.len();
+        if depth.len() != n || out.len() != n {
+            return Err(DepthError::BufferSize { len: depth.len().min(out.len()), width: self.width, height: self.height });
+        }
+        let (lo, hi) = (range.min_m() as f32, range.max_m().min(f32::MAX as f64) as f32);
+        let mut valid = 0usize;
+        for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
+            let ok = d > 0.0 && d >= lo && d <= hi; // false for NaN
+            let z = if ok { d } else { f32::NAN };
+            *p = [x * z, y * z, z];
+            valid += (ok && !x.is_nan()) as usize;
+        }
+        Ok(valid)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Distortion, Intrinsics};
+
+    #[test]
+    fn table_matches_per_pixel_unprojection() {
+        let cam = Camera::new(
+            64,
+            48,
+            Intrinsics::new(51.7, 51.6, 31.8, 25.5),
+            Distortion::PlumbBob([0.262383, -0.953104, -0.005358, 0.002628, 1.163314]),
+        )
+        .unwrap();
+        let table = RayTable::new(&cam);
+        let depth: Vec<u16> = (0..64 * 48).map(|i| if i % 7 == 0 { 0 } else { 5000 + i as u16 }).collect();
+        let mut cloud = vec![[0.0f32; 3]; depth.len()];
+        let valid = table.backproject_u16(&depth, DepthScale::TUM, &DepthRange::ANY, &mut cloud).unwrap();
+        assert_eq!(valid, depth.iter().filter(|d| **d != 0).count());
+        for (i, (&d, p)) in depth.iter().zip(&cloud).enumerate() {
+            let (u, v) = ((i % 64) as f64, (i / 64) as f64);
+            if d == 0 {
+                assert!(p[2].is_nan());
+                continue;
+            }
+            let exact = cam.unproject_depth::<CameraOptical>(Pixel::new(u, v), d as f64 / 5000.0).unwrap().coords();
+            for k in 0..3 {
+                assert!((p[k] as f64 - exact[k]).abs() < 1e-6 * exact[2], "pixel {u},{v}");
+            }
+        }
+        // Out-of-range depth is NaN too.
+        let range = DepthRange::new(0.0, 1.0).unwrap();
+        assert_eq!(table.backproject_u16(&depth, DepthScale::TUM, &range, &mut cloud).unwrap(), 0);
+        assert!(table.backproject_u16(&depth[1..], DepthScale::TUM, &range, &mut cloud).is_err());
+    }
+}
