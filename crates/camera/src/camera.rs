@@ -130,7 +130,7 @@ impl Camera {
                 m.project_ray(&p.coords).ok_or(ProjectError::OutsideFov)?
             }
         };
-        let px = self.k.to_pixel(d);
+        let px = self.k.pixel_of(d);
         Ok(Pixel::new(px.x, px.y))
     }
 

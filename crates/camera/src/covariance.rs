@@ -89,7 +89,10 @@ impl Camera {
         let sz = noise.depth_sigma(z);
         let sigma = Matrix3::from_diagonal(&Vector3::new(s2, s2, sz * sz));
         let p = Vector3::new(n.x * z, n.y * z, z);
-        Ok(UncertainPoint { p_C: reachline_frames::Point::from_nalgebra(p.into()), covariance: j * sigma * j.transpose() })
+        Ok(UncertainPoint {
+            p_C: reachline_frames::Point::from_nalgebra(p.into()),
+            covariance: j * sigma * j.transpose(),
+        })
     }
 }
 

@@ -27,7 +27,7 @@ impl Intrinsics {
     }
 
     /// The pixel of normalised coordinates.
-    pub(crate) fn to_pixel(&self, n: Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn pixel_of(&self, n: Vector2<f64>) -> Vector2<f64> {
         Vector2::new(self.fx * n.x + self.cx, self.fy * n.y + self.cy)
     }
 

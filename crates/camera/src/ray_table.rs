@@ -73,11 +73,15 @@ impl RayTable {
     ) -> Result<usize, DepthError> {
         let n = self.x.len();
         if depth.len() != n || out.len() != n {
-            return Err(DepthError::BufferSize { len: depth.len().min(out.len()), width: self.width, height: self.height });
+            return Err(DepthError::BufferSize {
+                len: depth.len().min(out.len()),
+                width: self.width,
+                height: self.height,
+            });
         }
         let inv = (1.0 / scale.units_per_metre()) as f32;
         // Raw bounds: a u16 test is cheaper than float compares and exact.
-        let lo = ((range.min_m() * scale.units_per_metre()).ceil().max(1.0)).min(65536.0) as u32;
+        let lo = (range.min_m() * scale.units_per_metre()).ceil().clamp(1.0, 65536.0) as u32;
         let hi = (range.max_m() * scale.units_per_metre()).floor().min(65535.0) as u32;
         let mut valid = 0usize;
         for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
@@ -98,7 +102,11 @@ impl RayTable {
     ) -> Result<usize, DepthError> {
         let n = self.x.len();
         if depth.len() != n || out.len() != n {
-            return Err(DepthError::BufferSize { len: depth.len().min(out.len()), width: self.width, height: self.height });
+            return Err(DepthError::BufferSize {
+                len: depth.len().min(out.len()),
+                width: self.width,
+                height: self.height,
+            });
         }
         let (lo, hi) = (range.min_m() as f32, range.max_m().min(f32::MAX as f64) as f32);
         let mut valid = 0usize;

@@ -38,7 +38,13 @@ fn every_pixel_round_trips() {
 }
 
 fn fisheye() -> Camera {
-    Camera::new(800, 503, Intrinsics::new(290.05, 289.39, 399.94, 273.89), Distortion::Equidistant([-0.030464, -0.019695, 0.002098, 0.001030])).unwrap()
+    Camera::new(
+        800,
+        503,
+        Intrinsics::new(290.05, 289.39, 399.94, 273.89),
+        Distortion::Equidistant([-0.030464, -0.019695, 0.002098, 0.001030]),
+    )
+    .unwrap()
 }
 
 proptest! {
@@ -58,7 +64,7 @@ proptest! {
 
     #[test]
     fn fisheye_rays_round_trip_beyond_ninety_degrees(
-        theta in 0.0f64..1.9, phi in -3.14159f64..3.14159,
+        theta in 0.0f64..1.9, phi in -std::f64::consts::PI..std::f64::consts::PI,
     ) {
         let cam = fisheye();
         let ray = nalgebra::Vector3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());

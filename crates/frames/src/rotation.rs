@@ -119,11 +119,7 @@ pub fn to_matrix(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
 /// Spherical linear interpolation along the shorter arc, `alpha` in [0, 1].
 pub fn slerp(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, alpha: f64) -> UnitQuaternion<f64> {
     // q and -q are the same rotation: take the short way round.
-    let b = if a.coords.dot(&b.coords) < 0.0 {
-        UnitQuaternion::new_unchecked(-b.into_inner())
-    } else {
-        *b
-    };
+    let b = if a.coords.dot(&b.coords) < 0.0 { UnitQuaternion::new_unchecked(-b.into_inner()) } else { *b };
     // `try_slerp` declines only when a and b are (numerically) equal here; then
     // normalised linear interpolation is exact to rounding.
     a.try_slerp(&b, alpha, 1e-12).unwrap_or_else(|| a.nlerp(&b, alpha))

@@ -95,18 +95,13 @@ pub enum CameraFileError {
 /// distortion model (required where the file cannot say, as for an OpenCV
 /// fisheye calibration, or where it says the wrong thing).
 pub fn load(path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| CameraFileError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| CameraFileError::Io { path: path.to_owned(), source })?;
     parse(&text, path, model)
 }
 
 /// Parses camera file text; `path` only names the file in errors.
 pub fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
-    if opencv::is_file_storage(text) {
-        opencv::parse(text, path, model)
-    } else {
-        ros::parse(text, path, model)
-    }
+    if opencv::is_file_storage(text) { opencv::parse(text, path, model) } else { ros::parse(text, path, model) }
 }
 
 /// The distortion model for a coefficient count, as a hint in errors.
@@ -139,7 +134,11 @@ fn read_k(doc: &node::Doc<'_>, key: &str) -> Result<crate::Intrinsics, CameraFil
     }
     for (i, expected) in [(1, 0.0), (3, 0.0), (6, 0.0), (7, 0.0), (8, 1.0)] {
         if k[i] != expected {
-            let what = if i == 1 { "skew (K[0][1]) must be 0: reachline's models, like OpenCV's, have none" } else { "K must be [fx 0 cx; 0 fy cy; 0 0 1]" };
+            let what = if i == 1 {
+                "skew (K[0][1]) must be 0: reachline's models, like OpenCV's, have none"
+            } else {
+                "K must be [fx 0 cx; 0 fy cy; 0 0 1]"
+            };
             return Err(doc.invalid(&format!("{key}.data[{i}]"), k[i], what));
         }
     }
@@ -179,10 +178,6 @@ fn resolve_model(
             Some(m) if user.is_none() => format!("; if these are {m} coefficients, state the model (--model {m})"),
             _ => String::new(),
         };
-        doc.invalid(
-            key,
-            format!("{} coefficients", used.len()),
-            format!("{model} takes {n} coefficients{hint}"),
-        )
+        doc.invalid(key, format!("{} coefficients", used.len()), format!("{model} takes {n} coefficients{hint}"))
     })
 }

@@ -16,13 +16,12 @@ pub(super) fn is_file_storage(text: &str) -> bool {
 }
 
 pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
-    let fixed: String = text
-        .lines()
-        .map(|l| if l.trim_start().starts_with("%YAML:") { "" } else { l })
-        .collect::<Vec<_>>()
-        .join("\n");
+    let fixed: String =
+        text.lines().map(|l| if l.trim_start().starts_with("%YAML:") { "" } else { l }).collect::<Vec<_>>().join("\n");
     let docs = Doc::parse(&fixed, path)?;
-    let root = docs.first().ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
+    let root = docs
+        .first()
+        .ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
     let doc = Doc { path, root };
     if !root.is_hash() {
         return Err(doc.wrong("(top level)", "a mapping", root));

@@ -8,7 +8,9 @@ use crate::{Camera, ModelName};
 
 pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
     let docs = Doc::parse(text, path)?;
-    let root = docs.first().ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
+    let root = docs
+        .first()
+        .ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
     let doc = Doc { path, root };
     if !root.is_hash() {
         return Err(doc.wrong("(top level)", "a mapping of camera_info keys", root));
@@ -43,7 +45,9 @@ pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result
         if (rows, cols) != (3, 4) {
             return Err(doc.invalid("projection_matrix", format!("{rows}x{cols}"), "must be 3x4"));
         }
-        let same = [(0, k.fx), (2, k.cx), (5, k.fy), (6, k.cy)].iter().all(|(i, v)| (p[*i] - v).abs() <= 1e-9 * v.abs().max(1.0));
+        let same = [(0, k.fx), (2, k.cx), (5, k.fy), (6, k.cy)]
+            .iter()
+            .all(|(i, v)| (p[*i] - v).abs() <= 1e-9 * v.abs().max(1.0));
         if !same {
             notes.push(format!(
                 "projection_matrix (fx' = {}, fy' = {}) differs from camera_matrix; using camera_matrix, which describes the raw image",

@@ -30,10 +30,7 @@ fn reads_every_shipped_camera() {
     let tum = load(&config("tum_fr1_rgb.yaml"), None).unwrap();
     assert_eq!(tum.format, FileFormat::RosCameraInfo);
     assert_eq!(tum.name.as_deref(), Some("tum_fr1_rgb"));
-    assert_eq!(
-        *tum.camera.distortion(),
-        Distortion::PlumbBob([0.262383, -0.953104, -0.005358, 0.002628, 1.163314])
-    );
+    assert_eq!(*tum.camera.distortion(), Distortion::PlumbBob([0.262383, -0.953104, -0.005358, 0.002628, 1.163314]));
     assert_eq!(tum.camera.intrinsics().fx, 517.306408);
     assert!(tum.notes.is_empty(), "{:?}", tum.notes);
 

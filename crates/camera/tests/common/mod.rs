@@ -25,11 +25,9 @@ pub fn camera(name: &str, model: Option<ModelName>) -> Camera {
 }
 
 /// Rows of an OpenCV fixture CSV as numbers.
+#[allow(dead_code)] // not every test binary that includes this module reads fixtures
 pub fn fixture(name: &str) -> Vec<Vec<f64>> {
     let path = repo().join("tests/data/opencv").join(name);
     let mut reader = csv::Reader::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    reader
-        .records()
-        .map(|r| r.unwrap().iter().map(|v| v.parse::<f64>().unwrap()).collect())
-        .collect()
+    reader.records().map(|r| r.unwrap().iter().map(|v| v.parse::<f64>().unwrap()).collect()).collect()
 }

@@ -107,10 +107,7 @@ mod tests {
     use nalgebra::{UnitQuaternion, Vector3};
 
     fn pose(x: f64, yaw: f64) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            Translation3::new(x, 0.0, 0.0),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
-        )
+        Isometry3::from_parts(Translation3::new(x, 0.0, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
     }
 
     #[test]

@@ -138,7 +138,9 @@ impl PoseKeys {
             (Some(t), None) => (Vector3::from(t), LengthUnit::Metre),
             (None, Some(t)) => (Vector3::from(t) * 1e-3, LengthUnit::Millimetre),
             (None, None) => return Err(("translation_m", "missing: give translation_m or translation_mm".into())),
-            (Some(_), Some(_)) => return Err(("translation_mm", "give translation_m or translation_mm, not both".into())),
+            (Some(_), Some(_)) => {
+                return Err(("translation_mm", "give translation_m or translation_mm, not both".into()));
+            }
         };
         if !t.iter().all(|x| x.is_finite()) {
             return Err(("translation_m", format!("non-finite value {:?}", t.as_slice())));
@@ -150,10 +152,7 @@ impl PoseKeys {
             self.rotation_matrix.is_some(),
         ];
         if given.iter().filter(|g| **g).count() != 1 {
-            return Err((
-                "rotation",
-                "give exactly one of rpy_deg, rpy_rad, quaternion_xyzw, rotation_matrix".into(),
-            ));
+            return Err(("rotation", "give exactly one of rpy_deg, rpy_rad, quaternion_xyzw, rotation_matrix".into()));
         }
         let (q, angle, key): (Result<UnitQuaternion<f64>, _>, _, _) = if let Some(r) = self.rpy_deg {
             (rotation::from_rpy(r[0].to_radians(), r[1].to_radians(), r[2].to_radians()), AngleUnit::Degree, "rpy_deg")
@@ -177,8 +176,7 @@ fn stamp(secs: f64) -> Result<Stamp, (&'static str, String)> {
 
 /// Reads a frame tree file.
 pub fn load(path: &Path) -> Result<FrameTree, FrameFileError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| FrameFileError::Io { path: path.to_owned(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| FrameFileError::Io { path: path.to_owned(), source })?;
     parse(&text, path)
 }
 
@@ -194,7 +192,10 @@ pub fn parse(text: &str, path: &Path) -> Result<FrameTree, FrameFileError> {
     };
     let tolerance_s = doc.time_tolerance_s.unwrap_or(0.0);
     if !(tolerance_s.is_finite() && tolerance_s >= 0.0) {
-        return Err(value_err("top level", ("time_tolerance_s", format!("{tolerance_s} must be a finite number >= 0"))));
+        return Err(value_err(
+            "top level",
+            ("time_tolerance_s", format!("{tolerance_s} must be a finite number >= 0")),
+        ));
     }
     let mut tree = FrameTree::new(Stamp::from_secs_f64(tolerance_s).map_or(0, Stamp::nanos));
     let file_name = path.display().to_string();
@@ -280,7 +281,10 @@ mod tests {
             rotation_matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 1.0]]
         "#;
         let msg = parse_str(not_orthonormal).err().unwrap().to_string();
-        assert!(msg.contains("rotation_matrix") && msg.contains("not orthonormal") && msg.contains("test.toml"), "{msg}");
+        assert!(
+            msg.contains("rotation_matrix") && msg.contains("not orthonormal") && msg.contains("test.toml"),
+            "{msg}"
+        );
 
         let unknown = "[[static]]\nparent = \"a\"\nchild = \"b\"\ntranslation_m = [0.0,0.0,0.0]\nrpy_deg = [0.0,0.0,0.0]\nyaw = 3\n";
         let msg = parse_str(unknown).err().unwrap().to_string();

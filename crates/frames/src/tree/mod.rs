@@ -209,8 +209,7 @@ impl FrameTree {
         }
         let p = self.intern(parent);
         let c = self.intern(child);
-        self.edges[c] =
-            Some(Edge { parent: p, data: EdgeData::Static { pose: X_parent_child, stamp }, provenance });
+        self.edges[c] = Some(Edge { parent: p, data: EdgeData::Static { pose: X_parent_child, stamp }, provenance });
         Ok(())
     }
 
@@ -299,8 +298,7 @@ impl FrameTree {
     pub fn lookup(&self, target: &str, source: &str, t: Stamp) -> Result<Lookup, LookupError> {
         let (ti, si) = (self.index_of(target)?, self.index_of(source)?);
         let target_up: Vec<usize> = self.ancestors(ti).collect();
-        let Some((source_len, common)) = self.ancestors(si).enumerate().find(|(_, a)| target_up.contains(a))
-        else {
+        let Some((source_len, common)) = self.ancestors(si).enumerate().find(|(_, a)| target_up.contains(a)) else {
             return Err(LookupError::Disconnected {
                 target: target.to_owned(),
                 source_frame: source.to_owned(),
