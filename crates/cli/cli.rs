@@ -27,15 +27,13 @@ enum Command {
     /// Reproduce the reference chapter's worked examples with typed frames.
     Demo,
     /// Back-project pixels: CSV `u,v,depth` in, `u,v,depth,x,y,z,rx,ry,rz,status` out.
+    ///
+    /// Input header `u,v,depth`: depth (z along the optical axis) may be empty for a ray only.
     Unproject {
         #[command(flatten)]
         camera: CameraArgs,
-        /// Input CSV with header `u,v,depth` (depth, z along the optical axis, may be empty for a ray only).
-        #[arg(long)]
-        input: PathBuf,
-        /// Output CSV (default: standard output).
-        #[arg(long)]
-        output: Option<PathBuf>,
+        #[command(flatten)]
+        io: RowsArgs,
         /// Raw depth units per metre (e.g. 1000 for millimetres, 5000 for TUM); default: the column is metres.
         #[arg(long, default_value_t = 1.0)]
         depth_scale: f64,
@@ -47,15 +45,13 @@ enum Command {
         max_depth: Option<f64>,
     },
     /// Project optical-frame points: CSV `x,y,z` in, `x,y,z,u,v,status` out.
+    ///
+    /// Input header `x,y,z`: metres, in the camera optical frame.
     Project {
         #[command(flatten)]
         camera: CameraArgs,
-        /// Input CSV with header `x,y,z` (metres, camera optical frame).
-        #[arg(long)]
-        input: PathBuf,
-        /// Output CSV (default: standard output).
-        #[arg(long)]
-        output: Option<PathBuf>,
+        #[command(flatten)]
+        io: RowsArgs,
     },
     /// Print X_TARGET_SOURCE from a frame tree file, with the chain of edges used.
     Tf {
@@ -70,6 +66,23 @@ enum Command {
         #[arg(long)]
         at: Option<f64>,
     },
+}
+
+/// The input and output of a row-by-row command.
+#[derive(Debug, clap::Args)]
+struct RowsArgs {
+    /// Input CSV.
+    #[arg(long)]
+    input: PathBuf,
+    /// Output CSV (default: standard output).
+    #[arg(long)]
+    output: Option<PathBuf>,
+}
+
+impl RowsArgs {
+    fn name(&self) -> String {
+        self.input.display().to_string()
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -123,7 +136,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             crate::worked_examples::print(io::stdout().lock())?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Unproject { camera, input, output, depth_scale, min_depth, max_depth } => {
+        Command::Unproject { camera, io, depth_scale, min_depth, max_depth } => {
             if !(depth_scale.is_finite() && depth_scale > 0.0) {
                 bail!("--depth-scale {depth_scale}: must be a positive number of units per metre");
             }
@@ -131,16 +144,15 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 .map_err(|e| anyhow::anyhow!("--min-depth/--max-depth: {e}"))?;
             let cam = camera.load(&mut diag)?;
             let depth = commands::unproject::DepthInput { units_per_metre: depth_scale, range };
-            let name = input.display().to_string();
-            let summary =
-                commands::unproject::run(&cam, depth, open(&input)?, &name, create(output.as_deref())?, &mut diag)?;
-            finish(summary, &input, &mut diag)
+            let (input, output) = (open(&io.input)?, create(io.output.as_deref())?);
+            let summary = commands::unproject::run(&cam, depth, input, &io.name(), output, &mut diag)?;
+            finish(summary, &io.input, &mut diag)
         }
-        Command::Project { camera, input, output } => {
+        Command::Project { camera, io } => {
             let cam = camera.load(&mut diag)?;
-            let name = input.display().to_string();
-            let summary = commands::project::run(&cam, open(&input)?, &name, create(output.as_deref())?, &mut diag)?;
-            finish(summary, &input, &mut diag)
+            let (input, output) = (open(&io.input)?, create(io.output.as_deref())?);
+            let summary = commands::project::run(&cam, input, &io.name(), output, &mut diag)?;
+            finish(summary, &io.input, &mut diag)
         }
         Command::Tf { frames, target, source, at } => {
             let tree = frame_file::load(&frames)?;

@@ -71,26 +71,11 @@ impl RayTable {
         range: &DepthRange,
         out: &mut [[f32; 3]],
     ) -> Result<usize, DepthError> {
-        let n = self.x.len();
-        if depth.len() != n || out.len() != n {
-            return Err(DepthError::BufferSize {
-                len: depth.len().min(out.len()),
-                width: self.width,
-                height: self.height,
-            });
-        }
         let inv = (1.0 / scale.units_per_metre()) as f32;
-        // Raw bounds: a u16 test is cheaper than float compares and exact.
+        // Bounds in raw units: an integer test is exact and cheaper than float compares.
         let lo = (range.min_m() * scale.units_per_metre()).ceil().clamp(1.0, 65536.0) as u32;
         let hi = (range.max_m() * scale.units_per_metre()).floor().min(65535.0) as u32;
-        let mut valid = 0usize;
-        for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
-            let ok = (d as u32) >= lo && (d as u32) <= hi;
-            let z = if ok { d as f32 * inv } else { f32::NAN };
-            *p = [x * z, y * z, z];
-            valid += (ok && !x.is_nan()) as usize;
-        }
-        Ok(valid)
+        self.fill(depth, out, |d| if (d as u32) >= lo && (d as u32) <= hi { d as f32 * inv } else { f32::NAN })
     }
 
     /// Back-projects an `f32` metres depth image (NaN or 0 for no return).
@@ -100,21 +85,25 @@ impl RayTable {
         range: &DepthRange,
         out: &mut [[f32; 3]],
     ) -> Result<usize, DepthError> {
-        let n = self.x.len();
-        if depth.len() != n || out.len() != n {
-            return Err(DepthError::BufferSize {
-                len: depth.len().min(out.len()),
-                width: self.width,
-                height: self.height,
-            });
-        }
         let (lo, hi) = (range.min_m() as f32, range.max_m().min(f32::MAX as f64) as f32);
+        // `d > 0.0` is false for NaN.
+        self.fill(depth, out, |d| if d > 0.0 && d >= lo && d <= hi { d } else { f32::NAN })
+    }
+
+    /// The shared loop: `z_of` maps a raw depth to metres, or NaN when invalid.
+    #[inline(always)]
+    fn fill<D: Copy>(&self, depth: &[D], out: &mut [[f32; 3]], z_of: impl Fn(D) -> f32) -> Result<usize, DepthError> {
+        let (width, height) = (self.width, self.height);
+        for len in [depth.len(), out.len()] {
+            if len != self.x.len() {
+                return Err(DepthError::BufferSize { len, width, height });
+            }
+        }
         let mut valid = 0usize;
         for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
-            let ok = d > 0.0 && d >= lo && d <= hi; // false for NaN
-            let z = if ok { d } else { f32::NAN };
+            let z = z_of(d);
             *p = [x * z, y * z, z];
-            valid += (ok && !x.is_nan()) as usize;
+            valid += !(x * z).is_nan() as usize;
         }
         Ok(valid)
     }

@@ -101,7 +101,33 @@ pub fn load(path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraF
 
 /// Parses camera file text; `path` only names the file in errors.
 pub fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
-    if opencv::is_file_storage(text) { opencv::parse(text, path, model) } else { ros::parse(text, path, model) }
+    let format = if opencv::is_file_storage(text) { FileFormat::OpenCvFileStorage } else { FileFormat::RosCameraInfo };
+    let text = match format {
+        FileFormat::OpenCvFileStorage => std::borrow::Cow::Owned(opencv::fix_directive(text)),
+        FileFormat::RosCameraInfo => std::borrow::Cow::Borrowed(text),
+    };
+    let docs = node::Doc::parse(&text, path)?;
+    let root = docs
+        .first()
+        .ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
+    let doc = node::Doc { path, root };
+    if !root.is_hash() {
+        return Err(doc.wrong("(top level)", "a mapping of camera keys", root));
+    }
+    // Both dialects share image size and K; they differ in how the model is named.
+    let width = doc.dimension("image_width")?;
+    let height = doc.dimension("image_height")?;
+    let k = read_k(&doc, "camera_matrix")?;
+    let mut notes = Vec::new();
+    let (distortion, name) = match format {
+        FileFormat::RosCameraInfo => {
+            (ros::distortion(&doc, &k, model, &mut notes)?, doc.string("camera_name")?.map(str::to_owned))
+        }
+        FileFormat::OpenCvFileStorage => (opencv::distortion(&doc, model, &mut notes)?, None),
+    };
+    let camera = Camera::new(width, height, k, distortion)
+        .map_err(|e| camera_error(path, "camera_matrix", "distortion_coefficients", e))?;
+    Ok(CameraFile { camera, name, format, notes })
 }
 
 /// The distortion model for a coefficient count, as a hint in errors.

@@ -5,31 +5,25 @@
 //! parsing, keeping line numbers. Matrices carry the `!!opencv-matrix` tag
 //! over the same `{rows, cols, data}` mapping ROS uses, plus `dt`.
 
-use std::path::Path;
-
 use super::node::Doc;
-use super::{CameraFile, CameraFileError, FileFormat, camera_error, read_k, resolve_model};
-use crate::{Camera, ModelName};
+use super::{CameraFileError, resolve_model};
+use crate::{Distortion, ModelName};
 
 pub(super) fn is_file_storage(text: &str) -> bool {
     text.trim_start().starts_with("%YAML:") || text.contains("!!opencv-matrix")
 }
 
-pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
-    let fixed: String =
-        text.lines().map(|l| if l.trim_start().starts_with("%YAML:") { "" } else { l }).collect::<Vec<_>>().join("\n");
-    let docs = Doc::parse(&fixed, path)?;
-    let root = docs
-        .first()
-        .ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
-    let doc = Doc { path, root };
-    if !root.is_hash() {
-        return Err(doc.wrong("(top level)", "a mapping", root));
-    }
-    let mut notes = Vec::new();
-    let width = doc.dimension("image_width")?;
-    let height = doc.dimension("image_height")?;
-    let k = read_k(&doc, "camera_matrix")?;
+/// Blanks the non-YAML `%YAML:1.0` line, keeping line numbers for errors.
+pub(super) fn fix_directive(text: &str) -> String {
+    text.lines().map(|l| if l.trim_start().starts_with("%YAML:") { "" } else { l }).collect::<Vec<_>>().join("\n")
+}
+
+/// The distortion of a FileStorage file, whose model follows from the coefficient count.
+pub(super) fn distortion(
+    doc: &Doc<'_>,
+    model: Option<ModelName>,
+    notes: &mut Vec<String>,
+) -> Result<Distortion, CameraFileError> {
     let key = "distortion_coefficients";
     let (rows, cols, coefficients) = doc.matrix(key)?;
     if rows != 1 && cols != 1 {
@@ -60,7 +54,6 @@ pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result
         notes.push(format!("OpenCV files do not name the model; {} coefficients read as {chosen}", coefficients.len()));
     }
     let from_file = if model.is_some() { None } else { Some(from_count) };
-    let distortion = resolve_model(&doc, key, from_file, model, &coefficients, &mut notes)?;
-    let camera = Camera::new(width, height, k, distortion).map_err(|e| camera_error(path, "camera_matrix", key, e))?;
-    Ok(CameraFile { camera, name: None, format: FileFormat::OpenCvFileStorage, notes })
+    let distortion = resolve_model(doc, key, from_file, model, &coefficients, notes)?;
+    Ok(distortion)
 }

@@ -1,32 +1,24 @@
 //! ROS `camera_info` YAML, as `camera_calibration` writes it.
 
-use std::path::Path;
-
 use super::node::Doc;
-use super::{CameraFile, CameraFileError, FileFormat, camera_error, read_k, resolve_model};
-use crate::{Camera, ModelName};
+use super::{CameraFileError, resolve_model};
+use crate::{Distortion, Intrinsics, ModelName};
 
-pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result<CameraFile, CameraFileError> {
-    let docs = Doc::parse(text, path)?;
-    let root = docs
-        .first()
-        .ok_or_else(|| CameraFileError::Yaml { path: path.to_owned(), message: "the file is empty".into() })?;
-    let doc = Doc { path, root };
-    if !root.is_hash() {
-        return Err(doc.wrong("(top level)", "a mapping of camera_info keys", root));
-    }
-    let mut notes = Vec::new();
-    let width = doc.dimension("image_width")?;
-    let height = doc.dimension("image_height")?;
-    let k = read_k(&doc, "camera_matrix")?;
+/// The distortion of a camera_info file; R and P are checked against K.
+pub(super) fn distortion(
+    doc: &Doc<'_>,
+    k: &Intrinsics,
+    model: Option<ModelName>,
+    notes: &mut Vec<String>,
+) -> Result<Distortion, CameraFileError> {
     let model_key = "distortion_model";
     let from_file = match doc.string(model_key)? {
         Some(name) => Some(name.parse::<ModelName>().map_err(|reason| doc.invalid(model_key, name, reason))?),
         None if model.is_some() => None,
-        None => return Err(CameraFileError::MissingKey { path: path.to_owned(), key: model_key.into() }),
+        None => return Err(CameraFileError::MissingKey { path: doc.path.to_owned(), key: model_key.into() }),
     };
     let (_, _, coefficients) = doc.matrix("distortion_coefficients")?;
-    let distortion = resolve_model(&doc, "distortion_coefficients", from_file, model, &coefficients, &mut notes)?;
+    let distortion = resolve_model(doc, "distortion_coefficients", from_file, model, &coefficients, notes)?;
 
     // R and P matter for rectified images; reachline back-projects raw
     // images through K and the distortion, so they are only checked.
@@ -55,12 +47,5 @@ pub(super) fn parse(text: &str, path: &Path, model: Option<ModelName>) -> Result
             ));
         }
     }
-    let camera = Camera::new(width, height, k, distortion)
-        .map_err(|e| camera_error(path, "camera_matrix", "distortion_coefficients", e))?;
-    Ok(CameraFile {
-        camera,
-        name: doc.string("camera_name")?.map(str::to_owned),
-        format: FileFormat::RosCameraInfo,
-        notes,
-    })
+    Ok(distortion)
 }

@@ -224,7 +224,16 @@ pub fn parse(text: &str, path: &Path) -> Result<FrameTree, FrameFileError> {
         for (j, s) in e.samples.iter().enumerate() {
             let sample_entry = format!("{entry} samples[{j}]");
             let (pose, length, angle) = s.pose.resolve().map_err(|err| value_err(&sample_entry, err))?;
-            units.get_or_insert((length, angle));
+            // One edge, one set of units: provenance records them once.
+            if *units.get_or_insert((length, angle)) != (length, angle) {
+                return Err(value_err(
+                    &sample_entry,
+                    (
+                        "samples",
+                        "uses other units than samples[0]; give every sample of an edge in the same units".into(),
+                    ),
+                ));
+            }
             poses.push((stamp(s.t_s).map_err(|err| value_err(&sample_entry, err))?, pose));
         }
         let (length, angle) = units.expect("at least one sample");
@@ -296,6 +305,12 @@ mod tests {
         let cycle = "[[static]]\nparent = \"a\"\nchild = \"b\"\ntranslation_m = [0.0,0.0,0.0]\nrpy_deg = [0.0,0.0,0.0]\n\
                      [[static]]\nparent = \"b\"\nchild = \"a\"\ntranslation_m = [0.0,0.0,0.0]\nrpy_deg = [0.0,0.0,0.0]\n";
         assert!(parse_str(cycle).err().unwrap().to_string().contains("cycle"));
+
+        let mixed = "[[dynamic]]\nparent = \"w\"\nchild = \"b\"\nsamples = [\n\
+                     { t_s = 0.0, translation_m = [0.0,0.0,0.0], rpy_deg = [0.0,0.0,0.0] },\n\
+                     { t_s = 1.0, translation_mm = [0.0,0.0,0.0], rpy_deg = [0.0,0.0,0.0] },\n]\n";
+        let msg = parse_str(mixed).err().unwrap().to_string();
+        assert!(msg.contains("samples[1]") && msg.contains("same units"), "{msg}");
 
         let quaternion = "[[static]]\nparent = \"a\"\nchild = \"b\"\ntranslation_m = [0.0,0.0,0.0]\nquaternion_xyzw = [0.0,0.0,0.0,2.0]\n";
         assert!(parse_str(quaternion).err().unwrap().to_string().contains("quaternion norm"));
