@@ -31,7 +31,7 @@ impl Rows {
 /// The right singular vector of the smallest singular value, and all singular
 /// values (descending). `None` if the SVD fails to converge.
 pub(crate) fn null_vector(a: &Rows) -> Option<(Vec<f64>, Vec<f64>)> {
-    let svd = a.mat().svd().ok()?;
+    let svd = a.mat().thin_svd().ok()?;
     let n = a.ncols;
     let s: Vec<f64> = (0..n.min(a.nrows())).map(|i| svd.S().column_vector()[i]).collect();
     let v = svd.V();
@@ -40,7 +40,7 @@ pub(crate) fn null_vector(a: &Rows) -> Option<(Vec<f64>, Vec<f64>)> {
 
 /// The right singular vectors of the `k` smallest singular values (last first).
 pub(crate) fn smallest_right_vectors(a: &Rows, k: usize) -> Option<Vec<Vec<f64>>> {
-    let svd = a.mat().svd().ok()?;
+    let svd = a.mat().thin_svd().ok()?;
     let n = a.ncols;
     let v = svd.V();
     Some((0..k).map(|c| (0..n).map(|i| v[(i, n - 1 - c)]).collect()).collect())

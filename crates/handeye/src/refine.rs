@@ -157,23 +157,23 @@ pub(crate) fn apply(x: &Isometry3<f64>, z: &Isometry3<f64>, d: &[f64]) -> (Isome
 
 /// The Jacobian of [`whitened`] with respect to `[ξ_X; ξ_Z]`, row-major `6n x 12`.
 ///
-/// Central differences: exact residuals matter for where the optimum is;
-/// the Jacobian only sets the step, and differencing keeps the model (and
-/// any change to it) free of hand-derived SO(3) Jacobians.
+/// Forward differences: exact residuals decide where the optimum is; the
+/// Jacobian only sets the step and the covariance, for which differencing
+/// (relative error about 1e-7 here) is plenty, and it keeps the model free
+/// of hand-derived SO(3) Jacobians that would have to change with it.
 pub(crate) fn jacobian(obs: &[Obs], x: &Isometry3<f64>, z: &Isometry3<f64>, s: &Weights) -> Vec<f64> {
-    const H: f64 = 1e-6;
+    const H: f64 = 1e-7;
     let m = 6 * obs.len();
+    let r0 = whitened(obs, x, z, s);
     let mut j = vec![0.0; m * 12];
     let mut d = [0.0; 12];
     for p in 0..12 {
         d[p] = H;
         let (xp, zp) = apply(x, z, &d);
-        d[p] = -H;
-        let (xm, zm) = apply(x, z, &d);
         d[p] = 0.0;
-        let (rp, rm) = (whitened(obs, &xp, &zp, s), whitened(obs, &xm, &zm, s));
+        let rp = whitened(obs, &xp, &zp, s);
         for i in 0..m {
-            j[i * 12 + p] = (rp[i] - rm[i]) / (2.0 * H);
+            j[i * 12 + p] = (rp[i] - r0[i]) / H;
         }
     }
     j
@@ -262,7 +262,8 @@ pub(crate) fn refine(
             next = next.reestimate(obs, &x, &z);
         }
         let t0 = noise.theta();
-        let settled = next.theta().iter().zip(t0).all(|(a, b)| (a / b - 1.0).abs() < 1e-3);
+        // 1% on a variance is 0.5% on a standard deviation: far inside what the data can tell.
+        let settled = next.theta().iter().zip(t0).all(|(a, b)| (a / b - 1.0).abs() < 1e-2);
         noise = next;
         if settled {
             break;

@@ -17,8 +17,12 @@ use crate::rng::SplitMix64;
 /// χ²(6) at 99.9%: a pair whose whitened residual exceeds it is an outlier.
 pub const CHI2_6_999: f64 = 22.458;
 
-/// Hypotheses tried by least median of squares.
+/// At most this many hypotheses are tried by least median of squares...
 pub const TRIALS: usize = 200;
+/// ...and at least this many.
+const MIN_TRIALS: usize = 20;
+/// The chance of drawing at least one all-inlier subset before stopping early.
+const CONFIDENCE: f64 = 0.999;
 
 /// The median of `|ω|` of a 3D isotropic Gaussian is 1.5382 σ (Maxwell).
 const MAXWELL_MEDIAN: f64 = 1.5382;
@@ -59,12 +63,32 @@ pub(crate) fn least_median(
     let mut best = (score(&all.0, &all.1), all);
     let k = obs.len().min(4);
     let mut rng = SplitMix64::new(seed);
+    // Adaptive stopping, as in RANSAC: once the best hypothesis explains a
+    // share w of the pairs, 1 - (1 - w^k)^N >= CONFIDENCE needs N trials.
+    let needed = |x: &Isometry3<f64>, z: &Isometry3<f64>| -> usize {
+        let (r, t) = norms(&res(x, z));
+        let (sr, st) = (
+            (median(r.clone()) / MAXWELL_MEDIAN).max(MIN_ROT_SIGMA),
+            (median(t.clone()) / MAXWELL_MEDIAN).max(MIN_TRANS_SIGMA),
+        );
+        let inliers = r.iter().zip(&t).filter(|(a, b)| (*a / sr).powi(2) + (*b / st).powi(2) <= CHI2_6_999).count();
+        let w = (inliers as f64 / obs.len() as f64).powi(k as i32);
+        if w >= 1.0 - 1e-12 {
+            MIN_TRIALS
+        } else {
+            ((1.0 - CONFIDENCE).ln() / (1.0 - w).ln()).ceil().min(TRIALS as f64) as usize
+        }
+    };
+    let mut stop = needed(&best.1.0, &best.1.1).max(MIN_TRIALS);
     progress.start("robust start (least median of squares)", TRIALS as u64);
-    for _ in 0..TRIALS {
+    let mut trials = 0;
+    while trials < stop.min(TRIALS) {
+        trials += 1;
         let subset: Vec<Obs> = rng.sample(obs.len(), k).into_iter().map(|i| obs[i]).collect();
         if let Some((x, z)) = linear::solve(&subset) {
             let s = score(&x, &z);
             if s < best.0 {
+                stop = needed(&x, &z).max(MIN_TRIALS);
                 best = (s, (x, z));
             }
         }
