@@ -134,7 +134,7 @@ fn step(
         // r + J'y - u <= w   ->   J'y - u - w <= -r
         // -(r + J'y - u) <= w  -> -J'y + u - w <= r
         for sign in [1.0, -1.0] {
-            for k in 0..m {
+            for (k, rk) in r.iter().enumerate() {
                 for a in 0..12 {
                     let v = js(k, a);
                     if v != 0.0 {
@@ -146,7 +146,7 @@ fn step(
                 ai.extend([row, row]);
                 aj.extend([12 + k, 12 + m + k]);
                 av.extend([-sign, -1.0]);
-                b.push(-sign * r[k]);
+                b.push(-sign * rk);
                 row += 1;
             }
         }

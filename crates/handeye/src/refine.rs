@@ -116,7 +116,8 @@ impl Noise {
     }
 
     /// One round of variance-component estimation from the residuals at (x, z).
-    pub fn reestimate(&self, obs: &[Obs], x: &Isometry3<f64>, z: &Isometry3<f64>) -> Self {
+    /// `tied` estimates one rotation variance for both sides.
+    pub fn reestimate(&self, obs: &[Obs], x: &Isometry3<f64>, z: &Isometry3<f64>, tied: bool) -> Self {
         let theta = self.theta();
         let n = obs.len() as f64;
         let redundancy = ((6.0 * n - 12.0) / (6.0 * n)).max(1e-3);
@@ -133,7 +134,28 @@ impl Noise {
             }
         }
         let next = |k: usize, floor: f64| if red[k] > 1e-12 { (theta[k] * q[k] / red[k]).max(floor) } else { theta[k] };
-        Self { rot_robot: next(0, MIN_ROT_VAR), rot_detector: next(1, MIN_ROT_VAR), trans: next(2, MIN_TRANS_VAR) }
+        let trans = next(2, MIN_TRANS_VAR);
+        if tied {
+            // θ_rA = θ_rB = θ: the two components act as one with G_rA + G_rB.
+            let (num, den) = (q[0] + q[1], red[0] + red[1]);
+            let rot = if den > 1e-12 { (theta[0] * num / den).max(MIN_ROT_VAR) } else { theta[0] };
+            return Self { rot_robot: rot, rot_detector: rot, trans };
+        }
+        Self { rot_robot: next(0, MIN_ROT_VAR), rot_detector: next(1, MIN_ROT_VAR), trans }
+    }
+
+    /// The Gaussian log-likelihood of the residuals at (x, z), up to a constant.
+    pub fn log_likelihood(&self, obs: &[Obs], x: &Isometry3<f64>, z: &Isometry3<f64>) -> f64 {
+        obs.iter()
+            .map(|o| {
+                let sigma = self.covariance(o, x, z);
+                let r = residual(o, x, z);
+                match (sigma.try_inverse(), sigma.determinant()) {
+                    (Some(w), det) if det > 0.0 => -0.5 * ((r.transpose() * w * r)[0] + det.ln()),
+                    _ => f64::NEG_INFINITY,
+                }
+            })
+            .sum()
     }
 }
 
@@ -247,29 +269,48 @@ pub(crate) fn levenberg_marquardt(
     (x, z)
 }
 
-/// Refines with re-estimated noise until it settles; returns X, Z and the final noise.
-pub(crate) fn refine(
+/// Alternates Levenberg-Marquardt and variance-component estimation until the noise settles.
+fn refine_with(
     obs: &[Obs],
     mut x: Isometry3<f64>,
     mut z: Isometry3<f64>,
     mut noise: Noise,
+    tied: bool,
 ) -> (Isometry3<f64>, Isometry3<f64>, Noise) {
     for _ in 0..8 {
         let w = noise.weights(obs, &x, &z);
         (x, z) = levenberg_marquardt(obs, x, z, &w);
         let mut next = noise;
         for _ in 0..5 {
-            next = next.reestimate(obs, &x, &z);
+            next = next.reestimate(obs, &x, &z, tied);
         }
-        let t0 = noise.theta();
         // 1% on a variance is 0.5% on a standard deviation: far inside what the data can tell.
-        let settled = next.theta().iter().zip(t0).all(|(a, b)| (a / b - 1.0).abs() < 1e-2);
+        let settled = next.theta().iter().zip(noise.theta()).all(|(a, b)| (a / b - 1.0).abs() < 1e-2);
         noise = next;
         if settled {
             break;
         }
     }
     (x, z, noise)
+}
+
+/// Refines X and Z with an estimated noise model; returns X, Z and the noise.
+///
+/// Two models are fitted: one rotation variance shared by robot and
+/// detector, and separate ones. The separate model is kept only when it
+/// explains the residuals better by more than the Bayesian information
+/// criterion's price of one more parameter: with few pairs, estimating a
+/// variance the data cannot separate costs more accuracy than it buys.
+pub(crate) fn refine(
+    obs: &[Obs],
+    x: Isometry3<f64>,
+    z: Isometry3<f64>,
+    noise: Noise,
+) -> (Isometry3<f64>, Isometry3<f64>, Noise) {
+    let tied = refine_with(obs, x, z, noise, true);
+    let free = refine_with(obs, tied.0, tied.1, tied.2, false);
+    let gain = 2.0 * (free.2.log_likelihood(obs, &free.0, &free.1) - tied.2.log_likelihood(obs, &tied.0, &tied.1));
+    if gain > (6.0 * obs.len() as f64).ln() { free } else { tied }
 }
 
 /// Covariance of `[ξ_X; ξ_Z]` (12 x 12, row-major) at the optimum: `(JᵀJ)⁻¹`

@@ -140,15 +140,23 @@ pub struct Calibration {
     pub diagnostics: Diagnostics,
 }
 
+/// What a method produced: X, Z, which pairs it used, and its noise model if it has one.
+struct Solved {
+    x: Isometry3<f64>,
+    z: Isometry3<f64>,
+    used: Vec<bool>,
+    noise: Option<Noise>,
+}
+
 fn solve_method(
     obs: &[Obs],
     motions: &[Motion],
     options: &Options,
     progress: &mut dyn Progress,
-) -> Result<(Isometry3<f64>, Isometry3<f64>, Vec<bool>, Option<Noise>), HandEyeError> {
+) -> Result<Solved, HandEyeError> {
     let all = vec![true; obs.len()];
     let linear = || linear::solve(obs).ok_or(HandEyeError::SolverFailed("linear", "SVD did not converge".into()));
-    let closed = |x: Isometry3<f64>| (x, consensus_z(obs, &x), all.clone(), None);
+    let closed = |x: Isometry3<f64>| Solved { x, z: consensus_z(obs, &x), used: all.clone(), noise: None };
     Ok(match options.method {
         Method::Tsai => closed(baseline::tsai(motions)),
         Method::Park => closed(baseline::park(motions)),
@@ -158,14 +166,14 @@ fn solve_method(
         ),
         Method::Linear => {
             let (x, z) = linear()?;
-            (x, z, all.clone(), None)
+            Solved { x, z, used: all.clone(), noise: None }
         }
         Method::Huber => {
             let (x, z) = linear()?;
             let noise = Noise::isotropic(&diagnostics::robust_scales(&residuals(obs, &x, &z)));
             let (x, z) = convex::refine(obs, x, z, &noise, Some(HUBER_M), options.prior.as_ref(), progress)
                 .map_err(|e| HandEyeError::SolverFailed("convex", e.0))?;
-            (x, z, all.clone(), Some(noise))
+            Solved { x, z, used: all.clone(), noise: Some(noise) }
         }
         Method::Reachline => {
             let (mut x, mut z, scales) = robust::least_median(obs, options.seed, progress)
@@ -195,7 +203,7 @@ fn solve_method(
                 (x, z) = convex::refine(&select(obs, &used), x, z, &noise, None, Some(p), progress)
                     .map_err(|e| HandEyeError::SolverFailed("convex", e.0))?;
             }
-            (x, z, used, Some(noise))
+            Solved { x, z, used, noise: Some(noise) }
         }
     })
 }
@@ -220,7 +228,7 @@ pub fn calibrate(
     }
     let obs: Vec<Obs> = pairs.iter().map(|p| setup.obs(p)).collect();
     let motions = baseline::motions(&obs);
-    let (x, z, used, scales) = solve_method(&obs, &motions, options, progress)?;
+    let Solved { x, z, used, noise: scales } = solve_method(&obs, &motions, options, progress)?;
     if !(x.translation.vector.iter().chain(x.rotation.coords.iter()).all(|v| v.is_finite())) {
         return Err(HandEyeError::SolverFailed(options.method.name(), "non-finite result".into()));
     }
@@ -230,7 +238,7 @@ pub fn calibrate(
     let noise = scales.unwrap_or_else(|| {
         let mut n = Noise::isotropic(&diagnostics::robust_scales(&res));
         for _ in 0..5 {
-            n = n.reestimate(&obs, &x, &z);
+            n = n.reestimate(&obs, &x, &z, false);
         }
         n
     });
