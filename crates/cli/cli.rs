@@ -26,6 +26,12 @@ pub struct Cli {
 enum Command {
     /// Reproduce the reference chapter's worked examples with typed frames.
     Demo,
+    /// Hand-eye calibration from pose pairs, with residuals, outliers, uncertainty and warnings.
+    ///
+    /// PAIRS.csv header: pair,bg_tx,bg_ty,bg_tz,bg_qx,bg_qy,bg_qz,bg_qw,ct_tx,ct_ty,ct_tz,ct_qx,ct_qy,ct_qz,ct_qw
+    /// (bg = X_BG, the gripper in the base; ct = X_CT, the target in the camera; metres; quaternions x,y,z,w).
+    /// A .yml/.yaml file is read as handeye_calib_camodocal's TransformPairsOutput.yml.
+    Calibrate(CalibrateArgs),
     /// Back-project pixels: CSV `u,v,depth` in, `u,v,depth,x,y,z,rx,ry,rz,status` out.
     ///
     /// Input header `u,v,depth`: depth (z along the optical axis) may be empty for a ray only.
@@ -66,6 +72,44 @@ enum Command {
         #[arg(long)]
         at: Option<f64>,
     },
+    /// Check target points against a workspace: CSV `x,y,z` in, `x,y,z,reachable,reason,margin_m,clearance_m,obstacle` out.
+    ///
+    /// Input header `x,y,z` (metres, the workspace frame unless --frames/--input-frame are given), optionally
+    /// `nx,ny,nz` (a surface normal: approach against it) and `t_s` (capture time, with --frames).
+    /// With --plot, draws the workspace and a grid of verdicts to a PNG instead (or as well).
+    Reach(ReachArgs),
+}
+
+/// `reachline reach`: points against a workspace file, or its picture.
+#[derive(Debug, clap::Args)]
+struct ReachArgs {
+    /// Workspace TOML (see config/workspaces/).
+    #[arg(long)]
+    workspace: PathBuf,
+    /// Input CSV of target points.
+    #[arg(long, required_unless_present = "plot")]
+    input: Option<PathBuf>,
+    /// Output CSV (default: standard output).
+    #[arg(long, requires = "input")]
+    output: Option<PathBuf>,
+    /// Draw a top and a side view with a grid of verdicts (and the input points) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Height of the top view's slice, metres (default: the shoulder's).
+    #[arg(long, requires = "plot", allow_hyphen_values = true)]
+    slice_z: Option<f64>,
+    /// y of the side view's slice, metres (default: the shoulder's).
+    #[arg(long, requires = "plot", allow_hyphen_values = true)]
+    slice_y: Option<f64>,
+    /// Frame tree TOML to convert the input points with.
+    #[arg(long, requires = "input_frame")]
+    frames: Option<PathBuf>,
+    /// The frame the input points are in (needs --frames).
+    #[arg(long, requires = "frames")]
+    input_frame: Option<String>,
+    /// Lookup time, seconds, for rows without a t_s column (needed when the chain has a dynamic edge).
+    #[arg(long, requires = "frames")]
+    at: Option<f64>,
 }
 
 /// The input and output of a row-by-row command.
@@ -136,6 +180,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             crate::worked_examples::print(io::stdout().lock())?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::Calibrate(args) => calibrate(args, &mut diag),
         Command::Unproject { camera, io, depth_scale, min_depth, max_depth } => {
             if !(depth_scale.is_finite() && depth_scale > 0.0) {
                 bail!("--depth-scale {depth_scale}: must be a positive number of units per metre");
@@ -160,7 +205,91 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 .with_context(|| format!("{}: lookup of X_{target}_{source}", frames.display()))?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::Reach(args) => reach(args, &mut diag),
     }
+}
+
+/// `reachline reach`: verdicts for the input rows and/or the plot.
+fn reach(args: ReachArgs, diag: &mut impl Write) -> Result<ExitCode> {
+    use commands::reach::InputFrame;
+    let ws = reachline_workspace::file::load_base(&args.workspace)?;
+    let tree = args.frames.as_deref().map(frame_file::load).transpose()?;
+    let at = match args.at {
+        Some(s) => Some(reachline_frames::Stamp::from_secs_f64(s).with_context(|| format!("--at {s}: not a time"))?),
+        None => None,
+    };
+    let frame = match (&tree, &args.input_frame) {
+        (Some(tree), Some(frame)) => InputFrame::Tree { tree, frame, at },
+        _ => InputFrame::Workspace,
+    };
+    let mut code = ExitCode::SUCCESS;
+    let mut points = Vec::new();
+    if let Some(input) = &args.input {
+        let output = create(args.output.as_deref())?;
+        let outcome = commands::reach::run(&ws, &frame, open(input)?, &input.display().to_string(), output, diag)?;
+        points = outcome.points;
+        code = finish(outcome.summary, input, diag)?;
+    }
+    if let Some(png) = &args.plot {
+        let title = args.workspace.display().to_string();
+        let options = reachline_workspace::plot::PlotOptions {
+            title,
+            slice_z_m: args.slice_z,
+            slice_y_m: args.slice_y,
+            points,
+            ..Default::default()
+        };
+        let bytes = reachline_workspace::plot::render(&ws, &options)?;
+        std::fs::write(png, bytes).with_context(|| format!("cannot write {}", png.display()))?;
+        writeln!(diag, "{}: plot written", png.display())?;
+    }
+    Ok(code)
+}
+
+/// `reachline calibrate` arguments.
+#[derive(Debug, clap::Args)]
+struct CalibrateArgs {
+    /// Pose pairs: CSV, or camodocal YAML (.yml).
+    #[arg(long)]
+    pairs: PathBuf,
+    /// eye-in-hand (camera on the gripper: solves X_GC) or eye-to-hand (camera fixed: solves X_BC).
+    #[arg(long)]
+    setup: reachline_handeye::Setup,
+    /// tsai, park, daniilidis, linear, huber, or reachline (the default: robust, noise-weighted, diagnosed).
+    #[arg(long, default_value = "reachline")]
+    method: reachline_handeye::Method,
+    /// Write the result and diagnostics as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write a report (markdown and plots) into this directory.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Nominal translation of the camera mount, metres: x,y,z (from the mechanical drawing).
+    #[arg(long, value_delimiter = ',', num_args = 3, requires = "prior_radius")]
+    prior_translation: Option<Vec<f64>>,
+    /// The camera sits within this distance of the nominal mount, metres.
+    #[arg(long, requires = "prior_translation")]
+    prior_radius: Option<f64>,
+    /// Seed of the robust sampling.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn calibrate(args: CalibrateArgs, diag: &mut impl Write) -> Result<ExitCode> {
+    let prior = match (&args.prior_translation, args.prior_radius) {
+        (Some(t), Some(r)) => {
+            if !(t.iter().all(|v| v.is_finite()) && r.is_finite() && r > 0.0) {
+                bail!("--prior-translation {t:?} --prior-radius {r}: need finite numbers and a positive radius");
+            }
+            Some(reachline_handeye::TranslationPrior { nominal_m: [t[0], t[1], t[2]], radius_m: r })
+        }
+        _ => None,
+    };
+    let pairs = reachline_handeye::io::load(&args.pairs)?;
+    let options = reachline_handeye::Options { method: args.method, prior, seed: args.seed };
+    let outputs = commands::calibrate::Outputs { json: args.json.as_deref(), report: args.report.as_deref() };
+    commands::calibrate::run(&pairs, &args.pairs, args.setup, &options, &outputs, io::stdout().lock(), diag)?;
+    Ok(if pairs.skipped.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
 /// Runs the command line: one clear message on stderr and a non-zero exit on error.

@@ -1,4 +1,5 @@
 //! Runs the real `reachline` binary under a watchdog.
+#![allow(dead_code)] // each test binary uses its own share of these
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};

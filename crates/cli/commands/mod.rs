@@ -1,6 +1,8 @@
 //! One module per subcommand, each a `run` over readers and writers.
 
+pub mod calibrate;
 pub mod project;
+pub mod reach;
 pub mod tf;
 pub mod unproject;
 
