@@ -44,6 +44,8 @@ fn verdicts_for_each_reason_with_the_documented_header() {
     assert!(err.contains("points.csv:8: skipped: column `x` = 'not' is not a number"), "{err}");
     assert!(err.contains("7 rows written, 1 ok, 1 skipped"), "{err}");
     assert!(err.contains("planning_error") && err.contains("perception_error"), "{err}");
+    // Invalid rows are named by their line.
+    assert!(err.contains("points.csv:7: invalid_input:") && err.contains("points.csv:9: invalid_input:"), "{err}");
     let rows = csv_cells(&std::fs::read_to_string(&output).unwrap());
     assert_eq!(rows[0].join(","), "x,y,z,reachable,reason,margin_m,clearance_m,obstacle");
     let cols = |r: &Vec<String>| (r[3].clone(), r[4].clone(), r[7].clone());

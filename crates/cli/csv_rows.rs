@@ -4,8 +4,10 @@ use std::io::{Read, Write};
 
 use anyhow::{Context, Result, bail};
 
-/// One parsed row: the requested columns (`None` for an empty optional cell).
+/// One parsed row: its 1-based line number and the requested columns
+/// (`None` for an empty optional cell).
 pub struct Row {
+    pub line: u64,
     pub values: Vec<Option<f64>>,
 }
 
@@ -93,7 +95,7 @@ pub fn read(input: impl Read, name: &str, columns: &[Column], diag: &mut impl Wr
                 writeln!(diag, "{name}:{line}: skipped: {why}")?;
                 skipped.push(line);
             }
-            None => rows.push(Row { values }),
+            None => rows.push(Row { line, values }),
         }
     }
     Ok(Rows { rows, skipped })

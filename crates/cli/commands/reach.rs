@@ -87,7 +87,7 @@ pub fn run(
     let mut points = Vec::with_capacity(rows.rows.len());
     let mut by_code: BTreeMap<ReasonCode, usize> = BTreeMap::new();
     let mut by_label: BTreeMap<&'static str, usize> = BTreeMap::new();
-    let mut invalid: BTreeMap<String, usize> = BTreeMap::new();
+    let mut invalid: Vec<(u64, String)> = Vec::new();
     for row in &rows.rows {
         let [x, y, z] = [0, 1, 2].map(|i| row.values[i].expect("required"));
         let normal = match [3, 4, 5].map(|i| row.values[i]) {
@@ -110,7 +110,7 @@ pub fn run(
             *by_code.entry(reason.code()).or_default() += 1;
             *by_label.entry(reason.failure_label().as_str()).or_default() += 1;
             if let Reason::InvalidInput(why) = reason {
-                *invalid.entry(why.to_string()).or_default() += 1;
+                invalid.push((row.line, why.to_string()));
             }
         }
         let opt = |v: Option<f64>| v.map(num).unwrap_or_default();
@@ -135,8 +135,13 @@ pub fn run(
         let labels: Vec<_> = by_label.iter().map(|(l, n)| format!("{n} {l}")).collect();
         writeln!(diag, "{input_name}: not reachable: {} (failure labels: {})", reasons.join(", "), labels.join(", "))?;
     }
-    for (why, n) in invalid.iter().take(5) {
-        writeln!(diag, "{input_name}: invalid_input x{n}: {why}")?;
+    // Each invalid row by its line, up to a screenful.
+    const SHOWN: usize = 20;
+    for (line, why) in invalid.iter().take(SHOWN) {
+        writeln!(diag, "{input_name}:{line}: invalid_input: {why}")?;
+    }
+    if invalid.len() > SHOWN {
+        writeln!(diag, "{input_name}: ... and {} more invalid_input rows", invalid.len() - SHOWN)?;
     }
     if invalid.len() > 5 {
         writeln!(diag, "{input_name}: ... and {} other invalid_input messages", invalid.len() - 5)?;
