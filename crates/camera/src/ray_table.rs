@@ -55,6 +55,12 @@ impl RayTable {
         self.height
     }
 
+    /// Every pixel's plane coordinates `[x/z, y/z]`, row-major; NaN where the
+    /// pixel has no ray in front of the camera. For renderers and custom loops.
+    pub fn planes(&self) -> impl ExactSizeIterator<Item = [f32; 2]> + '_ {
+        self.x.iter().zip(&self.y).map(|(&x, &y)| [x, y])
+    }
+
     /// Number of pixels with a valid ray.
     pub fn valid_rays(&self) -> usize {
         self.x.iter().filter(|v| !v.is_nan()).count()

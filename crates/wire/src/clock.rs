@@ -1,0 +1,39 @@
+//! The one clock every stage process stamps with: `CLOCK_MONOTONIC`, in nanoseconds.
+//!
+//! `CLOCK_MONOTONIC` is system-wide on Linux, so a time taken in one process can be compared
+//! with a time taken in another: a receive stamp minus the sender's send stamp is the hop's
+//! transit time. It does not jump with wall-clock changes and it stops during suspend.
+
+use iceoryx2_bb_posix::clock::{ClockType, Time};
+
+/// Nanoseconds on `CLOCK_MONOTONIC`, the clock of every `*_ns` field in this crate.
+///
+/// Read through iceoryx2's POSIX layer (`iceoryx2_bb_posix::clock::Time`), which calls
+/// `clock_gettime(CLOCK_MONOTONIC)`, so this crate needs no `unsafe` of its own.
+///
+/// # Panics
+///
+/// Only if the kernel refuses `CLOCK_MONOTONIC`, which POSIX requires and Linux always has.
+pub fn monotonic_ns() -> i64 {
+    let now = Time::now_with_clock(ClockType::Monotonic).expect("clock_gettime(CLOCK_MONOTONIC) failed");
+    // The monotonic clock counts from boot: i64 nanoseconds last 292 years.
+    now.seconds() as i64 * 1_000_000_000 + i64::from(now.nanoseconds())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn monotonic_never_goes_back_and_matches_std_instant() {
+        let start = std::time::Instant::now();
+        let a = monotonic_ns();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        let b = monotonic_ns();
+        let outer = start.elapsed().as_nanos() as i64;
+        assert!(a > 0 && b > a);
+        // Instant reads CLOCK_MONOTONIC too, and its interval encloses [a, b].
+        assert!(b - a >= 5_000_000, "slept 5 ms but the clock moved {} ns", b - a);
+        assert!(b - a <= outer, "b - a = {} ns > the enclosing Instant interval {outer} ns", b - a);
+    }
+}

@@ -1,0 +1,75 @@
+//! The layout version and compile-time checks that the layout tables in the crate docs hold.
+//!
+//! Changing a field's type, order or meaning changes the wire format: bump
+//! [`LAYOUT_VERSION`], rename every `#[type_name("reachline.<Name>.v<N>")]` to match (the
+//! `type_names_carry_the_layout_version` test enforces it), and update the tables and the
+//! asserts below. A subscriber built against another version then fails to open the service
+//! with `IncompatibleTypes` instead of misreading memory.
+
+use core::mem::{align_of, offset_of, size_of};
+
+use crate::{CameraPoint, Detection, Detections, FrameName, Header, Hop, ImageHeader, LatencyTrail, Points, Target};
+
+/// The wire layout version, the `v<N>` suffix of every type name.
+pub const LAYOUT_VERSION: u32 = 1;
+
+macro_rules! layout {
+    ($t:ty, size $size:expr, align $align:expr $(, $field:ident @ $offset:expr)* $(,)?) => {
+        const _: () = assert!(size_of::<$t>() == $size);
+        const _: () = assert!(align_of::<$t>() == $align);
+        $(const _: () = assert!(offset_of!($t, $field) == $offset);)*
+    };
+}
+
+layout!(FrameName, size 32, align 1);
+layout!(Hop, size 24, align 8, recv_ns @ 0, send_ns @ 8, stage @ 16, reserved @ 18);
+layout!(LatencyTrail, size 200, align 8);
+layout!(Header, size 248, align 8, seq @ 0, capture_ns @ 8, frame @ 16, trail @ 48);
+layout!(
+    ImageHeader, size 272, align 8,
+    header @ 0, width @ 248, height @ 252, encoding @ 256, stride_bytes @ 260, depth_units_per_metre @ 264,
+);
+layout!(
+    Detection, size 56, align 8,
+    u @ 0, v @ 8, box_min_u @ 16, box_min_v @ 24, box_max_u @ 32, box_max_v @ 40, score @ 48, class @ 52, reserved @ 54,
+);
+layout!(Detections, size 2048, align 8, header @ 0, count @ 248, reserved @ 252, items @ 256);
+layout!(CameraPoint, size 104, align 8, p @ 0, covariance @ 24, status @ 96, detection_index @ 100);
+layout!(Points, size 3584, align 8, header @ 0, count @ 248, reserved @ 252, items @ 256);
+layout!(
+    Target, size 496, align 8,
+    header @ 0, world_frame @ 248, p_BT @ 280, q_BT @ 304, p_WT @ 336, q_WT @ 360, cov_p_BT @ 392,
+    margin_m @ 464, clearance_m @ 472, score @ 480, class @ 484, reserved @ 486, verdict @ 488, detection_index @ 492,
+);
+
+#[cfg(test)]
+mod tests {
+    use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVariant};
+
+    use super::*;
+    use crate::StageId;
+
+    fn name_of<T: iceoryx2::prelude::ZeroCopySend>() -> String {
+        TypeDetail::new::<T>(TypeVariant::FixedSize).type_name().to_string()
+    }
+
+    #[test]
+    fn type_names_carry_the_layout_version() {
+        let v = LAYOUT_VERSION;
+        for (name, type_name) in [
+            ("FrameName", name_of::<FrameName>()),
+            ("StageId", name_of::<StageId>()),
+            ("Hop", name_of::<Hop>()),
+            ("LatencyTrail", name_of::<LatencyTrail>()),
+            ("Header", name_of::<Header>()),
+            ("ImageHeader", name_of::<ImageHeader>()),
+            ("Detection", name_of::<Detection>()),
+            ("Detections", name_of::<Detections>()),
+            ("CameraPoint", name_of::<CameraPoint>()),
+            ("Points", name_of::<Points>()),
+            ("Target", name_of::<Target>()),
+        ] {
+            assert_eq!(type_name, format!("reachline.{name}.v{v}"));
+        }
+    }
+}

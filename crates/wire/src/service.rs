@@ -1,0 +1,237 @@
+//! Service names, the per-instance iceoryx2 configuration and the node every stage creates.
+//!
+//! A pipeline instance (`[a-z0-9_-]{1,32}`, e.g. `default` or a test's unique id) isolates
+//! one pipeline from every other on the machine twice over:
+//!
+//! - every service it uses is named `reachline/<instance>/<boundary>`, so two pipelines never
+//!   open each other's services by name, and
+//! - every node is created with [`instance_config`], whose iceoryx2 file prefix is
+//!   `iox2_rl_<instance>_` instead of the default `iox2_`. iceoryx2 names its files after
+//!   hashes and ids (seen with iceoryx2 0.10: `/tmp/iceoryx2/services/<prefix><service hash>.service`,
+//!   `/dev/shm/<prefix><hash>_<service id>.dynamic`, `/dev/shm/<prefix><hash>_<port id>.data`,
+//!   `/tmp/iceoryx2/nodes/<prefix><node id>.node_monitor*`, `/tmp/iceoryx2/nodes/<node id>/<prefix>...`),
+//!   so only the prefix tells which files belong to a run: a launcher or test finds every file
+//!   of an instance with [`instance_files`] and, once every process of the run has exited,
+//!   removes the one file iceoryx2 keeps on purpose (and what killed stages left) with
+//!   [`remove_instance_leftovers`].
+//!
+//! A subscriber outside the pipeline (a C, C++ or Python controller) sets the same prefix in its
+//! iceoryx2 config (`global.prefix`) and opens the same service name.
+
+use std::path::{Path, PathBuf};
+
+use core::fmt::Debug;
+use core::time::Duration;
+
+use iceoryx2::config::Config;
+use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView, node_name::NodeName};
+use iceoryx2::prelude::{CallbackProgression, FileName, SemanticString, ZeroCopySend, ipc};
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::service_name::ServiceName;
+
+use crate::{ImageHeader, WireError};
+
+/// A publish-subscribe service of images: `[u8]` pixels with an [`ImageHeader`] user header.
+pub type ImageService = publish_subscribe::PortFactory<ipc::Service, [u8], ImageHeader>;
+/// A publish-subscribe service of one fixed-size message type (`Detections`, `Points`, `Target`).
+pub type MessageService<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>;
+/// The event service that wakes a boundary's subscribers.
+pub type EventService = event::PortFactory<ipc::Service>;
+
+/// The boundary of ingest's RGB frames (`[u8]` payload, [`crate::ImageHeader`] user header).
+pub const FRAMES: &str = "frames";
+/// The boundary of ingest's depth frames (`[u8]` payload, [`crate::ImageHeader`] user header).
+pub const DEPTH: &str = "depth";
+/// The boundary of the detector's [`crate::Detections`].
+pub const DETECTIONS: &str = "detections";
+/// The boundary of backproject's [`crate::Points`] in the body frame.
+pub const POINTS: &str = "points";
+/// The boundary of reach's verdicts ([`crate::Target`] of any verdict).
+pub const VERDICTS: &str = "verdicts";
+/// The boundary of the published, reachable [`crate::Target`]s for controllers.
+pub const TARGETS: &str = "targets";
+
+/// Checks an instance, boundary or stage name: 1 to 32 characters of `[a-z0-9_-]`.
+pub fn validate_name(what: &'static str, name: &str) -> Result<(), WireError> {
+    let ok = (1..=32).contains(&name.len())
+        && name.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-');
+    if ok { Ok(()) } else { Err(WireError::BadName { what, name: name.to_string() }) }
+}
+
+/// The service between stages at `boundary` of pipeline `instance`: `reachline/<instance>/<boundary>`.
+///
+/// A publish-subscribe service and the event service that wakes its subscribers share the name
+/// (iceoryx2 tells services apart by name and messaging pattern).
+pub fn service_name(instance: &str, boundary: &str) -> Result<ServiceName, WireError> {
+    validate_name("instance", instance)?;
+    validate_name("boundary", boundary)?;
+    let name = format!("reachline/{instance}/{boundary}");
+    ServiceName::new(&name).map_err(|e| WireError::transport(format!("name service {name}"), format!("{e:?}")))
+}
+
+/// The file prefix of every iceoryx2 file of `instance`: `iox2_rl_<instance>_`.
+pub fn instance_prefix(instance: &str) -> Result<String, WireError> {
+    validate_name("instance", instance)?;
+    Ok(format!("iox2_rl_{instance}_"))
+}
+
+/// iceoryx2's global configuration with the file prefix of `instance` ([`instance_prefix`]).
+pub fn instance_config(instance: &str) -> Result<Config, WireError> {
+    let prefix = instance_prefix(instance)?;
+    let mut config = Config::global_config().clone();
+    config.global.prefix = FileName::new(prefix.as_bytes())
+        .map_err(|e| WireError::transport(format!("use file prefix {prefix}"), format!("{e:?}")))?;
+    Ok(config)
+}
+
+/// A node of pipeline `instance` named `<instance>/<stage>`, with [`instance_config`].
+///
+/// After creating it, removes what dead nodes of the same instance left behind (a stage that
+/// crashed), so a restarted stage starts clean.
+pub fn create_node(instance: &str, stage: &str) -> Result<Node<ipc::Service>, WireError> {
+    validate_name("stage", stage)?;
+    let config = instance_config(instance)?;
+    let name = format!("{instance}/{stage}");
+    let node_name =
+        NodeName::new(&name).map_err(|e| WireError::transport(format!("name node {name}"), format!("{e:?}")))?;
+    let node = NodeBuilder::new()
+        .name(&node_name)
+        .config(&config)
+        .create::<ipc::Service>()
+        .map_err(|e| WireError::transport(format!("create node {name}"), e))?;
+    node.try_cleanup_dead_nodes();
+    Ok(node)
+}
+
+/// Opens (or creates) the image service at `boundary`: `[u8]` payload, [`ImageHeader`] user header.
+///
+/// Fails with `PublishSubscribeOpenError::IncompatibleTypes` in the message when the service
+/// exists with another payload or header type, e.g. a build of another [`crate::LAYOUT_VERSION`].
+pub fn open_image_service(
+    node: &Node<ipc::Service>,
+    instance: &str,
+    boundary: &str,
+) -> Result<ImageService, WireError> {
+    let name = service_name(instance, boundary)?;
+    node.service_builder(&name)
+        .publish_subscribe::<[u8]>()
+        .user_header::<ImageHeader>()
+        .open_or_create()
+        .map_err(|e| WireError::transport(format!("open image service {name}"), e))
+}
+
+/// Opens (or creates) the publish-subscribe service of `T` at `boundary`.
+pub fn open_message_service<T: Debug + ZeroCopySend>(
+    node: &Node<ipc::Service>,
+    instance: &str,
+    boundary: &str,
+) -> Result<MessageService<T>, WireError> {
+    let name = service_name(instance, boundary)?;
+    node.service_builder(&name)
+        .publish_subscribe::<T>()
+        .open_or_create()
+        .map_err(|e| WireError::transport(format!("open message service {name}"), e))
+}
+
+/// Opens (or creates) the event service at `boundary`, whose listener wakes the subscribers of the
+/// publish-subscribe service of the same name: a publisher notifies after each send.
+pub fn open_event_service(
+    node: &Node<ipc::Service>,
+    instance: &str,
+    boundary: &str,
+) -> Result<EventService, WireError> {
+    let name = service_name(instance, boundary)?;
+    node.service_builder(&name)
+        .event()
+        .open_or_create()
+        .map_err(|e| WireError::transport(format!("open event service {name}"), e))
+}
+
+/// Every file iceoryx2 keeps for `instance`, under `/dev/shm` and the iceoryx2 root
+/// (`/tmp/iceoryx2` by default): after a clean shutdown of every node this is empty.
+pub fn instance_files(instance: &str) -> Result<Vec<PathBuf>, WireError> {
+    let config = instance_config(instance)?;
+    let prefix = config.global.prefix.to_string();
+    let root = PathBuf::from(config.global.root_path().to_string());
+    let mut found = Vec::new();
+    for dir in [Path::new("/dev/shm"), root.as_path()] {
+        collect_prefixed(dir, &prefix, &mut found);
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// After every process of `instance` has exited: cleans up after its dead nodes (a stage that
+/// was killed) the iceoryx2 way, then removes the files that remain. Returns every file of the
+/// instance that existed when it was called; none exists on return.
+///
+/// One file always remains after a clean shutdown: `/dev/shm/<prefix><hash>_node.<version>.global_mgmt`,
+/// iceoryx2's persistent node counter of the domain (the prefix), which iceoryx2 never removes
+/// while the domain may be in use. With one prefix per instance it is this instance's alone, so
+/// the launcher removes it once it has reaped all its stages. Calling this while a process of
+/// the instance still runs breaks that process's iceoryx2 files.
+pub fn remove_instance_leftovers(instance: &str) -> Result<Vec<PathBuf>, WireError> {
+    let found = instance_files(instance)?;
+    let config = instance_config(instance)?;
+    let mut dead = Vec::new();
+    Node::<ipc::Service>::list(&config, |state| {
+        if let NodeState::Dead(view) = state {
+            dead.push(view);
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| WireError::transport(format!("list the nodes of instance {instance}"), format!("{e:?}")))?;
+    for view in dead {
+        let id = format!("{:?}", view.id());
+        view.blocking_remove_stale_resources(Duration::from_secs(1))
+            .map_err(|e| WireError::transport(format!("clean up dead node {id}"), format!("{e:?}")))?;
+    }
+    // Deepest first, so a directory is empty when its turn comes.
+    for path in instance_files(instance)?.into_iter().rev() {
+        let result = if path.is_dir() { std::fs::remove_dir_all(&path) } else { std::fs::remove_file(&path) };
+        match result {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(WireError::transport(format!("remove {}", path.display()), e)),
+        }
+    }
+    Ok(found)
+}
+
+fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(path.clone());
+        }
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            collect_prefixed(&path, prefix, found);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_a_service_after_instance_and_boundary() {
+        assert_eq!(service_name("default", FRAMES).unwrap().as_str(), "reachline/default/frames");
+        assert_eq!(instance_prefix("run-7_a").unwrap(), "iox2_rl_run-7_a_");
+        assert_eq!(instance_config("abc").unwrap().global.prefix.to_string(), "iox2_rl_abc_");
+    }
+
+    #[test]
+    fn rejects_bad_instance_and_boundary_names() {
+        for bad in ["", "Default", "a/b", "a b", "ü", "../x", &"a".repeat(33)] {
+            assert!(matches!(service_name(bad, FRAMES), Err(WireError::BadName { what: "instance", .. })), "{bad:?}");
+            assert!(matches!(service_name("ok", bad), Err(WireError::BadName { what: "boundary", .. })), "{bad:?}");
+        }
+        assert!(service_name(&"a".repeat(32), "x").is_ok());
+        assert!(matches!(create_node("ok", "Detect"), Err(WireError::BadName { what: "stage", .. })));
+        assert!(matches!(instance_files("a/../b"), Err(WireError::BadName { what: "instance", .. })));
+        let err = service_name("A", FRAMES).unwrap_err();
+        assert_eq!(err.to_string(), "bad instance name \"A\": expected 1 to 32 characters of [a-z0-9_-]");
+    }
+}

@@ -1,0 +1,210 @@
+//! Ray casting a frame: every pixel's ray from the camera's ray table,
+//! moved to the world with `X_WC(t) = X_WB(t) * X_BC_true`, intersected
+//! analytically with every object and the ground plane.
+
+use nalgebra::{Matrix3, Point3, Vector3};
+use reachline_frames::Stamp;
+use thiserror::Error;
+
+use crate::noise::{PixelNormals, frame_key, sigma};
+use crate::object::{Prepared, Rgb, Shape};
+use crate::world::{Surface, TILE, World};
+use reachline_frames::{CameraOptical, Transform, World as WorldFrame};
+
+/// Why a frame could not be rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum RenderError {
+    /// The RGB buffer is not `width * height * 3` bytes.
+    #[error("RGB buffer holds {len} bytes, expected {expected} ({width}x{height}x3)")]
+    RgbLength {
+        /// Bytes given.
+        len: usize,
+        /// Bytes needed.
+        expected: usize,
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
+    /// The depth buffer is not `width * height` values.
+    #[error("depth buffer holds {len} values, expected {expected} ({width}x{height})")]
+    DepthLength {
+        /// Values given.
+        len: usize,
+        /// Values needed.
+        expected: usize,
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
+}
+
+/// What a rendered frame contains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RenderStats {
+    /// Pixels with a depth (non-zero).
+    pub valid_depth: usize,
+    /// Pixels whose ray hit an object (not the ground or nothing).
+    pub object_pixels: usize,
+}
+
+impl World {
+    /// Renders the frame at world time `t` into caller-provided buffers:
+    /// `rgb` row-major RGB8 (`width * height * 3` bytes), `depth` row-major
+    /// `u16` z-depth in the file's units (`width * height` values, 0 = no
+    /// return). Nothing is allocated beyond one small per-object table, so
+    /// the buffers can be loaned shared memory.
+    ///
+    /// The depth noise is `N(0, σ_z(z))` with `σ_z = a + b z²`, drawn from a
+    /// stream keyed by (seed, `t`, pixel): the same world, seed and time give
+    /// identical buffers. A pixel whose true depth is outside the depth range
+    /// gets 0; a noisy depth is clamped to the representable `1..=65535`.
+    pub fn render(&self, t: Stamp, rgb: &mut [u8], depth: &mut [u16]) -> Result<RenderStats, RenderError> {
+        let (width, height) = (self.camera().width(), self.camera().height());
+        if rgb.len() != self.rgb_len() {
+            return Err(RenderError::RgbLength { len: rgb.len(), expected: self.rgb_len(), width, height });
+        }
+        if depth.len() != self.depth_len() {
+            return Err(RenderError::DepthLength { len: depth.len(), expected: self.depth_len(), width, height });
+        }
+        let spec = &self.spec;
+        let X_WC = self.X_WC(t);
+        let r: Matrix3<f64> = *X_WC.rotation().to_rotation_matrix().matrix();
+        let origin: Point3<f64> = X_WC.translation().coords().into();
+        let prepared: Vec<Prepared> = spec.objects.iter().map(|o| Prepared::new(o, &origin)).collect();
+        let units = spec.depth_scale.units_per_metre();
+        let (z_min, z_max) = (spec.depth_range.min_m(), spec.depth_range.max_m());
+        let noisy = spec.depth_noise.a_m > 0.0 || spec.depth_noise.b_per_m > 0.0;
+        let mut normals = PixelNormals::new(frame_key(spec.seed, t.nanos()));
+        let mut stats = RenderStats { valid_depth: 0, object_pixels: 0 };
+        let masks = self.tile_masks(&X_WC);
+        let tiles_x = width.div_ceil(TILE) as usize;
+        let (mut u, mut v) = (0u32, 0u32);
+
+        for (i, ((plane, px), z_out)) in
+            self.planes.iter().zip(rgb.chunks_exact_mut(3)).zip(depth.iter_mut()).enumerate()
+        {
+            let mask = masks[(v / TILE) as usize * tiles_x + (u / TILE) as usize];
+            u += 1;
+            if u == width {
+                (u, v) = (0, v + 1);
+            }
+            let [x, y] = *plane;
+            if x.is_nan() {
+                px.copy_from_slice(&spec.background);
+                *z_out = 0;
+                continue;
+            }
+            // d = R_WC (x, y, 1): the ray parameter of a hit is its depth.
+            let d = r * Vector3::new(x as f64, y as f64, 1.0);
+            let Some((surface, z, normal)) = self.first_hit(&origin, &d, &prepared, mask) else {
+                px.copy_from_slice(&spec.background);
+                *z_out = 0;
+                continue;
+            };
+            let colour = match surface {
+                Surface::Object(k) => {
+                    stats.object_pixels += 1;
+                    spec.objects[k].rgb
+                }
+                Surface::Ground => spec.ground.as_ref().expect("hit the ground").colour_at(&(origin + d * z)),
+            };
+            px.copy_from_slice(&self.shade(colour, &normal));
+            *z_out = if z >= z_min && z <= z_max {
+                let z = if noisy { z + sigma(&spec.depth_noise, z) * normals.at(i as u64) } else { z };
+                stats.valid_depth += 1;
+                // Rounds half up for z >= 0 (`as` truncates and saturates): one
+                // instruction, where `round()` is a libm call on baseline x86-64.
+                ((z * units + 0.5) as u16).max(1)
+            } else {
+                0
+            };
+        }
+        Ok(stats)
+    }
+
+    /// Per tile, the objects whose bounding sphere some ray of the tile may
+    /// meet (bit k for object k): a ray within `α` of the tile's axis meets a
+    /// sphere of radius R at distance D only if the axis is within
+    /// `α + asin(R / D)` of the sphere's centre (triangle inequality on angles).
+    fn tile_masks(&self, X_WC: &Transform<WorldFrame, CameraOptical>) -> Vec<u64> {
+        let origin: Point3<f64> = X_WC.translation().coords().into();
+        let r_WC = X_WC.rotation();
+        let spheres: Vec<(Vector3<f64>, f64)> = self
+            .spec
+            .objects
+            .iter()
+            .map(|o| {
+                let radius = match o.shape {
+                    Shape::Sphere { radius_m } => radius_m,
+                    Shape::Box { half_m, .. } => half_m.norm(),
+                };
+                (o.centre_m - origin, radius)
+            })
+            .collect();
+        self.tiles
+            .iter()
+            .map(|tile| {
+                let Some(axis_C) = tile.axis_C else { return 0 };
+                let axis = r_WC * axis_C;
+                let mut mask = 0u64;
+                for (k, (to_centre, radius)) in spheres.iter().enumerate() {
+                    let dist = to_centre.norm();
+                    let hit = dist <= radius * (1.0 + 1e-9) || {
+                        let angle = (axis.dot(to_centre) / dist).clamp(-1.0, 1.0).acos();
+                        angle <= tile.half_angle + (radius / dist).asin() + 1e-9
+                    };
+                    mask |= (hit as u64) << k;
+                }
+                mask
+            })
+            .collect()
+    }
+
+    /// Lambert shading of a colour at a surface with unit normal `n` (world).
+    #[inline(always)]
+    fn shade(&self, rgb: Rgb, n: &Vector3<f64>) -> Rgb {
+        match &self.spec.light {
+            None => rgb,
+            Some(l) => {
+                let f = l.ambient + (1.0 - l.ambient) * n.dot(&l.towards_light_w).max(0.0);
+                // f is in [0, 1], so c * f + 0.5 < 256: truncation rounds (see `render`).
+                rgb.map(|c| (c as f64 * f + 0.5) as u8)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tile culling changes nothing: the same frames rendered with every
+    /// object tested at every pixel are identical, byte for byte.
+    #[test]
+    fn culling_is_exact() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/worlds/default.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        for text in [text.clone(), text.replace("realsense_d435i_ir_left", "tum_fr1_rgb")] {
+            let culled = World::parse(&text, &path).unwrap();
+            let mut exhaustive = culled.clone();
+            for tile in &mut exhaustive.tiles {
+                tile.half_angle = std::f64::consts::PI;
+            }
+            let n = culled.depth_len();
+            let (mut rgb_a, mut depth_a, mut rgb_b, mut depth_b) =
+                (vec![0; n * 3], vec![0; n], vec![0; n * 3], vec![0; n]);
+            let mut culled_some = false;
+            for frame in (0..720).step_by(120) {
+                let t = culled.frame_time(frame);
+                let a = culled.render(t, &mut rgb_a, &mut depth_a).unwrap();
+                let b = exhaustive.render(t, &mut rgb_b, &mut depth_b).unwrap();
+                assert_eq!(a, b);
+                assert!(rgb_a == rgb_b && depth_a == depth_b, "frame {frame}");
+                culled_some |= culled.tile_masks(&culled.X_WC(t)).iter().any(|m| *m != (1 << 5) - 1);
+            }
+            assert!(culled_some);
+        }
+    }
+}
