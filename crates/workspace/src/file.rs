@@ -68,34 +68,9 @@ use crate::workspace::Workspace;
 /// Why a workspace file could not be loaded.
 #[derive(Debug, Error)]
 pub enum WorkspaceFileError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The TOML did not parse, or had unknown, missing or mistyped keys.
-    #[error("{path}: {message}")]
-    Syntax {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message, with the line and the key.
-        message: String,
-    },
-    /// A value was invalid.
-    #[error("{path}: {entry} key `{key}`: {message}")]
-    Value {
-        /// The file.
-        path: PathBuf,
-        /// Which entry, e.g. `obstacle[1] "table"`.
-        entry: String,
-        /// The offending key.
-        key: &'static str,
-        /// What was wrong and what would be accepted.
-        message: String,
-    },
+    /// Reading, parsing, or a value: the failures every config file shares.
+    #[error(transparent)]
+    Config(#[from] reachline_config::ConfigError),
     /// A mesh file named by an entry could not be used.
     #[error("{path}: {entry} key `file`: {source}")]
     Mesh {
@@ -197,12 +172,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, key: &'static str, message: impl Into<String>) -> WorkspaceFileError {
-        WorkspaceFileError::Value {
-            path: self.path.to_owned(),
-            entry: self.entry.clone(),
-            key,
-            message: message.into(),
-        }
+        reachline_config::ConfigError::value(self.path, self.entry.clone(), key, message).into()
     }
 
     fn finite<const N: usize>(&self, key: &'static str, v: [f64; N]) -> Result<[f64; N], WorkspaceFileError> {
@@ -335,8 +305,7 @@ fn entry_name(table: &str, i: usize, name: Option<&str>) -> String {
 
 /// Reads a workspace file for frame `F` (the arm base by default).
 pub fn load<F: Frame>(path: &Path) -> Result<Workspace<F>, WorkspaceFileError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| WorkspaceFileError::Io { path: path.to_owned(), source })?;
+    let text = reachline_config::read(path)?;
     parse(&text, path)
 }
 
@@ -348,8 +317,7 @@ pub fn load_base(path: &Path) -> Result<Workspace<Base>, WorkspaceFileError> {
 /// Parses workspace TOML; `path` names the file in errors and mesh files
 /// are found relative to its directory.
 pub fn parse<F: Frame>(text: &str, path: &Path) -> Result<Workspace<F>, WorkspaceFileError> {
-    let doc: Doc = toml::from_str(text)
-        .map_err(|e| WorkspaceFileError::Syntax { path: path.to_owned(), message: e.to_string() })?;
+    let doc: Doc = reachline_config::from_toml(text, path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let top = Ctx { path, entry: "top level".into() };
     if doc.frame != F::NAME {

@@ -52,6 +52,8 @@ use reachline_frames::{Body, CameraOptical, Transform};
 use serde::Deserialize;
 use thiserror::Error;
 
+use reachline_config::ConfigError;
+
 use crate::object::{Ground, Object, Rgb, Shape};
 use crate::trajectory::{Heading, Trajectory, Waypoint};
 use crate::world::{Light, WorldSpec};
@@ -59,34 +61,9 @@ use crate::world::{Light, WorldSpec};
 /// Why a world file could not be loaded.
 #[derive(Debug, Error)]
 pub enum WorldFileError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The TOML did not parse, or had unknown or missing keys.
-    #[error("{path}: {message}")]
-    Syntax {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message, with line and key.
-        message: String,
-    },
-    /// An entry's value is invalid.
-    #[error("{path}: {entry} key `{key}`: {message}")]
-    Value {
-        /// The file.
-        path: PathBuf,
-        /// Which entry, e.g. `object[2] (blue_box)`.
-        entry: String,
-        /// The offending key.
-        key: &'static str,
-        /// The value and what would be accepted.
-        message: String,
-    },
+    /// Reading, parsing, or a value: the failures every config file shares.
+    #[error(transparent)]
+    Config(#[from] reachline_config::ConfigError),
     /// The camera file named by `camera.file` was refused.
     #[error("{path}: [camera] key `file`: {source}")]
     Camera {
@@ -223,7 +200,7 @@ pub fn r_link_optical() -> UnitQuaternion<f64> {
 
 /// Reads a world file, and the camera file it names.
 pub fn load(path: &Path) -> Result<WorldSpec, WorldFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| WorldFileError::Io { path: path.to_owned(), source })?;
+    let text = reachline_config::read(path)?;
     parse(&text, path)
 }
 
@@ -232,12 +209,11 @@ type KeyError = (&'static str, String);
 /// Parses world TOML. `path` names the file in errors, and a relative
 /// `camera.file` is resolved against its directory.
 pub fn parse(text: &str, path: &Path) -> Result<WorldSpec, WorldFileError> {
-    let doc: Doc =
-        toml::from_str(text).map_err(|e| WorldFileError::Syntax { path: path.to_owned(), message: e.to_string() })?;
+    let doc: Doc = reachline_config::from_toml(text, path)?;
     let err = |entry: &str| {
         let path = path.to_owned();
         let entry = entry.to_owned();
-        move |(key, message): KeyError| WorldFileError::Value { path, entry, key, message }
+        move |(key, message): KeyError| -> WorldFileError { ConfigError::value(&path, entry, key, message).into() }
     };
 
     let (camera, frame_rate_hz, depth_scale, depth_range, depth_noise) = camera(&doc.camera, path)?;
@@ -314,12 +290,8 @@ fn unused(what: &str, keys: &[(&'static str, bool)]) -> Result<(), KeyError> {
 type CameraParts = (Camera, f64, DepthScale, DepthRange, DepthNoise);
 
 fn camera(c: &CameraDoc, path: &Path) -> Result<CameraParts, WorldFileError> {
-    let err = |(key, message): KeyError| WorldFileError::Value {
-        path: path.to_owned(),
-        entry: "[camera]".into(),
-        key,
-        message,
-    };
+    let err =
+        |(key, message): KeyError| -> WorldFileError { ConfigError::value(path, "[camera]", key, message).into() };
     let model = c.model.as_deref().map(|m| m.parse::<ModelName>()).transpose().map_err(|e| err(("model", e)))?;
     let camera = match &c.file {
         Some(file) => {

@@ -40,34 +40,9 @@ pub const DEFAULT_CAPACITY: usize = 1000;
 /// Why a frame tree file could not be loaded.
 #[derive(Debug, Error)]
 pub enum FrameFileError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The TOML did not parse or had unknown or missing keys.
-    #[error("{path}: {message}")]
-    Syntax {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message, with line and key.
-        message: String,
-    },
-    /// An entry's values were invalid.
-    #[error("{path}: {entry} key `{key}`: {message}")]
-    Value {
-        /// The file.
-        path: PathBuf,
-        /// Which entry, e.g. `static[1] (base_link -> camera_link)`.
-        entry: String,
-        /// The offending key.
-        key: &'static str,
-        /// What was wrong and what would be accepted.
-        message: String,
-    },
+    /// Reading, parsing, or a value: the failures every config file shares.
+    #[error(transparent)]
+    Config(#[from] reachline_config::ConfigError),
     /// The edges do not form a tree.
     #[error("{path}: {entry}: {source}")]
     Tree {
@@ -176,19 +151,15 @@ fn stamp(secs: f64) -> Result<Stamp, (&'static str, String)> {
 
 /// Reads a frame tree file.
 pub fn load(path: &Path) -> Result<FrameTree, FrameFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FrameFileError::Io { path: path.to_owned(), source })?;
+    let text = reachline_config::read(path)?;
     parse(&text, path)
 }
 
 /// Parses frame tree TOML; `path` only names the file in errors.
 pub fn parse(text: &str, path: &Path) -> Result<FrameTree, FrameFileError> {
-    let doc: FileDoc =
-        toml::from_str(text).map_err(|e| FrameFileError::Syntax { path: path.to_owned(), message: e.to_string() })?;
-    let value_err = |entry: &str, (key, message): (&'static str, String)| FrameFileError::Value {
-        path: path.to_owned(),
-        entry: entry.to_owned(),
-        key,
-        message,
+    let doc: FileDoc = reachline_config::from_toml(text, path)?;
+    let value_err = |entry: &str, (key, message): (&'static str, String)| -> FrameFileError {
+        reachline_config::ConfigError::value(path, entry, key, message).into()
     };
     let tolerance_s = doc.time_tolerance_s.unwrap_or(0.0);
     if !(tolerance_s.is_finite() && tolerance_s >= 0.0) {
