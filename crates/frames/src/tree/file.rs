@@ -94,8 +94,10 @@ struct SampleEntry {
     pose: PoseKeys,
 }
 
-// `flatten` and `deny_unknown_fields` do not combine in serde, so the pose
-// keys are spelled out in each entry through this struct and checked here.
+// Flattened into each entry. It must not deny unknown fields itself (it
+// sees the entry's other keys); the entry's `deny_unknown_fields` still
+// refuses keys that neither takes (the `yaw` case in the tests below).
+// Which rotation key was given is checked in `resolve`.
 #[derive(Deserialize, Default)]
 struct PoseKeys {
     translation_m: Option<[f64; 3]>,
