@@ -78,6 +78,55 @@ enum Command {
     /// `nx,ny,nz` (a surface normal: approach against it) and `t_s` (capture time, with --frames).
     /// With --plot, draws the workspace and a grid of verdicts to a PNG instead (or as well).
     Reach(ReachArgs),
+    /// Run a pipeline: start every stage process, run, drain, stop, and write DIR/summary.json.
+    ///
+    /// Stops after --frames (default: the pipeline's `frames`) or --duration, or on Ctrl-C; exit 1
+    /// if a stage failed or shared memory was left behind.
+    Run {
+        /// Pipeline TOML (see pipelines/).
+        pipeline: PathBuf,
+        /// Frames to capture.
+        #[arg(long, conflicts_with = "duration")]
+        frames: Option<u64>,
+        /// Seconds to run instead.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Run directory (default: runs/<instance>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Instance name instead of the pipeline's (to run two copies side by side).
+        #[arg(long)]
+        instance: Option<String>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Check pipeline files and every stage config they name, without starting anything.
+    Validate {
+        /// Pipeline TOML files.
+        #[arg(required = true)]
+        pipelines: Vec<PathBuf>,
+    },
+    /// Run one stage process of a pipeline (the launcher does this; useful by hand to debug).
+    Stage {
+        /// ingest, detect, backproject, refine, reach or publish.
+        kind: String,
+        /// Pipeline TOML the stage belongs to.
+        #[arg(long)]
+        pipeline: PathBuf,
+        /// The stage's name in the pipeline (default: the first stage of this kind).
+        #[arg(long)]
+        name: Option<String>,
+        /// Instance name instead of the pipeline's.
+        #[arg(long)]
+        instance: Option<String>,
+        /// Frames to capture (ingest).
+        #[arg(long)]
+        frames: Option<u64>,
+        /// Write the stage's counters as JSON here when it stops.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
 }
 
 /// `reachline reach`: points against a workspace file, or its picture.
@@ -206,6 +255,13 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Reach(args) => reach(args, &mut diag),
+        Command::Run { pipeline, frames, duration, out, instance, quiet } => {
+            commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet)
+        }
+        Command::Validate { pipelines } => commands::pipeline::validate(&pipelines, &mut io::stdout().lock()),
+        Command::Stage { kind, pipeline, name, instance, frames, report } => {
+            commands::pipeline::stage(&kind, &pipeline, name, instance, frames, report)
+        }
     }
 }
 

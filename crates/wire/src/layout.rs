@@ -8,7 +8,10 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
-use crate::{CameraPoint, Detection, Detections, FrameName, Header, Hop, ImageHeader, LatencyTrail, Points, Target};
+use crate::{
+    CameraPoint, Detection, Detections, Extrinsic, FrameName, GroundTruth, Header, Hop, ImageHeader, LatencyTrail,
+    Observation, Points, Pose, RobotState, Target, TruthPoint,
+};
 
 /// The wire layout version, the `v<N>` suffix of every type name.
 pub const LAYOUT_VERSION: u32 = 1;
@@ -34,12 +37,29 @@ layout!(
     u @ 0, v @ 8, box_min_u @ 16, box_min_v @ 24, box_max_u @ 32, box_max_v @ 40, score @ 48, class @ 52, reserved @ 54,
 );
 layout!(Detections, size 2048, align 8, header @ 0, count @ 248, reserved @ 252, items @ 256);
-layout!(CameraPoint, size 104, align 8, p @ 0, covariance @ 24, status @ 96, detection_index @ 100);
-layout!(Points, size 3584, align 8, header @ 0, count @ 248, reserved @ 252, items @ 256);
 layout!(
-    Target, size 496, align 8,
+    CameraPoint, size 112, align 8,
+    p @ 0, covariance @ 24, status @ 96, detection_index @ 100, score @ 104, class @ 108, reserved @ 110,
+);
+layout!(
+    Points, size 3904, align 8,
+    header @ 0, count @ 248, reserved @ 252, items @ 256, X_WB @ 3840, extrinsic_version @ 3896, reserved2 @ 3900,
+);
+layout!(Pose, size 56, align 8, p @ 0, q @ 24);
+layout!(RobotState, size 336, align 8, header @ 0, child @ 248, X_PC @ 280);
+layout!(
+    Extrinsic, size 384, align 8,
+    header @ 0, child @ 248, X_BC @ 280, version @ 336, source @ 340, pairs @ 344, reserved @ 348,
+    std_rotation_deg @ 352, std_translation_m @ 360, rms_rotation_deg @ 368, rms_translation_m @ 376,
+);
+layout!(Observation, size 336, align 8, header @ 0, target @ 248, X_CT @ 280);
+layout!(TruthPoint, size 32, align 8, p_W @ 0, detection_index @ 24, surface @ 28);
+layout!(GroundTruth, size 1392, align 8, header @ 0, X_WB @ 248, X_WC @ 304, count @ 360, reserved @ 364, items @ 368);
+layout!(
+    Target, size 504, align 8,
     header @ 0, world_frame @ 248, p_BT @ 280, q_BT @ 304, p_WT @ 336, q_WT @ 360, cov_p_BT @ 392,
     margin_m @ 464, clearance_m @ 472, score @ 480, class @ 484, reserved @ 486, verdict @ 488, detection_index @ 492,
+    extrinsic_version @ 496, reserved2 @ 500,
 );
 
 #[cfg(test)]
@@ -68,6 +88,12 @@ mod tests {
             ("CameraPoint", name_of::<CameraPoint>()),
             ("Points", name_of::<Points>()),
             ("Target", name_of::<Target>()),
+            ("Pose", name_of::<Pose>()),
+            ("RobotState", name_of::<RobotState>()),
+            ("Extrinsic", name_of::<Extrinsic>()),
+            ("Observation", name_of::<Observation>()),
+            ("TruthPoint", name_of::<TruthPoint>()),
+            ("GroundTruth", name_of::<GroundTruth>()),
         ] {
             assert_eq!(type_name, format!("reachline.{name}.v{v}"));
         }

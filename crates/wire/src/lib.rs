@@ -11,7 +11,8 @@
 //! Images and depth are `[u8]` slices with an [`ImageHeader`] user header
 //! (`publish_subscribe::<[u8]>().user_header::<ImageHeader>()`), loaned from shared memory with
 //! `loan_slice_uninit` and written once in place by the producer. The fixed-size messages
-//! ([`Detections`], [`Points`], [`Target`]) are plain payloads. [`service`] names the services
+//! ([`Detections`], [`Points`], [`Target`], [`RobotState`], [`Extrinsic`], [`Observation`],
+//! [`GroundTruth`]) are plain payloads. [`service`] names the services
 //! `reachline/<instance>/<boundary>` and gives every pipeline instance its own iceoryx2 file
 //! prefix; a publisher notifies the event service of the same name after each send, so a
 //! subscriber sleeps in `Listener::timed_wait` instead of polling.
@@ -118,7 +119,7 @@
 //! optical frame), `count: u32` at 248 (0 to 32), `reserved: u32` at 252, `items: Detection[32]`
 //! at 256.
 //!
-//! `CameraPoint` (104 B, align 8), a detection's point in the message header's frame:
+//! `CameraPoint` (112 B, align 8), a detection's point in the message header's frame:
 //!
 //! | offset | field | type | unit / meaning |
 //! |---|---|---|---|
@@ -126,11 +127,47 @@
 //! | 24 | `covariance` | f64\[9\] | m^2; row-major 3x3, symmetric, diagonal >= 0 |
 //! | 96 | `status` | u32 | [`PointStatus`]: 1 ok, 2 invalid_depth, 3 outside_image, 4 no_convergence, 5 behind_camera, 6 outside_fov, 7 unresolved_transform |
 //! | 100 | `detection_index` | u32 | index into the frame's `Detections.items`, < 32 |
+//! | 104 | `score` | f32 | the detection's score |
+//! | 108 | `class` | u16 | the detection's class id |
+//! | 110 | `reserved` | u16 | 0 |
 //!
-//! `Points` (3584 B, align 8): `header: Header` at 0, `count: u32` at 248 (0 to 32),
-//! `reserved: u32` at 252, `items: CameraPoint[32]` at 256.
+//! `Points` (3904 B, align 8): `header: Header` at 0, `count: u32` at 248 (0 to 32),
+//! `reserved: u32` at 252, `items: CameraPoint[32]` at 256, `X_WB: Pose` at 3840 (the robot state
+//! used; identity for camera-frame points), `extrinsic_version: u32` at 3896 (0 for camera-frame
+//! points), `reserved2: u32` at 3900.
 //!
-//! `Target` (496 B, align 8); monograms: `p_BT` is target T's position in base B:
+//! `Pose` (56 B, align 8), `X_PC`: `p: f64[3]` at 0 (m), `q: f64[4]` at 24 (unit quaternion
+//! \[x, y, z, w\], norm 1 to 1e-6).
+//!
+//! `RobotState` (336 B, align 8), one sample of the robot state stream: `header: Header` at 0
+//! (`seq` the sample index, `capture_ns` when the pose held, `frame` the parent, e.g. `world`),
+//! `child: FrameName` at 248 (e.g. `base_link`), `X_PC: Pose` at 280.
+//!
+//! `Extrinsic` (384 B, align 8), the camera mounting refine serves:
+//!
+//! | offset | field | type | unit / meaning |
+//! |---|---|---|---|
+//! | 0 | `header` | Header | `seq` = version, `capture_ns` when made, `frame` the body frame |
+//! | 248 | `child` | FrameName | the optical frame |
+//! | 280 | `X_BC` | Pose | the mounting |
+//! | 336 | `version` | u32 | 1 = configured, +1 per refinement |
+//! | 340 | `source` | u32 | 1 config, 2 refined |
+//! | 344 | `pairs` | u32 | observation pairs used |
+//! | 348 | `reserved` | u32 | 0 |
+//! | 352 | `std_rotation_deg` | f64 | deg, 1-sigma, largest axis; 0 unknown |
+//! | 360 | `std_translation_m` | f64 | m, 1-sigma, largest axis; 0 unknown |
+//! | 368 | `rms_rotation_deg` | f64 | deg over inlier pairs |
+//! | 376 | `rms_translation_m` | f64 | m over inlier pairs |
+//!
+//! `Observation` (336 B, align 8): `header: Header` at 0 (the frame's `seq`, `capture_ns`, optical
+//! frame), `target: FrameName` at 248, `X_CT: Pose` at 280 (the calibration target in the camera).
+//!
+//! `GroundTruth` (1392 B, align 8), from a synthetic source: `header: Header` at 0 (`frame` the
+//! world), `X_WB: Pose` at 248, `X_WC: Pose` at 304 (true poses at capture), `count: u32` at 360,
+//! `reserved: u32` at 364, `items: TruthPoint[32]` at 368; `TruthPoint` (32 B): `p_W: f64[3]` at 0
+//! (m), `detection_index: u32` at 24, `surface: i32` at 28 (object index, -1 ground, -2 nothing).
+//!
+//! `Target` (504 B, align 8); monograms: `p_BT` is target T's position in base B:
 //!
 //! | offset | field | type | unit / meaning |
 //! |---|---|---|---|
@@ -148,6 +185,8 @@
 //! | 486 | `reserved` | u16 | 0 |
 //! | 488 | `verdict` | u32 | [`Verdict`]: 1 reachable, 2 invalid_input, 3 keep_out, 4 in_collision, 5 outside_envelope, 6 approach_blocked, 7 invalid_depth, 8 unresolved_transform, 9 stale |
 //! | 492 | `detection_index` | u32 | index into the frame's `Detections.items`, < 32 |
+//! | 496 | `extrinsic_version` | u32 | the `Extrinsic.version` that placed the point |
+//! | 500 | `reserved2` | u32 | 0 |
 //!
 //! Poses, covariance, margin and clearance are read only when the verdict is reachable; the
 //! publish stage sends nothing else to controllers.
@@ -156,25 +195,35 @@ mod clock;
 mod covariance;
 mod detection;
 mod error;
+mod extrinsic;
 mod frame_name;
 mod header;
 mod image;
 mod layout;
+mod observation;
 mod point;
+mod pose;
 pub mod service;
+mod state;
 mod target;
 mod trail;
+mod truth;
 
 pub use clock::monotonic_ns;
 pub use detection::{Detection, Detections};
 pub use error::WireError;
+pub use extrinsic::{Extrinsic, ExtrinsicSource};
 pub use frame_name::FrameName;
 pub use header::Header;
 pub use image::{Encoding, ImageHeader};
 pub use layout::LAYOUT_VERSION;
+pub use observation::Observation;
 pub use point::{CameraPoint, PointStatus, Points};
+pub use pose::Pose;
 pub use service::{
     create_node, instance_config, open_event_service, open_image_service, open_message_service, service_name,
 };
+pub use state::RobotState;
 pub use target::{Target, Verdict};
 pub use trail::{Hop, HopLatency, LatencyTrail, StageId};
+pub use truth::{GroundTruth, TruthPoint};

@@ -4,7 +4,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use crate::covariance::validate_covariance;
 use crate::error::finite;
-use crate::{Detections, Header, WireError};
+use crate::{Detections, Header, Pose, WireError};
 
 /// Whether a point could be placed, and if not, why ([`CameraPoint::status`]).
 ///
@@ -77,6 +77,12 @@ pub struct CameraPoint {
     pub status: u32,
     /// Which entry of the frame's [`Detections`] this point comes from.
     pub detection_index: u32,
+    /// The detection's score, 0 to 1, carried for the target's provenance.
+    pub score: f32,
+    /// The detection's class id.
+    pub class: u16,
+    /// Zero; keeps the layout free of implicit padding.
+    pub reserved: u16,
 }
 
 impl CameraPoint {
@@ -108,6 +114,7 @@ impl CameraPoint {
 
 /// The points of one frame's detections, all in the header's frame (camera optical, body or
 /// world: backproject publishes each on its own boundary).
+#[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("reachline.Points.v1")]
 #[repr(C)]
@@ -120,6 +127,14 @@ pub struct Points {
     pub reserved: u32,
     /// The points; entries past `count` are ignored.
     pub items: [CameraPoint; Points::CAPACITY],
+    /// The world-to-body pose `X_WB` backproject used (the robot state at capture time); the
+    /// identity when the points are in the camera frame.
+    pub X_WB: Pose,
+    /// The [`crate::Extrinsic::version`] that placed the points in the body frame (0 for points
+    /// in the camera frame).
+    pub extrinsic_version: u32,
+    /// Zero; keeps the layout free of implicit padding.
+    pub reserved2: u32,
 }
 
 impl Points {
@@ -128,7 +143,15 @@ impl Points {
 
     /// No points yet.
     pub fn new(header: Header) -> Points {
-        Points { header, count: 0, reserved: 0, items: [CameraPoint::default(); Self::CAPACITY] }
+        Points {
+            header,
+            count: 0,
+            reserved: 0,
+            items: [CameraPoint::default(); Self::CAPACITY],
+            X_WB: Pose::IDENTITY,
+            extrinsic_version: 0,
+            reserved2: 0,
+        }
     }
 
     /// Appends a point; fails when the message is full.
@@ -151,9 +174,10 @@ impl Points {
         &self.items[..(self.count as usize).min(Self::CAPACITY)]
     }
 
-    /// Checks the header, the count and every used point.
+    /// Checks the header, the count, the pose and every used point.
     pub fn validate(&self) -> Result<(), WireError> {
         self.header.validate()?;
+        self.X_WB.validate("points.X_WB")?;
         if self.count as usize > Self::CAPACITY {
             return Err(WireError::CountBeyondCapacity {
                 field: "points.count",
@@ -182,6 +206,9 @@ mod tests {
             covariance: [1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 4e-4],
             status: PointStatus::Ok.code(),
             detection_index: 0,
+            score: 0.5,
+            class: 1,
+            reserved: 0,
         }
     }
 

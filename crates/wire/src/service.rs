@@ -50,6 +50,49 @@ pub const POINTS: &str = "points";
 pub const VERDICTS: &str = "verdicts";
 /// The boundary of the published, reachable [`crate::Target`]s for controllers.
 pub const TARGETS: &str = "targets";
+/// The boundary of the robot state stream ([`crate::RobotState`], `X_WB` samples).
+pub const STATE: &str = "state";
+/// The boundary of refine's [`crate::Extrinsic`] updates.
+pub const EXTRINSIC: &str = "extrinsic";
+/// The boundary of calibration target [`crate::Observation`]s.
+pub const OBSERVATIONS: &str = "observations";
+/// The boundary of a synthetic source's [`crate::GroundTruth`].
+pub const TRUTH: &str = "truth";
+
+/// The event id a publisher notifies after each send.
+pub const DATA_EVENT: usize = 1;
+/// The event id a producer notifies once, after its last send: nothing more will come on this
+/// boundary. Because a send queues the sample before the notification, a consumer that sees it
+/// and then drains its subscriber has everything.
+pub const END_OF_STREAM: usize = 2;
+
+/// The queue sizes of one boundary, the same for every process that opens it (iceoryx2 refuses
+/// an opener that asks for more than the creator set up).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Qos {
+    /// Samples a subscriber queues before the oldest is overwritten (keep the newest).
+    pub buffer: usize,
+    /// Samples a subscriber may hold at once (backproject holds a few depth frames).
+    pub borrowed: usize,
+    /// Publishers on the service (an external detector may publish beside the built-in one).
+    pub publishers: usize,
+    /// Subscribers on the service (controllers, a recorder, a Python script).
+    pub subscribers: usize,
+    /// Samples a late subscriber receives on connecting (the current extrinsic).
+    pub history: usize,
+}
+
+/// The queue sizes of `boundary`: small for frames (a late frame is worth less than the next),
+/// deep for the small messages that must not be lost, deepest for the 200 Hz robot state.
+pub fn qos(boundary: &str) -> Qos {
+    let (buffer, borrowed) = match boundary {
+        FRAMES | DEPTH => (4, 4),
+        STATE => (256, 2),
+        _ => (64, 4),
+    };
+    let history = if boundary == EXTRINSIC { 1 } else { 0 };
+    Qos { buffer, borrowed, publishers: 4, subscribers: 8, history }
+}
 
 /// Checks an instance, boundary or stage name: 1 to 32 characters of `[a-z0-9_-]`.
 pub fn validate_name(what: &'static str, name: &str) -> Result<(), WireError> {
@@ -113,9 +156,15 @@ pub fn open_image_service(
     boundary: &str,
 ) -> Result<ImageService, WireError> {
     let name = service_name(instance, boundary)?;
+    let qos = qos(boundary);
     node.service_builder(&name)
         .publish_subscribe::<[u8]>()
         .user_header::<ImageHeader>()
+        .payload_alignment(iceoryx2::prelude::Alignment::new(8).expect("8 is a power of two"))
+        .subscriber_max_buffer_size(qos.buffer)
+        .subscriber_max_borrowed_samples(qos.borrowed)
+        .max_publishers(qos.publishers)
+        .max_subscribers(qos.subscribers)
         .open_or_create()
         .map_err(|e| WireError::transport(format!("open image service {name}"), e))
 }
@@ -127,8 +176,14 @@ pub fn open_message_service<T: Debug + ZeroCopySend>(
     boundary: &str,
 ) -> Result<MessageService<T>, WireError> {
     let name = service_name(instance, boundary)?;
+    let qos = qos(boundary);
     node.service_builder(&name)
         .publish_subscribe::<T>()
+        .history_size(qos.history)
+        .subscriber_max_buffer_size(qos.buffer)
+        .subscriber_max_borrowed_samples(qos.borrowed)
+        .max_publishers(qos.publishers)
+        .max_subscribers(qos.subscribers)
         .open_or_create()
         .map_err(|e| WireError::transport(format!("open message service {name}"), e))
 }

@@ -4,6 +4,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use crate::covariance::validate_covariance;
 use crate::error::finite;
+use crate::pose::unit_quaternion;
 use crate::{Detections, FrameName, Header, WireError};
 
 /// What the reachability check and the publish gate said about a target ([`Target::verdict`]).
@@ -109,6 +110,10 @@ pub struct Target {
     pub verdict: u32,
     /// Which entry of the frame's [`Detections`] this target comes from.
     pub detection_index: u32,
+    /// The [`crate::Extrinsic::version`] the point was placed with.
+    pub extrinsic_version: u32,
+    /// Zero; keeps the layout free of implicit padding.
+    pub reserved2: u32,
 }
 
 impl Target {
@@ -156,17 +161,6 @@ impl Target {
     }
 }
 
-fn unit_quaternion(field: &'static str, q: &[f64; 4]) -> Result<(), WireError> {
-    for &value in q {
-        finite(field, value)?;
-    }
-    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if (norm - 1.0).abs() > 1e-6 {
-        return Err(WireError::OutOfRange { field, value: norm, allowed: "norm 1 to within 1e-6" });
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,6 +181,8 @@ mod tests {
             reserved: 0,
             verdict: Verdict::Reachable.code(),
             detection_index: 0,
+            extrinsic_version: 1,
+            reserved2: 0,
         }
     }
 

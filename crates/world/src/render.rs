@@ -38,6 +38,20 @@ pub enum RenderError {
         /// Image height.
         height: u32,
     },
+    /// A band of rows does not fit the image, or its buffers disagree.
+    #[error(
+        "rows {first_row}.. with {len} depth values: not whole rows of a {width}x{height} image, or an RGB buffer of another length"
+    )]
+    Rows {
+        /// The band's first row.
+        first_row: u32,
+        /// Depth values given.
+        len: usize,
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
 }
 
 /// What a rendered frame contains.
@@ -68,6 +82,28 @@ impl World {
         if depth.len() != self.depth_len() {
             return Err(RenderError::DepthLength { len: depth.len(), expected: self.depth_len(), width, height });
         }
+        self.render_rows(t, 0, rgb, depth)
+    }
+
+    /// Renders the band of whole rows starting at `first_row` that `depth` (and `rgb`, three
+    /// bytes a pixel) holds: the same pixels, noise included, as [`World::render`] gives those
+    /// rows, so a frame can be rendered by several threads, one band each.
+    pub fn render_rows(
+        &self,
+        t: Stamp,
+        first_row: u32,
+        rgb: &mut [u8],
+        depth: &mut [u16],
+    ) -> Result<RenderStats, RenderError> {
+        let (width, height) = (self.camera().width(), self.camera().height());
+        let rows = depth.len() / width as usize;
+        if !depth.len().is_multiple_of(width as usize)
+            || rgb.len() != depth.len() * 3
+            || first_row as usize + rows > height as usize
+        {
+            return Err(RenderError::Rows { first_row, len: depth.len(), width, height });
+        }
+        let first = first_row as usize * width as usize;
         let spec = &self.spec;
         let X_WC = self.X_WC(t);
         let r: Matrix3<f64> = *X_WC.rotation().to_rotation_matrix().matrix();
@@ -80,10 +116,10 @@ impl World {
         let mut stats = RenderStats { valid_depth: 0, object_pixels: 0 };
         let masks = self.tile_masks(&X_WC);
         let tiles_x = width.div_ceil(TILE) as usize;
-        let (mut u, mut v) = (0u32, 0u32);
+        let (mut u, mut v) = (0u32, first_row);
+        let planes = &self.planes[first..first + depth.len()];
 
-        for (i, ((plane, px), z_out)) in
-            self.planes.iter().zip(rgb.chunks_exact_mut(3)).zip(depth.iter_mut()).enumerate()
+        for (i, ((plane, px), z_out)) in (first..).zip(planes.iter().zip(rgb.chunks_exact_mut(3)).zip(depth.iter_mut()))
         {
             let mask = masks[(v / TILE) as usize * tiles_x + (u / TILE) as usize];
             u += 1;
@@ -206,5 +242,29 @@ mod tests {
             }
             assert!(culled_some);
         }
+    }
+
+    /// Bands rendered separately (as ingest's render threads do) are the whole frame's rows.
+    #[test]
+    fn bands_of_rows_match_the_whole_frame() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/worlds/default.toml");
+        let world = World::load(&path).unwrap();
+        let (w, n) = (world.camera().width() as usize, world.depth_len());
+        let t = world.frame_time(17);
+        let (mut rgb, mut depth) = (vec![0; n * 3], vec![0; n]);
+        world.render(t, &mut rgb, &mut depth).unwrap();
+        let (mut rgb_b, mut depth_b) = (vec![0; n * 3], vec![0; n]);
+        let split = 173;
+        let (top_rgb, bottom_rgb) = rgb_b.split_at_mut(split * w * 3);
+        let (top_depth, bottom_depth) = depth_b.split_at_mut(split * w);
+        world.render_rows(t, 0, top_rgb, top_depth).unwrap();
+        world.render_rows(t, split as u32, bottom_rgb, bottom_depth).unwrap();
+        assert!(rgb == rgb_b && depth == depth_b);
+        let mut short = vec![0; w * 3];
+        assert!(matches!(
+            world.render_rows(t, 480, &mut short, &mut vec![0; w]),
+            Err(RenderError::Rows { first_row: 480, .. })
+        ));
+        assert!(world.render_rows(t, 0, &mut short, &mut vec![0; w + 1]).is_err());
     }
 }

@@ -179,9 +179,9 @@ fn every_shipped_world_loads_and_keeps_objects_in_view() {
 fn the_default_camera_looks_forward_and_down() {
     let world = World::load(&worlds_dir().join("default.toml")).unwrap();
     let X_BC = world.X_BC_true();
-    // Optical z (the viewing direction) in the body: forward, pitched 15 degrees down.
+    // Optical z (the viewing direction) in the body: forward, pitched 25 degrees down.
     let z = X_BC.rotation() * nalgebra::Vector3::z();
-    let expected = nalgebra::Vector3::new(15f64.to_radians().cos(), 0.0, -15f64.to_radians().sin());
+    let expected = nalgebra::Vector3::new(25f64.to_radians().cos(), 0.0, -25f64.to_radians().sin());
     assert!((z - expected).norm() < 1e-12, "{z}");
     // Optical x is to the right: body -y.
     let x = X_BC.rotation() * nalgebra::Vector3::x();

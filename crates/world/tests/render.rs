@@ -237,9 +237,9 @@ fn state_samples_run_at_the_state_rate_between_frames() {
     );
     for s in &samples {
         assert_eq!(s.X_WB.isometry(), world.X_WB(s.t).isometry());
-        // On the 2.5 m circle about the origin, facing its centre.
+        // On the 1.6 m circle about the origin, facing its centre.
         let p = s.X_WB.translation().coords();
-        assert!((p.xy().norm() - 2.5).abs() < 1e-9);
+        assert!((p.xy().norm() - 1.6).abs() < 1e-9);
         let forward = s.X_WB.rotation() * Vector3::x();
         assert!((forward + p.normalize()).norm() < 1e-9);
     }

@@ -1,0 +1,108 @@
+//! `reachline run`, `reachline validate` and `reachline stage`: the process graph's edge.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use reachline_launch::{RunOptions, summary};
+use reachline_stages::{Kind, MonotonicClock, Pipeline, RunLimits};
+
+/// `reachline validate`: each file checked with every stage config it names.
+pub fn validate(files: &[PathBuf], out: &mut impl Write) -> Result<ExitCode> {
+    let mut failed = 0;
+    for file in files {
+        match reachline_launch::validate(file) {
+            Ok(p) => writeln!(
+                out,
+                "{}: ok ({} stages: {}; instance {:?}; budget {} ms)",
+                file.display(),
+                p.stages.len(),
+                p.stages.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "),
+                p.instance,
+                p.latency_budget_ns as f64 * 1e-6
+            )?,
+            Err(e) => {
+                failed += 1;
+                writeln!(out, "{}: error: {e}", file.display())?;
+            }
+        }
+    }
+    Ok(if failed == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+/// `reachline run`: validates, runs, prints the table; exit 1 when a stage failed.
+pub fn run(
+    pipeline: &Path,
+    frames: Option<u64>,
+    duration: Option<f64>,
+    out: Option<PathBuf>,
+    instance: Option<String>,
+    quiet: bool,
+) -> Result<ExitCode> {
+    let p = reachline_launch::validate(pipeline)?;
+    let duration = match duration {
+        Some(d) if d.is_finite() && d > 0.0 && d < 1e7 => Some(Duration::from_secs_f64(d)),
+        Some(d) => bail!("--duration {d}: expected a positive number of seconds"),
+        None => None,
+    };
+    if frames == Some(0) {
+        bail!("--frames 0: expected at least 1 frame");
+    }
+    let instance_name = instance.clone().unwrap_or_else(|| p.instance.clone());
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&instance_name));
+    let exe = std::env::current_exe().context("cannot find the reachline binary to start the stages from")?;
+    let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet };
+    let summary = reachline_launch::run(&p, &options)?;
+    if !quiet {
+        print!("{}", summary::table(&summary));
+        println!("summary: {}", out.join("summary.json").display());
+    }
+    Ok(if summary["ok"] == serde_json::Value::Bool(true) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+/// `reachline stage KIND`: one stage process, as the launcher starts it (or by hand, to debug).
+pub fn stage(
+    kind: &str,
+    pipeline: &Path,
+    name: Option<String>,
+    instance: Option<String>,
+    frames: Option<u64>,
+    report: Option<PathBuf>,
+) -> Result<ExitCode> {
+    let kind = Kind::parse(kind).with_context(|| {
+        format!("unknown stage kind {kind:?} (accepted: {})", Kind::ALL.map(Kind::as_str).join(", "))
+    })?;
+    let p = Pipeline::load(pipeline)?;
+    let spec = match &name {
+        Some(n) => p.stage(n).with_context(|| format!("{}: no stage named {n:?}", pipeline.display()))?,
+        None => p
+            .stages
+            .iter()
+            .find(|s| s.kind == kind)
+            .with_context(|| format!("{}: no {} stage", pipeline.display(), kind.as_str()))?,
+    };
+    if spec.kind != kind {
+        bail!(
+            "stage {:?} in {} is a {} stage, not {}",
+            spec.name,
+            pipeline.display(),
+            spec.kind.as_str(),
+            kind.as_str()
+        );
+    }
+    let instance = instance.unwrap_or_else(|| p.instance.clone());
+    let limits = RunLimits { frames: frames.or(p.frames), latency_budget_ns: p.latency_budget_ns };
+    let mut ready = || {
+        println!("READY");
+        let _ = std::io::stdout().flush();
+    };
+    let stats = reachline_stages::run_stage(spec, &instance, &limits, &MonotonicClock, &mut ready)
+        .with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
+    if let Some(path) = report {
+        let text = serde_json::to_string(&stats.to_json())?;
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,111 @@
+//! The launcher behind `reachline run` and `reachline validate`.
+//!
+//! [`validate`] checks a pipeline file and every stage config it names, before any process
+//! starts. [`run`] then starts one child process per stage (`reachline stage ... --name N`),
+//! each in its own process group so a terminal's Ctrl-C reaches only the launcher; waits until
+//! every stage says it is ready (a `READY` line on its stdout), starting the sources last; lets
+//! ingest produce its frames; and, when ingest ends (or on Ctrl-C / `--duration`, when the
+//! launcher tells ingest to stop), lets the end of stream drain through the graph so no message
+//! in flight is lost. Stages that do not exit in time are sent SIGTERM, then SIGKILL. Once every
+//! child is reaped it removes the instance's remaining iceoryx2 files and checks that none is
+//! left in `/dev/shm` or the iceoryx2 root, then merges the stages' reports into
+//! `summary.json` ([`summary`]).
+
+mod process;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use reachline_stages::{Kind, Pipeline, StageError, check_stage_config};
+use thiserror::Error;
+
+pub use process::run;
+
+/// Why a run could not start or failed.
+#[derive(Debug, Error)]
+pub enum LaunchError {
+    /// The pipeline file or a stage config is invalid.
+    #[error("{0}")]
+    Invalid(Box<StageError>),
+    /// A stage config is invalid; names the stage.
+    #[error("stage {stage:?} ({kind}): {source}")]
+    StageConfig {
+        /// The stage's name.
+        stage: String,
+        /// Its kind.
+        kind: &'static str,
+        /// What is wrong.
+        source: Box<StageError>,
+    },
+    /// Another run of the same instance is alive.
+    #[error("instance {instance:?} is already running (live iceoryx2 node {node}); stop it or use another --instance")]
+    Busy {
+        /// The instance.
+        instance: String,
+        /// A live node's name.
+        node: String,
+    },
+    /// A process could not be started or signalled, or the run directory written.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done.
+        what: String,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A stage did not report ready.
+    #[error("stage {stage:?} did not become ready within {timeout_s} s (see {log})")]
+    NotReady {
+        /// The stage.
+        stage: String,
+        /// How long the launcher waited.
+        timeout_s: u64,
+        /// Its log file.
+        log: String,
+    },
+    /// The transport (cleaning the instance's files) failed.
+    #[error(transparent)]
+    Wire(#[from] reachline_wire::WireError),
+}
+
+impl From<StageError> for LaunchError {
+    fn from(e: StageError) -> Self {
+        LaunchError::Invalid(Box::new(e))
+    }
+}
+
+/// Checks a pipeline file and every stage's config file, as `reachline validate` does.
+pub fn validate(path: &Path) -> Result<Pipeline, LaunchError> {
+    let pipeline = Pipeline::load(path)?;
+    for stage in &pipeline.stages {
+        check_stage_config(stage.kind, &stage.config).map_err(|source| LaunchError::StageConfig {
+            stage: stage.name.clone(),
+            kind: stage.kind.as_str(),
+            source: Box::new(source),
+        })?;
+    }
+    Ok(pipeline)
+}
+
+/// How to run a pipeline.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The `reachline` binary the stages are started from.
+    pub exe: PathBuf,
+    /// Frames to capture (overrides the pipeline's `frames`).
+    pub frames: Option<u64>,
+    /// Stop after this long instead (ingest is told to stop; the graph drains).
+    pub duration: Option<Duration>,
+    /// The run directory: `summary.json`, `stages/<name>.json`, `logs/<name>.log`.
+    pub out: PathBuf,
+    /// Overrides the pipeline's instance name (two runs of one file side by side).
+    pub instance: Option<String>,
+    /// Print progress to stderr.
+    pub verbose: bool,
+}
+
+/// True for the stages that start last: the sources.
+pub(crate) fn is_source(kind: Kind) -> bool {
+    kind == Kind::Ingest
+}

@@ -1,0 +1,255 @@
+//! Starting, watching, stopping and reaping the stage processes of one run.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::{Node, NodeState, NodeView};
+use iceoryx2::prelude::{CallbackProgression, ipc};
+use iceoryx2_bb_posix::process::{Process, ProcessId};
+use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
+use reachline_stages::{Pipeline, StageSpec};
+use reachline_wire::service;
+use serde_json::Value;
+
+use crate::summary::{self, StageExit};
+use crate::{LaunchError, RunOptions, is_source};
+
+const READY_TIMEOUT: Duration = Duration::from_secs(30);
+const DRAIN_TIMEOUT: Duration = Duration::from_secs(15);
+const TERM_TIMEOUT: Duration = Duration::from_secs(5);
+const TICK: Duration = Duration::from_millis(50);
+
+struct Running {
+    spec: StageSpec,
+    child: Child,
+    exit: Option<ExitStatus>,
+    log: std::path::PathBuf,
+}
+
+/// Runs `pipeline` to completion (or Ctrl-C) and returns the summary written to
+/// `<out>/summary.json`; the summary's `ok` is false when a stage failed or files were left.
+pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchError> {
+    SignalHandler::termination_requested(); // installs the SIGINT/SIGTERM handlers now
+    let instance = options.instance.clone().unwrap_or_else(|| pipeline.instance.clone());
+    service::validate_name("instance", &instance)?;
+    refuse_if_running(&instance)?;
+    // A run killed hard (launcher included) leaves files behind; no process of it is alive.
+    let stale = service::remove_instance_leftovers(&instance)?;
+    let io = |what: String| move |source| LaunchError::Io { what, source };
+    for dir in ["stages", "logs"] {
+        let dir = options.out.join(dir);
+        std::fs::create_dir_all(&dir).map_err(io(format!("create {}", dir.display())))?;
+    }
+    for spec in &pipeline.stages {
+        let _ = std::fs::remove_file(report_path(options, spec));
+    }
+    let frames = if options.duration.is_some() { options.frames } else { options.frames.or(pipeline.frames) };
+
+    let (tx, rx) = mpsc::channel::<usize>();
+    let mut running: Vec<Running> = Vec::new();
+    let order: Vec<&StageSpec> = pipeline
+        .stages
+        .iter()
+        .filter(|s| !is_source(s.kind))
+        .chain(pipeline.stages.iter().filter(|s| is_source(s.kind)))
+        .collect();
+    let started = Instant::now();
+    let mut waiting_ready = 0usize;
+    let mut failure: Option<LaunchError> = None;
+    for (i, spec) in order.iter().enumerate() {
+        // Sources start only once every consumer is ready, so no frame is published to nobody.
+        if is_source(spec.kind)
+            && waiting_ready > 0
+            && let Err(e) = wait_ready(&rx, &mut waiting_ready, &running)
+        {
+            failure = Some(e);
+            break;
+        }
+        let log = options.out.join("logs").join(format!("{}.log", spec.name));
+        let stderr = File::create(&log).map_err(io(format!("create {}", log.display())))?;
+        let mut command = Command::new(&options.exe);
+        command
+            .arg("stage")
+            .arg(spec.kind.as_str())
+            .arg("--pipeline")
+            .arg(&pipeline.path)
+            .arg("--name")
+            .arg(&spec.name)
+            .arg("--instance")
+            .arg(&instance)
+            .arg("--report")
+            .arg(report_path(options, spec))
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(stderr)
+            .process_group(0);
+        if let Some(n) = frames {
+            command.arg("--frames").arg(n.to_string());
+        }
+        let mut child = command.spawn().map_err(io(format!("start stage {}", spec.name)))?;
+        let stdout = child.stdout.take().expect("piped");
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if line.trim() == "READY" {
+                    let _ = tx.send(i);
+                }
+            }
+        });
+        if options.verbose {
+            eprintln!("reachline run: started {} (pid {})", spec.name, child.id());
+        }
+        running.push(Running { spec: (*spec).clone(), child, exit: None, log });
+        waiting_ready += 1;
+    }
+    if failure.is_none()
+        && let Err(e) = wait_ready(&rx, &mut waiting_ready, &running)
+    {
+        failure = Some(e);
+    }
+    let ran_from = Instant::now();
+    if options.verbose && failure.is_none() {
+        eprintln!("reachline run: all {} stages ready after {:.2} s", running.len(), started.elapsed().as_secs_f64());
+    }
+
+    // Run: until every source has ended, a stage fails, Ctrl-C, or the duration is up.
+    let mut stop_sent = failure.is_some();
+    if stop_sent {
+        signal_all(&running, Signal::Terminate, |_| true);
+    }
+    loop {
+        reap(&mut running);
+        if running.iter().filter(|r| is_source(r.spec.kind)).all(|r| r.exit.is_some()) {
+            break;
+        }
+        let failed = running.iter().any(|r| r.exit.is_some_and(|s| !s.success()));
+        let interrupted = SignalHandler::termination_requested();
+        let timed_out = options.duration.is_some_and(|d| ran_from.elapsed() >= d);
+        if !stop_sent && (failed || interrupted || timed_out) {
+            if options.verbose {
+                eprintln!(
+                    "reachline run: stopping the sources ({})",
+                    if failed {
+                        "a stage failed"
+                    } else if interrupted {
+                        "interrupted"
+                    } else {
+                        "duration reached"
+                    }
+                );
+            }
+            signal_all(&running, Signal::Terminate, |r| is_source(r.spec.kind));
+            stop_sent = true;
+        }
+        std::thread::sleep(TICK);
+    }
+    // Drain: every stage ends once its inputs have; then SIGTERM, then SIGKILL.
+    wait_all(&mut running, DRAIN_TIMEOUT);
+    if running.iter().any(|r| r.exit.is_none()) {
+        signal_all(&running, Signal::Terminate, |r| r.exit.is_none());
+        wait_all(&mut running, TERM_TIMEOUT);
+    }
+    if running.iter().any(|r| r.exit.is_none()) {
+        signal_all(&running, Signal::Kill, |r| r.exit.is_none());
+        wait_all(&mut running, TERM_TIMEOUT);
+    }
+    // Every process of the instance is gone: remove what iceoryx2 keeps and check nothing is left.
+    service::remove_instance_leftovers(&instance)?;
+    let left = service::instance_files(&instance)?;
+    let exits: Vec<StageExit> = running
+        .iter()
+        .map(|r| StageExit {
+            name: r.spec.name.clone(),
+            kind: r.spec.kind,
+            code: r.exit.and_then(|s| s.code()),
+            signal: r.exit.and_then(|s| s.signal()),
+            log: r.log.clone(),
+            report: report_path(options, &r.spec),
+        })
+        .collect();
+    let summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
+    let path = options.out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    std::fs::write(&path, text + "\n").map_err(io(format!("write {}", path.display())))?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(summary),
+    }
+}
+
+fn report_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
+    options.out.join("stages").join(format!("{}.json", spec.name))
+}
+
+fn wait_ready(rx: &mpsc::Receiver<usize>, waiting: &mut usize, running: &[Running]) -> Result<(), LaunchError> {
+    let deadline = Instant::now() + READY_TIMEOUT;
+    while *waiting > 0 {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match rx.recv_timeout(left.min(TICK)) {
+            Ok(_) => *waiting -= 1,
+            Err(mpsc::RecvTimeoutError::Timeout) if Instant::now() < deadline => {
+                if SignalHandler::termination_requested() {
+                    return Err(LaunchError::Io {
+                        what: "wait for the stages to become ready".into(),
+                        source: std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"),
+                    });
+                }
+            }
+            Err(_) => {
+                let stage = running.iter().rev().find(|r| r.exit.is_none()).or(running.last());
+                return Err(LaunchError::NotReady {
+                    stage: stage.map_or_else(String::new, |r| r.spec.name.clone()),
+                    timeout_s: READY_TIMEOUT.as_secs(),
+                    log: stage.map_or_else(String::new, |r| r.log.display().to_string()),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn reap(running: &mut [Running]) {
+    for r in running.iter_mut().filter(|r| r.exit.is_none()) {
+        if let Ok(Some(status)) = r.child.try_wait() {
+            r.exit = Some(status);
+        }
+    }
+}
+
+fn wait_all(running: &mut [Running], timeout: Duration) {
+    let deadline = Instant::now() + timeout;
+    loop {
+        reap(running);
+        if running.iter().all(|r| r.exit.is_some()) || Instant::now() >= deadline {
+            return;
+        }
+        std::thread::sleep(TICK);
+    }
+}
+
+fn signal_all(running: &[Running], signal: Signal, which: impl Fn(&Running) -> bool) {
+    for r in running.iter().filter(|r| r.exit.is_none() && which(r)) {
+        let _ = Process::from_pid(ProcessId::new(r.child.id() as i32)).send_signal(signal);
+    }
+}
+
+fn refuse_if_running(instance: &str) -> Result<(), LaunchError> {
+    let config = reachline_wire::instance_config(instance)?;
+    let mut alive = None;
+    Node::<ipc::Service>::list(&config, |state| {
+        if let NodeState::Alive(view) = state {
+            alive = Some(view.details().as_ref().map_or_else(|| format!("{:?}", view.id()), |d| d.name().to_string()));
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| reachline_wire::WireError::transport(format!("list the nodes of {instance}"), format!("{e:?}")))?;
+    match alive {
+        Some(node) => Err(LaunchError::Busy { instance: instance.to_string(), node }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,245 @@
+//! `summary.json`: what a run did, merged from the stages' reports.
+//!
+//! | key | meaning |
+//! |---|---|
+//! | `ok` | every stage exited 0 and no iceoryx2 file of the run is left |
+//! | `frames_captured` | frames ingest published |
+//! | `frames_processed` | frames backproject turned into points |
+//! | `detections` | detections the detector published |
+//! | `targets_published` | reachable, fresh targets sent to controllers |
+//! | `rejected` | verdicts not published, per failure label |
+//! | `accuracy.world_error_m` | distance from each placed point (every verdict with a point) to the true surface point behind its pixel: n, p50, p90, p95, p99, max; `by_extrinsic` the same per extrinsic version |
+//! | `latency_us.e2e` | capture to publish of each published target, µs |
+//! | `latency_us.pipeline` | ingest's send to publish's send (without the camera's latency), µs |
+//! | `latency_us.stages.<stage>` | the stage's own work (receive to send), µs |
+//! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
+//! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
+//! | `stage_exits.<stage>` | exit code or signal, log and report files |
+//! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use reachline_stages::stats::summarize;
+use reachline_stages::{Kind, Pipeline};
+use serde_json::{Map, Value, json};
+
+/// How one stage process ended.
+#[derive(Debug, Clone)]
+pub struct StageExit {
+    /// The stage's name.
+    pub name: String,
+    /// Its kind.
+    pub kind: Kind,
+    /// The exit code (None when killed by a signal or never reaped).
+    pub code: Option<i32>,
+    /// The signal that ended it.
+    pub signal: Option<i32>,
+    /// Its stderr.
+    pub log: PathBuf,
+    /// Its report.
+    pub report: PathBuf,
+}
+
+fn read(path: &Path) -> Option<Value> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
+
+fn counter(report: Option<&Value>, name: &str) -> u64 {
+    report.and_then(|r| r["counters"][name].as_u64()).unwrap_or(0)
+}
+
+fn values(report: Option<&Value>, name: &str) -> Vec<f64> {
+    report
+        .and_then(|r| r["samples"][name]["values"].as_array())
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+/// Builds the summary from the stages' reports.
+pub fn build(
+    pipeline: &Pipeline,
+    instance: &str,
+    frames: Option<u64>,
+    exits: &[StageExit],
+    left: &[PathBuf],
+    stale_files_removed: usize,
+    ran_for: Duration,
+) -> Value {
+    let reports: BTreeMap<&str, Value> =
+        exits.iter().filter_map(|e| read(&e.report).map(|r| (e.name.as_str(), r))).collect();
+    let of_kind = |kind: Kind| exits.iter().find(|e| e.kind == kind).and_then(|e| reports.get(e.name.as_str()));
+    let (ingest, detect, backproject, publish, refine) = (
+        of_kind(Kind::Ingest),
+        of_kind(Kind::Detect),
+        of_kind(Kind::Backproject),
+        of_kind(Kind::Publish),
+        of_kind(Kind::Refine),
+    );
+
+    let mut by_extrinsic = Map::new();
+    let mut stages = Map::new();
+    let mut hops = Map::new();
+    if let Some(samples) = publish.and_then(|p| p["samples"].as_object()) {
+        for (name, value) in samples {
+            let summary = value["summary"].clone();
+            if let Some(v) = name.strip_prefix("world_error_m.extrinsic_") {
+                by_extrinsic.insert(v.to_string(), summary);
+            } else if let Some(stage) = name.strip_prefix("work_us.") {
+                stages.insert(stage.to_string(), summary);
+            } else if let Some(stage) = name.strip_prefix("transit_us.") {
+                hops.insert(stage.to_string(), summary);
+            }
+        }
+    }
+    let ok = exits.iter().all(|e| e.code == Some(0)) && left.is_empty();
+    let stage_exits: Map<String, Value> = exits
+        .iter()
+        .map(|e| {
+            (
+                e.name.clone(),
+                json!({
+                    "kind": e.kind.as_str(),
+                    "code": e.code,
+                    "signal": e.signal,
+                    "log": e.log,
+                    "report": e.report,
+                }),
+            )
+        })
+        .collect();
+    let stage_counters: Map<String, Value> = reports
+        .iter()
+        .map(|(name, r)| ((*name).to_string(), json!({ "counters": r["counters"], "labelled": r["labelled"] })))
+        .collect();
+    json!({
+        "ok": ok,
+        "pipeline": pipeline.path,
+        "instance": instance,
+        "frames_requested": frames,
+        "ran_for_s": ran_for.as_secs_f64(),
+        "latency_budget_ms": pipeline.latency_budget_ns as f64 * 1e-6,
+        "frames_captured": counter(ingest, "frames"),
+        "frames_processed": counter(backproject, "frames"),
+        "detections": counter(detect, "detections"),
+        "targets_published": counter(publish, "published"),
+        "rejected": publish.map_or(json!({}), |p| p["labelled"]["rejected"].clone()),
+        "accuracy": {
+            "world_error_m": summarize(&values(publish, "world_error_m")),
+            "by_extrinsic": by_extrinsic,
+        },
+        "latency_us": {
+            "e2e": summarize(&values(publish, "e2e_us")),
+            "pipeline": summarize(&values(publish, "pipeline_us")),
+            "stages": stages,
+            "hops": hops,
+        },
+        "calibration": calibration(ingest, refine),
+        "stage_exits": stage_exits,
+        "stages": stage_counters,
+        "shm_leftovers": left,
+        "stale_files_removed_at_start": stale_files_removed,
+    })
+}
+
+/// Each extrinsic version refine published, with its error against the true mounting.
+fn calibration(ingest: Option<&Value>, refine: Option<&Value>) -> Value {
+    let Some(list) = refine.and_then(|r| r["extra"]["extrinsics"].as_array()) else { return Value::Null };
+    let truth = ingest.and_then(|i| {
+        let p: Vec<f64> = i["extra"]["X_BC_true"].as_array()?.iter().filter_map(Value::as_f64).collect();
+        let q: Vec<f64> = i["extra"]["q_BC_true"].as_array()?.iter().filter_map(Value::as_f64).collect();
+        (p.len() == 3 && q.len() == 4).then_some((p, q))
+    });
+    let versions: Vec<Value> = list
+        .iter()
+        .map(|e| {
+            let mut e = e.clone();
+            if let (Some((tp, tq)), Some(p), Some(q)) = (&truth, e["p"].as_array().cloned(), e["q"].as_array().cloned())
+            {
+                let p: Vec<f64> = p.iter().filter_map(Value::as_f64).collect();
+                let q: Vec<f64> = q.iter().filter_map(Value::as_f64).collect();
+                if p.len() == 3 && q.len() == 4 {
+                    let dt = ((p[0] - tp[0]).powi(2) + (p[1] - tp[1]).powi(2) + (p[2] - tp[2]).powi(2)).sqrt();
+                    let dot = (q[0] * tq[0] + q[1] * tq[1] + q[2] * tq[2] + q[3] * tq[3]).abs().min(1.0);
+                    e["translation_error_mm"] = json!(dt * 1e3);
+                    e["rotation_error_deg"] = json!((2.0 * dot.acos()).to_degrees());
+                }
+            }
+            e
+        })
+        .collect();
+    json!({ "extrinsics": versions })
+}
+
+/// The short table `reachline run` prints.
+pub fn table(summary: &Value) -> String {
+    let mut out = String::new();
+    let f = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.1}"));
+    out += &format!(
+        "frames {} captured, {} processed; {} detections; {} targets published\n",
+        summary["frames_captured"], summary["frames_processed"], summary["detections"], summary["targets_published"]
+    );
+    if let Some(r) = summary["rejected"].as_object().filter(|r| !r.is_empty()) {
+        let list: Vec<String> = r.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        out += &format!("rejected: {}\n", list.join(", "));
+    }
+    let acc = &summary["accuracy"]["world_error_m"];
+    if acc["n"].as_u64().unwrap_or(0) > 0 {
+        let mm = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{:.1}", x * 1e3));
+        out += &format!(
+            "world error vs ground truth (mm): p50 {}  p95 {}  max {}  (n {})\n",
+            mm(&acc["p50"]),
+            mm(&acc["p95"]),
+            mm(&acc["max"]),
+            acc["n"]
+        );
+        if let Some(by) = summary["accuracy"]["by_extrinsic"].as_object().filter(|b| b.len() > 1) {
+            for (v, s) in by {
+                out += &format!("  with extrinsic {v}: p50 {} mm (n {})\n", mm(&s["p50"]), s["n"]);
+            }
+        }
+    }
+    if let Some(list) = summary["calibration"]["extrinsics"].as_array() {
+        for e in list {
+            out += &format!(
+                "extrinsic v{} ({}, {} pairs): error {} mm, {} deg\n",
+                e["version"],
+                e["source"].as_str().unwrap_or("?"),
+                e["pairs"],
+                e["translation_error_mm"].as_f64().map_or("-".into(), |x| format!("{x:.2}")),
+                e["rotation_error_deg"].as_f64().map_or("-".into(), |x| format!("{x:.3}"))
+            );
+        }
+    }
+    out += "latency (us)        p50      p90      p99      max\n";
+    let row = |name: &str, s: &Value| {
+        format!("{name:<16}{:>8} {:>8} {:>8} {:>8}\n", f(&s["p50"]), f(&s["p90"]), f(&s["p99"]), f(&s["max"]))
+    };
+    out += &row("capture->publish", &summary["latency_us"]["e2e"]);
+    out += &row("ingest->publish", &summary["latency_us"]["pipeline"]);
+    for key in ["hops", "stages"] {
+        if let Some(m) = summary["latency_us"][key].as_object() {
+            for stage in ["ingest", "detect", "backproject", "reach", "publish", "external"] {
+                if let Some(s) = m.get(stage) {
+                    let what = if key == "hops" { "into" } else { "work" };
+                    out += &row(&format!("  {what} {stage}"), s);
+                }
+            }
+        }
+    }
+    for (name, e) in summary["stage_exits"].as_object().into_iter().flatten() {
+        if e["code"] != json!(0) {
+            out += &format!(
+                "stage {name} failed: code {} signal {} (log {})\n",
+                e["code"],
+                e["signal"],
+                e["log"].as_str().unwrap_or("")
+            );
+        }
+    }
+    if let Some(left) = summary["shm_leftovers"].as_array().filter(|l| !l.is_empty()) {
+        out += &format!("{} shared-memory files left behind\n", left.len());
+    }
+    out
+}

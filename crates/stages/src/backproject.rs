@@ -1,0 +1,300 @@
+//! The backproject stage: each detection's pixel and depth to a point with covariance in the
+//! camera's optical frame, then into the body frame through the current extrinsic, with the
+//! body's world pose `X_WB` looked up at the frame's capture time.
+//!
+//! The capture-time lookup is the point of the stage: a base moving at 0.6 m/s carries a
+//! "latest pose" error of velocity times the camera's latency (5 mm per 8 ms) into every
+//! target. `lookup = "latest"` exists to measure exactly that, not to be used.
+//!
+//! Config (`config/stages/backproject.toml`):
+//!
+//! ```toml
+//! camera = "../cameras/realsense_d435i_ir_left.yaml"  # must match the frames' resolution
+//! depth_range_m = [0.2, 8.0]
+//! depth_window_px = 2              # median over a (2w+1)^2 window around the pixel
+//! pixel_sigma_px = 0.5             # detection noise, for the covariance
+//! depth_noise = { a_m = 0.001, b_per_m = 0.001 }
+//! lookup = "capture_time"          # or "latest"
+//! state_tolerance_ms = 0.0         # how far outside the state samples a lookup may hold
+//! ```
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use iceoryx2::prelude::ipc;
+use iceoryx2::sample::Sample;
+use nalgebra::Isometry3;
+use reachline_camera::covariance::{DepthNoise, NoiseModel};
+use reachline_camera::depth::{DepthImage, DepthPixels};
+use reachline_camera::{Camera, DepthRange, DepthScale, Pixel, UnprojectError};
+use reachline_config::ConfigError;
+use reachline_frames::Stamp;
+use reachline_frames::tree::{FrameTree, Provenance};
+use reachline_wire::service::{DEPTH, DETECTIONS, EXTRINSIC, POINTS, STATE};
+use reachline_wire::{
+    CameraPoint, Detections, Encoding, Extrinsic, FrameName, ImageHeader, PointStatus, Points, RobotState, StageId,
+};
+use serde::Deserialize;
+
+use crate::ingest::error_label;
+use crate::math::{isometry, pose};
+use crate::ports::{Wake, run_until_end};
+use crate::{Clock, Ports, StageError, Stats};
+
+/// Which `X_WB` a frame's points are placed with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lookup {
+    /// Interpolated at the frame's capture time (the right answer).
+    CaptureTime,
+    /// The newest sample received (what a naive pipeline does).
+    Latest,
+}
+
+/// The backproject stage's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The file the camera came from.
+    pub camera_file: PathBuf,
+    /// The camera model.
+    pub camera: Camera,
+    /// Valid depths.
+    pub depth_range: DepthRange,
+    /// Half-width of the median window, px.
+    pub window_half_px: u32,
+    /// Pixel and depth noise.
+    pub noise: NoiseModel,
+    /// The lookup policy.
+    pub lookup: Lookup,
+    /// Extrapolation tolerance of the state buffer, ns.
+    pub state_tolerance_ns: i64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    camera: PathBuf,
+    depth_range_m: [f64; 2],
+    depth_window_px: Option<u32>,
+    pixel_sigma_px: Option<f64>,
+    depth_noise: Option<NoiseDoc>,
+    lookup: Option<String>,
+    state_tolerance_ms: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoiseDoc {
+    a_m: f64,
+    b_per_m: f64,
+}
+
+impl Config {
+    /// Reads and checks the config and the camera file it names.
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
+        let camera_file = path.parent().unwrap_or(Path::new(".")).join(&doc.camera);
+        let camera = reachline_camera::file::load(&camera_file, None)?.camera;
+        let bad = |key: &'static str, m: String| ConfigError::value(path, "backproject", key, m);
+        let depth_range = DepthRange::new(doc.depth_range_m[0], doc.depth_range_m[1])
+            .map_err(|e| bad("depth_range_m", format!("{:?}: {e}", doc.depth_range_m)))?;
+        let window_half_px = doc.depth_window_px.unwrap_or(2);
+        if window_half_px > 32 {
+            return Err(bad("depth_window_px", format!("{window_half_px}: expected 0 to 32")).into());
+        }
+        let n = doc.depth_noise.unwrap_or(NoiseDoc { a_m: 0.001, b_per_m: 0.001 });
+        let noise = NoiseModel::new(doc.pixel_sigma_px.unwrap_or(0.5), DepthNoise { a_m: n.a_m, b_per_m: n.b_per_m })
+            .map_err(|e| bad("depth_noise", e.to_string()))?;
+        let lookup = match doc.lookup.as_deref() {
+            None | Some("capture_time") => Lookup::CaptureTime,
+            Some("latest") => Lookup::Latest,
+            Some(other) => return Err(bad("lookup", format!("{other:?} (accepted: capture_time, latest)")).into()),
+        };
+        let tol = doc.state_tolerance_ms.unwrap_or(0.0);
+        if !(tol.is_finite() && (0.0..=1000.0).contains(&tol)) {
+            return Err(bad("state_tolerance_ms", format!("{tol}: expected 0 to 1000 ms")).into());
+        }
+        Ok(Config {
+            camera_file,
+            camera,
+            depth_range,
+            window_half_px,
+            noise,
+            lookup,
+            state_tolerance_ns: (tol * 1e6).round() as i64,
+        })
+    }
+}
+
+const WORLD: &str = "world";
+const BODY: &str = "base_link";
+const OPTICAL: &str = "camera_optical";
+
+/// Runs backproject until its inputs end or a signal arrives.
+pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
+    let depth_in = ports.image_input(DEPTH)?;
+    let detections_in = ports.input::<Detections>(DETECTIONS)?;
+    let state_in = ports.input::<RobotState>(STATE)?;
+    let extrinsic_in = ports.input::<Extrinsic>(EXTRINSIC)?;
+    let points_out = ports.output::<Points>(POINTS)?;
+    let body = FrameName::new(BODY)?;
+    let mut tree = FrameTree::new(config.state_tolerance_ns);
+    tree.add_dynamic(WORLD, BODY, 4096, Provenance::si("robot state stream"))
+        .map_err(|e| StageError::Other(e.to_string()))?;
+    let mut extrinsic_version = 0u32;
+    let mut latest_state: Option<i64> = None;
+    let mut held: VecDeque<Sample<ipc::Service, [u8], ImageHeader>> = VecDeque::new();
+    let mut stats = Stats::default();
+    ready();
+
+    let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
+    run_until_end(&inputs, || {
+        while let Some(sample) = extrinsic_in.receive()? {
+            let e = sample.payload();
+            match e.validate() {
+                Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
+                    tree.set_static(
+                        BODY,
+                        OPTICAL,
+                        isometry(&e.X_BC),
+                        None,
+                        Provenance::si(format!("extrinsic v{}", e.version)),
+                    )
+                    .map_err(|e| StageError::Other(e.to_string()))?;
+                    extrinsic_version = e.version;
+                    stats.count("extrinsic_updates", 1);
+                }
+                Ok(()) => stats.label("rejected_extrinsic", "wrong_frames"),
+                Err(err) => stats.label("rejected_extrinsic", error_label(&err)),
+            }
+        }
+        while let Some(sample) = state_in.receive()? {
+            let s = sample.payload();
+            match s.validate() {
+                Ok(()) if s.header.frame.as_str() == Ok(WORLD) && s.child.as_str() == Ok(BODY) => {
+                    let stamp = Stamp::from_nanos(s.header.capture_ns);
+                    match tree.push_sample(WORLD, BODY, stamp, isometry(&s.X_PC)) {
+                        Ok(_) => latest_state = latest_state.max(Some(s.header.capture_ns)),
+                        Err(_) => stats.label("rejected_state", "not_finite"),
+                    }
+                }
+                Ok(()) => stats.label("rejected_state", "wrong_frames"),
+                Err(err) => stats.label("rejected_state", error_label(&err)),
+            }
+        }
+        while let Some(sample) = depth_in.receive()? {
+            let image = sample.user_header();
+            let ok = image.validate(sample.payload().len()).map_err(|e| error_label(&e)).and_then(|()| {
+                let packed = image.stride_bytes == image.width * 2;
+                match image.encoding() {
+                    Ok(Encoding::DepthU16) if packed => Ok(()),
+                    Ok(Encoding::DepthU16) => Err("padded_rows"),
+                    _ => Err("not_depth_u16"),
+                }
+            });
+            match ok {
+                Ok(()) if image.width == config.camera.width() && image.height == config.camera.height() => {
+                    held.push_back(sample);
+                    while held.len() > 3 {
+                        held.pop_front(); // the borrowed-sample limit is 4; old frames are worth nothing
+                    }
+                }
+                Ok(()) => stats.label("rejected_depth", "resolution_differs_from_camera_file"),
+                Err(label) => stats.label("rejected_depth", label),
+            }
+        }
+        while let Some(sample) = detections_in.receive()? {
+            let recv = clock.now_ns();
+            let d = sample.payload();
+            if let Err(e) = d.validate() {
+                stats.label("rejected_detections", error_label(&e));
+                continue;
+            }
+            let depth = held.iter().find(|s| s.user_header().header.seq == d.header.seq);
+            let mut points = Points::new(d.header);
+            points.header.frame = body;
+            points.extrinsic_version = extrinsic_version;
+            let capture = Stamp::from_nanos(d.header.capture_ns);
+            let at = match config.lookup {
+                Lookup::CaptureTime => Some(capture),
+                Lookup::Latest => latest_state.map(Stamp::from_nanos),
+            };
+            let X_WB = at.and_then(|t| tree.lookup(WORLD, BODY, t).ok()).map(|l| l.pose);
+            let X_BC = tree.lookup(BODY, OPTICAL, capture).ok().map(|l| l.pose);
+            if let Some(X_WB) = &X_WB {
+                points.X_WB = pose(X_WB);
+            }
+            let image = match depth {
+                Some(s) => {
+                    let px: &[u16] = bytemuck::try_cast_slice(s.payload()).unwrap_or(&[]);
+                    let scale = DepthScale::new(s.user_header().depth_units_per_metre).ok();
+                    scale.and_then(|scale| {
+                        DepthImage::new(config.camera.width(), config.camera.height(), DepthPixels::U16(px, scale)).ok()
+                    })
+                }
+                None => None,
+            };
+            if image.is_none() {
+                stats.count("frames_without_depth", 1);
+            }
+            for (i, det) in d.as_slice().iter().enumerate() {
+                let status = place(config, image.as_ref(), det.u, det.v, X_WB.as_ref().zip(X_BC.as_ref()));
+                let point = match status {
+                    Ok((p, covariance)) => {
+                        CameraPoint { p, covariance, status: PointStatus::Ok.code(), ..CameraPoint::default() }
+                    }
+                    Err(s) => CameraPoint { status: s.code(), ..CameraPoint::default() },
+                };
+                let point = CameraPoint { detection_index: i as u32, score: det.score, class: det.class, ..point };
+                stats.label("points", status.map_or_else(PointStatus::as_str, |_| "ok"));
+                points.push(point)?;
+            }
+            points.header.trail.push_hop(StageId::BACKPROJECT, recv, clock.now_ns())?;
+            points_out.send(points)?;
+            stats.count("frames", 1);
+        }
+        Ok(())
+    })?;
+    points_out.end()?;
+    Ok(stats)
+}
+
+type Placed = ([f64; 3], [f64; 9]);
+
+/// One detection's point in the body frame with its covariance, or why it has none.
+fn place(
+    config: &Config,
+    image: Option<&DepthImage<'_>>,
+    u: f64,
+    v: f64,
+    poses: Option<(&Isometry3<f64>, &Isometry3<f64>)>,
+) -> Result<Placed, PointStatus> {
+    let px = Pixel::new(u, v);
+    if !config.camera.contains(px) {
+        return Err(PointStatus::OutsideImage);
+    }
+    let image = image.ok_or(PointStatus::InvalidDepth)?;
+    let depth =
+        image.robust_depth(u, v, config.window_half_px, &config.depth_range).map_err(|_| PointStatus::InvalidDepth)?;
+    let point = config
+        .camera
+        .unproject_with_covariance(px, depth.depth_m, &config.depth_range, &config.noise)
+        .map_err(|e| match e {
+            UnprojectError::NoConvergence { .. } => PointStatus::NoConvergence,
+            UnprojectError::BehindCamera => PointStatus::BehindCamera,
+            UnprojectError::OutsideFov => PointStatus::OutsideFov,
+            UnprojectError::OutsideImage => PointStatus::OutsideImage,
+            UnprojectError::InvalidDepth(_) => PointStatus::InvalidDepth,
+        })?;
+    let (_, X_BC) = poses.ok_or(PointStatus::UnresolvedTransform)?;
+    let p_C = point.p_C.coords();
+    let p_B = X_BC * p_C;
+    let r = X_BC.rotation.to_rotation_matrix();
+    let cov = r.matrix() * point.covariance * r.matrix().transpose();
+    let mut c = [0.0; 9];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[3 * i + j] = 0.5 * (cov[(i, j)] + cov[(j, i)]);
+        }
+    }
+    Ok(([p_B.x, p_B.y, p_B.z], c))
+}

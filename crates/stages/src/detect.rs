@@ -1,0 +1,86 @@
+//! The detect stage: the baseline colour-blob detector, run in place on each RGB frame in shared
+//! memory. The detections boundary is open: an external detector (a Python model) may publish
+//! the same [`Detections`] message instead, with its own stage id on the trail.
+//!
+//! Config: a `reachline-detect` colour-blob file (`config/detectors/colour_blobs.toml`).
+
+use std::path::Path;
+
+use reachline_detect::{Blob, ColourBlobs};
+use reachline_wire::service::{DETECTIONS, FRAMES};
+use reachline_wire::{Detection, Detections, Encoding, StageId};
+
+use crate::ingest::error_label;
+use crate::ports::run_until_end;
+use crate::{Clock, Ports, StageError, Stats};
+
+/// The detect stage's config: the detector.
+pub struct Config {
+    /// The detector, ready to run.
+    pub detector: ColourBlobs,
+}
+
+impl Config {
+    /// Reads and checks the detector file.
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        Ok(Config { detector: ColourBlobs::load(path)? })
+    }
+}
+
+/// Runs detect until its input ends or a signal arrives.
+pub fn run(
+    config: &mut Config,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let detector = &mut config.detector;
+    let frames_in = ports.image_input(FRAMES)?;
+    let detections_out = ports.output::<Detections>(DETECTIONS)?;
+    let mut blobs: Vec<Blob> = Vec::with_capacity(Detections::CAPACITY);
+    let mut stats = Stats::default();
+    ready();
+    run_until_end(&[&frames_in], || {
+        while let Some(sample) = frames_in.receive()? {
+            let recv = clock.now_ns();
+            let image = sample.user_header();
+            if let Err(e) = image.validate(sample.payload().len()) {
+                stats.label("rejected_frames", error_label(&e));
+                continue;
+            }
+            if image.encoding() != Ok(Encoding::Rgb8) {
+                stats.label("rejected_frames", "not_rgb8");
+                continue;
+            }
+            let mut out = Detections::new(image.header);
+            match detector.detect(sample.payload(), image.width, image.height, image.stride_bytes, &mut blobs) {
+                Ok(()) => {
+                    for b in blobs.iter().take(Detections::CAPACITY) {
+                        out.push(Detection {
+                            u: b.u,
+                            v: b.v,
+                            box_min_u: b.box_min_u,
+                            box_min_v: b.box_min_v,
+                            box_max_u: b.box_max_u,
+                            box_max_v: b.box_max_v,
+                            score: b.score.clamp(0.0, 1.0),
+                            class: b.class,
+                            reserved: 0,
+                        })?;
+                    }
+                }
+                Err(e) => {
+                    eprintln!("detect: frame {}: {e}", image.header.seq);
+                    stats.label("rejected_frames", "detector_refused");
+                }
+            }
+            stats.count("frames", 1);
+            stats.count("detections", u64::from(out.count));
+            out.header.trail.push_hop(StageId::DETECT, recv, clock.now_ns())?;
+            detections_out.send(out)?;
+        }
+        Ok(())
+    })?;
+    detections_out.end()?;
+    Ok(stats)
+}

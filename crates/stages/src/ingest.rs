@@ -1,0 +1,468 @@
+//! The ingest stage: the synthetic world as a camera, a robot state stream, a calibration
+//! target detector and the ground truth.
+//!
+//! Frame `n` is captured at world time `n / frame_rate` and delivered `camera_latency_ms`
+//! later, as a real camera's frames are (exposure, readout, USB transfer). It is rendered by ray
+//! casting straight into loaned shared memory before its delivery time; at delivery ingest
+//! publishes the robot state samples up to that moment (200 Hz, so a sample after the capture
+//! time exists when the latency is at least one state period), then the RGB and depth frames
+//! stamped with the capture time. Its trail hop's receive time is the delivery, so the
+//! camera's latency shows as ingest's transit.
+//!
+//! Config (`config/stages/ingest.toml`):
+//!
+//! ```toml
+//! source = "synthetic"
+//! world = "../worlds/default.toml"   # relative to this file
+//! camera_latency_ms = 8.0            # capture to delivery, >= 0
+//! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
+//! render_threads = 2                 # the synthetic camera's ray casting, in bands of rows
+//! render_quiet_ms = 3.0              # after sending a frame, wait this long before rendering the next
+//! [marker]                           # optional: a calibration target fixed in the world
+//! translation_m = [0.0, 0.0, 0.5]    # X_WT
+//! rpy_deg = [0.0, 0.0, 0.0]
+//! rotation_noise_deg = 0.1           # 1-sigma per axis of each observation
+//! translation_noise_m = 0.001
+//! every = 3                          # one observation per N frames
+//! ```
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use reachline_camera::Pixel;
+use reachline_config::ConfigError;
+use reachline_frames::{CameraOptical, Point, Stamp};
+use reachline_wire::service::{DEPTH, DETECTIONS, FRAMES, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::{
+    Detections, Encoding, FrameName, GroundTruth, Header, ImageHeader, Observation, RobotState, StageId, TruthPoint,
+    WireError,
+};
+use reachline_world::{Surface, World};
+use serde::Deserialize;
+
+use crate::math::{pose, pose_of};
+use crate::ports::{Input, Wake};
+use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+
+/// The ingest stage's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The world file.
+    pub world: PathBuf,
+    /// Capture to delivery, ns.
+    pub camera_latency_ns: i64,
+    /// Ready to first capture, ns.
+    pub start_delay_ns: i64,
+    /// The simulated calibration target.
+    pub marker: Option<Marker>,
+    /// Threads the synthetic camera renders with.
+    pub render_threads: usize,
+    /// How long after sending a frame the next one starts rendering, ns.
+    pub render_quiet_ns: i64,
+}
+
+/// A calibration target fixed in the world, observed with noise.
+#[derive(Debug, Clone)]
+pub struct Marker {
+    /// The target in the world.
+    pub X_WT: Isometry3<f64>,
+    /// 1-sigma rotation noise per axis, rad.
+    pub rotation_noise_rad: f64,
+    /// 1-sigma translation noise per axis, m.
+    pub translation_noise_m: f64,
+    /// One observation every this many frames.
+    pub every: u64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    source: String,
+    world: PathBuf,
+    camera_latency_ms: Option<f64>,
+    start_delay_ms: Option<f64>,
+    render_threads: Option<usize>,
+    render_quiet_ms: Option<f64>,
+    marker: Option<MarkerDoc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MarkerDoc {
+    translation_m: [f64; 3],
+    rpy_deg: [f64; 3],
+    rotation_noise_deg: f64,
+    translation_noise_m: f64,
+    every: Option<u64>,
+}
+
+fn non_negative_ms(path: &Path, entry: &str, key: &'static str, v: f64) -> Result<i64, ConfigError> {
+    if (0.0..60_000.0).contains(&v) {
+        Ok((v * 1e6).round() as i64)
+    } else {
+        Err(ConfigError::value(path, entry, key, format!("{v}: expected milliseconds, 0 to 60000")))
+    }
+}
+
+impl Config {
+    /// Reads and checks the config; the world file is loaded too, so its errors show here.
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
+        if doc.source != "synthetic" {
+            return Err(ConfigError::value(
+                path,
+                "ingest",
+                "source",
+                format!("{:?}: the sources built so far are: synthetic", doc.source),
+            )
+            .into());
+        }
+        let world = path.parent().unwrap_or(Path::new(".")).join(&doc.world);
+        World::load(&world)?;
+        let marker = match doc.marker {
+            None => None,
+            Some(m) => {
+                for (key, v) in
+                    [("rotation_noise_deg", m.rotation_noise_deg), ("translation_noise_m", m.translation_noise_m)]
+                {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(ConfigError::value(
+                            path,
+                            "marker",
+                            key,
+                            format!("{v}: expected a finite value >= 0"),
+                        )
+                        .into());
+                    }
+                }
+                if m.translation_m.iter().chain(&m.rpy_deg).any(|v| !v.is_finite()) {
+                    return Err(ConfigError::value(path, "marker", "translation_m", "values must be finite").into());
+                }
+                let every = m.every.unwrap_or(1);
+                if every == 0 {
+                    return Err(ConfigError::value(path, "marker", "every", "0: expected at least 1").into());
+                }
+                let [r, p, y] = m.rpy_deg.map(f64::to_radians);
+                Some(Marker {
+                    X_WT: Isometry3::from_parts(
+                        Translation3::from(Vector3::from(m.translation_m)),
+                        UnitQuaternion::from_euler_angles(r, p, y),
+                    ),
+                    rotation_noise_rad: m.rotation_noise_deg.to_radians(),
+                    translation_noise_m: m.translation_noise_m,
+                    every,
+                })
+            }
+        };
+        Ok(Config {
+            world,
+            camera_latency_ns: non_negative_ms(
+                path,
+                "ingest",
+                "camera_latency_ms",
+                doc.camera_latency_ms.unwrap_or(8.0),
+            )?,
+            start_delay_ns: non_negative_ms(path, "ingest", "start_delay_ms", doc.start_delay_ms.unwrap_or(200.0))?,
+            marker,
+            render_threads: match doc.render_threads.unwrap_or(2) {
+                n @ 1..=64 => n,
+                n => {
+                    return Err(
+                        ConfigError::value(path, "ingest", "render_threads", format!("{n}: expected 1 to 64")).into()
+                    );
+                }
+            },
+            render_quiet_ns: non_negative_ms(path, "ingest", "render_quiet_ms", doc.render_quiet_ms.unwrap_or(3.0))?,
+        })
+    }
+}
+
+/// Runs ingest: `limits.frames` frames (or until SIGINT/SIGTERM), then answers the last
+/// detections with ground truth and ends every output.
+pub fn run(
+    config: &Config,
+    spec: &StageSpec,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let world = World::load(&config.world)?;
+    let (w, h) = (world.camera().width(), world.camera().height());
+    let (rgb_len, depth_len) = (world.rgb_len(), world.depth_len() * 2);
+    let frames_out = ports.image_output(FRAMES, rgb_len)?;
+    let depth_out = ports.image_output(DEPTH, depth_len)?;
+    let state_out = ports.output::<RobotState>(STATE)?;
+    let truth_out = spec.has_output(TRUTH).then(|| ports.output::<GroundTruth>(TRUTH)).transpose()?;
+    let observations_out = match (&config.marker, spec.has_output(OBSERVATIONS)) {
+        (Some(_), true) => Some(ports.output::<Observation>(OBSERVATIONS)?),
+        _ => None,
+    };
+    let detections_in = spec.has_input(DETECTIONS).then(|| ports.input::<Detections>(DETECTIONS)).transpose()?;
+    let optical = FrameName::new("camera_optical")?;
+    let (world_frame, body_frame) = (FrameName::new("world")?, FrameName::new("base_link")?);
+    let scale = world.spec().depth_scale.units_per_metre();
+    let mut rng = Rng(world.spec().seed ^ 0x9E37_79B9_7F4A_7C15);
+    let mut stats = Stats::default();
+    ready();
+
+    let anchor = clock.now_ns() + config.start_delay_ns;
+    let mut next_state = 0u64;
+    let mut awaiting: VecDeque<u64> = VecDeque::new(); // frames whose detections are not yet answered
+    let mut n = 0u64;
+    let mut last_send_ns = 0i64;
+    while limits.frames.is_none_or(|f| n < f) && !iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+        let t = world.frame_time(n);
+        let capture_ns = anchor + t.nanos();
+        let deliver_ns = capture_ns + config.camera_latency_ns;
+        let header = Header::new(n, capture_ns, optical);
+
+        let rgb = frames_out
+            .publisher
+            .loan_slice_uninit(rgb_len)
+            .map_err(|e| WireError::transport("loan an RGB frame", e))?;
+        let mut rgb = rgb.write_from_fn(|_| 0);
+        *rgb.user_header_mut() = ImageHeader::packed(header, w, h, Encoding::Rgb8, 0.0);
+        let depth = depth_out
+            .publisher
+            .loan_slice_uninit(depth_len)
+            .map_err(|e| WireError::transport("loan a depth frame", e))?;
+        let mut depth = depth.write_from_fn(|_| 0);
+        *depth.user_header_mut() = ImageHeader::packed(header, w, h, Encoding::DepthU16, scale);
+        let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
+            .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
+        // The synthetic camera costs CPU a real one does not: give the pipeline the previous
+        // frame first, then render on every core while the stages sleep.
+        clock.sleep_until(last_send_ns + config.render_quiet_ns);
+        let render_start = clock.now_ns();
+        let valid = render_bands(&world, t, config.render_threads, rgb.payload_mut(), depth_px)?;
+        stats.sample("render_ms", (clock.now_ns() - render_start) as f64 * 1e-6);
+        stats.count("valid_depth_pixels", valid as u64);
+
+        if clock.now_ns() > deliver_ns {
+            stats.count("late_frames", 1); // rendering overran the delivery time
+        }
+        clock.sleep_until(deliver_ns);
+        let until = Stamp::from_nanos(deliver_ns - anchor);
+        loop {
+            let ts = world.state_time(next_state);
+            if ts > until {
+                break;
+            }
+            let mut state = RobotState {
+                header: Header::new(next_state, anchor + ts.nanos(), world_frame),
+                child: body_frame,
+                X_PC: pose_of(&world.X_WB(ts)),
+            };
+            let now = clock.now_ns();
+            state.header.trail.push_hop(
+                StageId::INGEST,
+                now.max(state.header.capture_ns),
+                now.max(state.header.capture_ns),
+            )?;
+            state_out.send(state)?;
+            stats.count("states", 1);
+            next_state += 1;
+        }
+
+        let recv = clock.now_ns();
+        for sample in [&mut rgb, &mut depth] {
+            sample.user_header_mut().header.trail.push_hop(
+                StageId::INGEST,
+                recv.max(capture_ns),
+                clock.now_ns().max(recv),
+            )?;
+        }
+        let send = |sample: iceoryx2::sample_mut::SampleMut<_, [u8], ImageHeader>, what: &str| {
+            sample.send().map_err(|e| WireError::transport(format!("send a {what} frame"), e))
+        };
+        send(depth, "depth")?;
+        depth_out.sent()?;
+        send(rgb, "RGB")?;
+        frames_out.sent()?;
+        last_send_ns = clock.now_ns();
+        stats.count("frames", 1);
+        awaiting.push_back(n);
+        while awaiting.len() > 256 {
+            awaiting.pop_front();
+            stats.count("truth_unanswered", 1);
+        }
+
+        if let (Some(marker), Some(out)) = (&config.marker, &observations_out)
+            && n.is_multiple_of(marker.every)
+            && let Some(X_CT) = observe(&world, t, marker, &mut rng)
+        {
+            let mut obs = Observation {
+                header: Header::new(n, capture_ns, optical),
+                target: FrameName::new("calibration_target")?,
+                X_CT: pose(&X_CT),
+            };
+            let now = clock.now_ns();
+            obs.header.trail.push_hop(StageId::INGEST, now, now)?;
+            out.send(obs)?;
+            stats.count("observations", 1);
+        }
+        if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
+            answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
+        }
+        n += 1;
+    }
+
+    // The last frames' detections are still on their way: answer them before ending.
+    if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
+        let give_up = clock.now_ns() + 2_000_000_000;
+        while !awaiting.is_empty() && clock.now_ns() < give_up && !input.ended() {
+            input
+                .listener()
+                .timed_wait(|_| {}, core::time::Duration::from_millis(50))
+                .map_err(|e| WireError::transport("wait for detections", e))?;
+            answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
+        }
+        stats.count("truth_unanswered", awaiting.len() as u64);
+    }
+    frames_out.end()?;
+    depth_out.end()?;
+    state_out.end()?;
+    if let Some(out) = &truth_out {
+        out.end()?;
+    }
+    if let Some(out) = &observations_out {
+        out.end()?;
+    }
+    let X_BC = world.X_BC_true();
+    stats.extra.insert("X_BC_true".into(), serde_json::to_value(pose_of(&X_BC).p).unwrap_or_default());
+    stats.extra.insert("q_BC_true".into(), serde_json::to_value(pose_of(&X_BC).q).unwrap_or_default());
+    Ok(stats)
+}
+
+/// Renders frame `t` in `threads` bands of rows at once; returns the pixels with depth.
+fn render_bands(
+    world: &World,
+    t: Stamp,
+    threads: usize,
+    rgb: &mut [u8],
+    depth: &mut [u16],
+) -> Result<usize, StageError> {
+    let width = world.camera().width() as usize;
+    let rows = depth.len() / width;
+    let band = rows.div_ceil(threads.max(1));
+    let results: Vec<Result<reachline_world::RenderStats, reachline_world::RenderError>> =
+        std::thread::scope(|scope| {
+            let jobs: Vec<_> = rgb
+                .chunks_mut(band * width * 3)
+                .zip(depth.chunks_mut(band * width))
+                .enumerate()
+                .map(|(k, (rgb, depth))| scope.spawn(move || world.render_rows(t, (k * band) as u32, rgb, depth)))
+                .collect();
+            jobs.into_iter().map(|j| j.join().expect("a render thread panicked")).collect()
+        });
+    let mut valid = 0;
+    for r in results {
+        valid += r?.valid_depth;
+    }
+    Ok(valid)
+}
+
+/// Publishes the ground truth for every queued detections message of a frame still awaited.
+fn answer(
+    world: &World,
+    anchor: i64,
+    input: &Input<Detections>,
+    out: &crate::ports::Output<GroundTruth>,
+    awaiting: &mut VecDeque<u64>,
+    clock: &dyn Clock,
+    stats: &mut Stats,
+) -> Result<(), StageError> {
+    input.take_events()?;
+    while let Some(sample) = input.receive()? {
+        let d = sample.payload();
+        if let Err(e) = d.validate() {
+            stats.label("rejected_detections", error_label(&e));
+            continue;
+        }
+        let Some(pos) = awaiting.iter().position(|&s| s == d.header.seq) else {
+            stats.count("truth_unknown_frame", 1); // a detector of another run, or an answered frame
+            continue;
+        };
+        awaiting.remove(pos);
+        let t = Stamp::from_nanos(d.header.capture_ns - anchor);
+        if world.frame_time(d.header.seq) != t {
+            stats.count("truth_mismatched_capture_time", 1);
+            continue;
+        }
+        let world_frame = FrameName::new("world")?;
+        let mut truth = GroundTruth::new(
+            Header::new(d.header.seq, d.header.capture_ns, world_frame),
+            pose_of(&world.X_WB(t)),
+            pose_of(&world.X_WC(t)),
+        );
+        for (i, det) in d.as_slice().iter().enumerate() {
+            let point = match world.cast(t, Pixel::new(det.u, det.v)) {
+                Some(hit) => TruthPoint {
+                    p_W: hit.p_W.coords().into(),
+                    detection_index: i as u32,
+                    surface: match hit.surface {
+                        Surface::Object(k) => k as i32,
+                        Surface::Ground => -1,
+                    },
+                },
+                None => TruthPoint { p_W: [0.0; 3], detection_index: i as u32, surface: -2 },
+            };
+            truth.push(point)?;
+        }
+        let now = clock.now_ns();
+        truth.header.trail.push_hop(StageId::INGEST, now, now)?;
+        out.send(truth)?;
+        stats.count("truth", 1);
+    }
+    Ok(())
+}
+
+/// The target in the camera at world time `t`, with noise, when the camera sees it.
+fn observe(world: &World, t: Stamp, marker: &Marker, rng: &mut Rng) -> Option<Isometry3<f64>> {
+    let X_CT = world.X_WC(t).isometry().inverse() * marker.X_WT;
+    let origin: Point<CameraOptical> = Point::new(X_CT.translation.x, X_CT.translation.y, X_CT.translation.z);
+    let px = world.camera().project(&origin).ok()?;
+    if !world.camera().contains(px) || X_CT.translation.z < 0.2 {
+        return None;
+    }
+    let dr = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * marker.rotation_noise_rad;
+    let dt = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * marker.translation_noise_m;
+    Some(Isometry3::from_parts(
+        Translation3::from(X_CT.translation.vector + dt),
+        X_CT.rotation * UnitQuaternion::from_scaled_axis(dr),
+    ))
+}
+
+pub(crate) fn error_label(e: &WireError) -> &'static str {
+    match e {
+        WireError::NonFinite { .. } => "non_finite",
+        WireError::OutOfRange { .. } => "out_of_range",
+        WireError::CountBeyondCapacity { .. } => "count_beyond_capacity",
+        WireError::UnknownCode { .. } => "unknown_code",
+        WireError::BadFrameName { .. } => "bad_frame_name",
+        WireError::TrailFull { .. } | WireError::BadTrail { .. } => "bad_trail",
+        WireError::BadImageGeometry { .. } => "bad_image_geometry",
+        WireError::BadName { .. } | WireError::Transport { .. } => "transport",
+    }
+}
+
+/// SplitMix64 and Box-Muller: reproducible observation noise from the world's seed.
+struct Rng(u64);
+
+impl Rng {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn normal(&mut self) -> f64 {
+        let u1 = self.next_f64().max(1e-300);
+        let u2 = self.next_f64();
+        (-2.0 * u1.ln()).sqrt() * (core::f64::consts::TAU * u2).cos()
+    }
+}

@@ -1,0 +1,83 @@
+//! The stage processes of a reachline pipeline and the pipeline file they are started from.
+//!
+//! Each stage is a library function `run(config, clock, ports, ...)` that a thin `reachline stage`
+//! binary calls; the launcher (`reachline run`) starts one process per [`pipeline::StageSpec`].
+//! Stages talk only through iceoryx2 services named `reachline/<instance>/<boundary>`
+//! ([`reachline_wire::service`]): frames and depth are loaned from shared memory and read in place.
+//!
+//! ```text
+//!  ingest ──frames──▶ detect ──detections──▶ backproject ──points──▶ reach ──verdicts──▶ publish ──targets──▶ controllers
+//!    │ └─depth──────────────────────────────▶ ▲  ▲                                         ▲
+//!    ├─state─────────────────────────────────┘  │ extrinsic                               │
+//!    │ └────────────▶ refine ───────────────────┘                                         │
+//!    ├─observations─▶ ┘                                                                   │
+//!    └─truth (answers detections with the true point behind each pixel) ──────────────────┘
+//! ```
+//!
+//! Every stage waits in an iceoryx2 wait set (no polling), validates every message it reads,
+//! appends its hop to the message's latency trail, and on its inputs' end of stream drains what
+//! is queued, ends its own outputs and returns its counters ([`Stats`]), which the launcher
+//! merges into the run's `summary.json`.
+#![allow(non_snake_case)] // monogram names (X_WB, p_C) are the point
+
+pub mod backproject;
+mod clock;
+pub mod detect;
+mod error;
+pub mod ingest;
+mod math;
+pub mod pipeline;
+pub mod ports;
+pub mod publish;
+pub mod reach;
+pub mod refine;
+pub mod stats;
+
+use std::path::Path;
+
+pub use clock::{Clock, MonotonicClock};
+pub use error::StageError;
+pub use pipeline::{Kind, Pipeline, StageSpec};
+pub use ports::Ports;
+pub use stats::Stats;
+
+/// How long a stage runs and what it was started with, beyond its config file.
+#[derive(Debug, Clone)]
+pub struct RunLimits {
+    /// Frames ingest produces before it ends the stream (`None`: until a signal).
+    pub frames: Option<u64>,
+    /// Capture-to-publish budget, ns (publish rejects older targets as stale).
+    pub latency_budget_ns: i64,
+}
+
+/// Checks a stage's config file the way the stage would load it, without starting anything.
+pub fn check_stage_config(kind: Kind, path: &Path) -> Result<(), StageError> {
+    match kind {
+        Kind::Ingest => ingest::Config::load(path).map(|_| ()),
+        Kind::Detect => detect::Config::load(path).map(|_| ()),
+        Kind::Backproject => backproject::Config::load(path).map(|_| ()),
+        Kind::Refine => refine::Config::load(path).map(|_| ()),
+        Kind::Reach => reach::Config::load(path).map(|_| ()),
+        Kind::Publish => publish::Config::load(path).map(|_| ()),
+    }
+}
+
+/// Runs the stage `spec` of a pipeline until its inputs end or a signal arrives; `ready` is
+/// called once every port is open.
+pub fn run_stage(
+    spec: &StageSpec,
+    instance: &str,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let ports = Ports::new(instance, &spec.name)?;
+    match spec.kind {
+        Kind::Ingest => ingest::run(&ingest::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
+        Kind::Detect => detect::run(&mut detect::Config::load(&spec.config)?, clock, &ports, ready),
+        Kind::Backproject => backproject::run(&backproject::Config::load(&spec.config)?, clock, &ports, ready),
+        Kind::Refine => refine::run(&refine::Config::load(&spec.config)?, spec, clock, &ports, ready),
+        Kind::Reach => reach::run(&reach::Config::load(&spec.config)?, clock, &ports, ready),
+        Kind::Publish => publish::run(&publish::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
+    }
+}

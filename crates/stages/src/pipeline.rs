@@ -1,0 +1,317 @@
+//! Pipeline files (`pipelines/*.toml`): which stages run, the boundaries between them, each
+//! stage's config file, the latency budget and the restart policy.
+//!
+//! ```toml
+//! instance = "default"          # service prefix reachline/<instance>/...; [a-z0-9_-]{1,32}
+//! latency_budget_ms = 20.0      # capture to publish; older targets are rejected as stale
+//! frames = 300                  # run length when `reachline run` is given neither --frames nor --duration
+//!
+//! [[stage]]
+//! name = "detect"               # the process's name, [a-z0-9_-]{1,32}, unique
+//! kind = "detect"               # ingest, detect, backproject, refine, reach or publish
+//! config = "../config/detectors/colour_blobs.toml"   # relative to this file
+//! inputs = ["frames"]           # the boundaries it subscribes to
+//! outputs = ["detections"]      # the boundaries it publishes
+//! restart = "never"             # never (default), on-failure or always
+//! max_restarts = 3              # with on-failure / always
+//! ```
+//!
+//! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
+//! not its kind's ports, an input nobody produces (unless listed in `external_inputs`), two
+//! producers of one boundary, a duplicate name and a missing config file; each error names the
+//! file, the entry and the key. Each stage's own config is checked by [`crate::check_stage_config`].
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use reachline_config::ConfigError;
+use reachline_wire::service;
+use serde::Deserialize;
+
+use crate::StageError;
+
+/// A stage kind: which program a stage process runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Kind {
+    /// Camera frames, robot state and (synthetic) ground truth and observations.
+    Ingest,
+    /// Detections from RGB frames.
+    Detect,
+    /// Detection pixels and depth to points in the body frame.
+    Backproject,
+    /// The camera extrinsic: the configured one, then hand-eye refinements.
+    Refine,
+    /// Reachability verdicts against the workspace.
+    Reach,
+    /// The gate that publishes targets to controllers, and the run's scorer.
+    Publish,
+}
+
+impl Kind {
+    /// Every kind, in the order the data flows.
+    pub const ALL: [Kind; 6] =
+        [Kind::Ingest, Kind::Detect, Kind::Backproject, Kind::Refine, Kind::Reach, Kind::Publish];
+
+    /// The kind's name in pipeline files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Ingest => "ingest",
+            Kind::Detect => "detect",
+            Kind::Backproject => "backproject",
+            Kind::Refine => "refine",
+            Kind::Reach => "reach",
+            Kind::Publish => "publish",
+        }
+    }
+
+    /// Parses a kind name.
+    pub fn parse(s: &str) -> Option<Kind> {
+        Kind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
+    /// The boundaries the kind may subscribe to, and which of them it needs.
+    pub fn inputs(self) -> (&'static [&'static str], &'static [&'static str]) {
+        match self {
+            Kind::Ingest => (&[service::DETECTIONS], &[]),
+            Kind::Detect => (&[service::FRAMES], &[service::FRAMES]),
+            Kind::Backproject => (
+                &[service::DEPTH, service::DETECTIONS, service::STATE, service::EXTRINSIC],
+                &[service::DEPTH, service::DETECTIONS, service::STATE, service::EXTRINSIC],
+            ),
+            Kind::Refine => (&[service::OBSERVATIONS, service::STATE], &[service::STATE]),
+            Kind::Reach => (&[service::POINTS], &[service::POINTS]),
+            Kind::Publish => (&[service::VERDICTS, service::TRUTH], &[service::VERDICTS]),
+        }
+    }
+
+    /// The boundaries the kind may publish, and which of them it must.
+    pub fn outputs(self) -> (&'static [&'static str], &'static [&'static str]) {
+        match self {
+            Kind::Ingest => (
+                &[service::FRAMES, service::DEPTH, service::STATE, service::TRUTH, service::OBSERVATIONS],
+                &[service::FRAMES, service::DEPTH, service::STATE],
+            ),
+            Kind::Detect => (&[service::DETECTIONS], &[service::DETECTIONS]),
+            Kind::Backproject => (&[service::POINTS], &[service::POINTS]),
+            Kind::Refine => (&[service::EXTRINSIC], &[service::EXTRINSIC]),
+            Kind::Reach => (&[service::VERDICTS], &[service::VERDICTS]),
+            Kind::Publish => (&[service::TARGETS], &[service::TARGETS]),
+        }
+    }
+}
+
+/// When the launcher restarts a stage that exited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Restart {
+    /// Never: the run fails when the stage fails.
+    Never,
+    /// When it exits with an error or a signal.
+    OnFailure,
+    /// Whenever it exits before the run ends.
+    Always,
+}
+
+/// One stage of a pipeline.
+#[derive(Debug, Clone)]
+pub struct StageSpec {
+    /// The process's name, unique in the pipeline.
+    pub name: String,
+    /// What it runs.
+    pub kind: Kind,
+    /// Its config file, resolved against the pipeline file's directory.
+    pub config: PathBuf,
+    /// The boundaries it subscribes to.
+    pub inputs: Vec<String>,
+    /// The boundaries it publishes.
+    pub outputs: Vec<String>,
+    /// The restart policy.
+    pub restart: Restart,
+    /// The most restarts allowed.
+    pub max_restarts: u32,
+}
+
+impl StageSpec {
+    /// True when the stage subscribes to `boundary`.
+    pub fn has_input(&self, boundary: &str) -> bool {
+        self.inputs.iter().any(|b| b == boundary)
+    }
+
+    /// True when the stage publishes `boundary`.
+    pub fn has_output(&self, boundary: &str) -> bool {
+        self.outputs.iter().any(|b| b == boundary)
+    }
+}
+
+/// A validated pipeline file.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    /// The file it was read from.
+    pub path: PathBuf,
+    /// The instance name (service and file prefix).
+    pub instance: String,
+    /// Capture-to-publish budget, ns.
+    pub latency_budget_ns: i64,
+    /// The default run length in frames.
+    pub frames: Option<u64>,
+    /// Boundaries produced outside the pipeline (an external detector).
+    pub external_inputs: Vec<String>,
+    /// The stages, in file order.
+    pub stages: Vec<StageSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    instance: String,
+    latency_budget_ms: f64,
+    frames: Option<u64>,
+    #[serde(default)]
+    external_inputs: Vec<String>,
+    #[serde(default)]
+    stage: Vec<StageDoc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StageDoc {
+    name: String,
+    kind: String,
+    config: PathBuf,
+    #[serde(default)]
+    inputs: Vec<String>,
+    #[serde(default)]
+    outputs: Vec<String>,
+    restart: Option<String>,
+    max_restarts: Option<u32>,
+}
+
+impl Pipeline {
+    /// Reads and checks a pipeline file (not the stages' own config files: see
+    /// [`crate::check_stage_config`]).
+    pub fn load(path: &Path) -> Result<Pipeline, StageError> {
+        let text = reachline_config::read(path)?;
+        let doc: Doc = reachline_config::from_toml(&text, path)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let bad = |entry: String, key: &'static str, message: String| ConfigError::value(path, entry, key, message);
+        if service::validate_name("instance", &doc.instance).is_err() {
+            return Err(bad(
+                "pipeline".into(),
+                "instance",
+                format!("{:?}: expected 1 to 32 of [a-z0-9_-]", doc.instance),
+            )
+            .into());
+        }
+        if !(doc.latency_budget_ms.is_finite() && doc.latency_budget_ms > 0.0) {
+            return Err(bad(
+                "pipeline".into(),
+                "latency_budget_ms",
+                format!("{}: expected a finite number of milliseconds > 0", doc.latency_budget_ms),
+            )
+            .into());
+        }
+        if doc.frames == Some(0) {
+            return Err(bad("pipeline".into(), "frames", "0: expected at least 1 frame".into()).into());
+        }
+        if doc.stage.is_empty() {
+            return Err(bad("pipeline".into(), "stage", "no [[stage]] entries".into()).into());
+        }
+        let mut stages = Vec::new();
+        let mut names = BTreeSet::new();
+        let mut producers: BTreeMap<String, String> = BTreeMap::new();
+        for (i, s) in doc.stage.into_iter().enumerate() {
+            let entry = format!("stage[{i}] {:?}", s.name);
+            if service::validate_name("stage", &s.name).is_err() {
+                return Err(bad(entry, "name", format!("{:?}: expected 1 to 32 of [a-z0-9_-]", s.name)).into());
+            }
+            if !names.insert(s.name.clone()) {
+                return Err(bad(entry, "name", format!("{:?} is used by an earlier stage", s.name)).into());
+            }
+            let kind = Kind::parse(&s.kind).ok_or_else(|| {
+                bad(
+                    entry.clone(),
+                    "kind",
+                    format!("unknown stage kind {:?} (accepted: {})", s.kind, Kind::ALL.map(Kind::as_str).join(", ")),
+                )
+            })?;
+            for (key, listed, (allowed, required)) in
+                [("inputs", &s.inputs, kind.inputs()), ("outputs", &s.outputs, kind.outputs())]
+            {
+                for b in listed {
+                    if !allowed.contains(&b.as_str()) {
+                        return Err(bad(
+                            entry.clone(),
+                            key,
+                            format!(
+                                "{b:?} is not a port of a {} stage (accepted: {})",
+                                kind.as_str(),
+                                allowed.join(", ")
+                            ),
+                        )
+                        .into());
+                    }
+                }
+                for r in required.iter() {
+                    if !listed.iter().any(|b| b == r) {
+                        return Err(bad(entry.clone(), key, format!("a {} stage needs {r:?}", kind.as_str())).into());
+                    }
+                }
+            }
+            for b in &s.outputs {
+                if let Some(other) = producers.insert(b.clone(), s.name.clone()) {
+                    return Err(bad(entry, "outputs", format!("{b:?} is already published by stage {other:?}")).into());
+                }
+            }
+            let config = dir.join(&s.config);
+            if !config.is_file() {
+                return Err(bad(entry, "config", format!("{} does not exist", config.display())).into());
+            }
+            let restart = match s.restart.as_deref() {
+                None | Some("never") => Restart::Never,
+                Some("on-failure") => Restart::OnFailure,
+                Some("always") => Restart::Always,
+                Some(other) => {
+                    return Err(
+                        bad(entry, "restart", format!("{other:?} (accepted: never, on-failure, always)")).into()
+                    );
+                }
+            };
+            stages.push(StageSpec {
+                name: s.name,
+                kind,
+                config,
+                inputs: s.inputs,
+                outputs: s.outputs,
+                restart,
+                max_restarts: s.max_restarts.unwrap_or(3),
+            });
+        }
+        for (i, s) in stages.iter().enumerate() {
+            for b in &s.inputs {
+                if !producers.contains_key(b) && !doc.external_inputs.contains(b) {
+                    return Err(bad(
+                        format!("stage[{i}] {:?}", s.name),
+                        "inputs",
+                        format!("nothing publishes {b:?}: add the stage that does, or list it in external_inputs"),
+                    )
+                    .into());
+                }
+            }
+        }
+        if !stages.iter().any(|s| s.kind == Kind::Ingest) {
+            return Err(bad("pipeline".into(), "stage", "no ingest stage: nothing would produce frames".into()).into());
+        }
+        Ok(Pipeline {
+            path: path.to_owned(),
+            instance: doc.instance,
+            latency_budget_ns: (doc.latency_budget_ms * 1e6).round() as i64,
+            frames: doc.frames,
+            external_inputs: doc.external_inputs,
+            stages,
+        })
+    }
+
+    /// The stage named `name`.
+    pub fn stage(&self, name: &str) -> Option<&StageSpec> {
+        self.stages.iter().find(|s| s.name == name)
+    }
+}

@@ -1,0 +1,287 @@
+//! A stage's ports: typed publishers that wake their subscribers, subscribers with the listener
+//! that wakes them, and the end-of-stream handshake that lets a pipeline drain before it stops.
+
+use core::cell::Cell;
+use core::fmt::Debug;
+use core::time::Duration;
+
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::{CallbackProgression, EventId, WaitSetBuilder, ZeroCopySend, ipc};
+use iceoryx2::sample::Sample;
+use iceoryx2::waitset::WaitSetRunResult;
+use reachline_wire::service::{self, DATA_EVENT, END_OF_STREAM};
+use reachline_wire::{ImageHeader, WireError};
+
+use crate::StageError;
+
+/// The iceoryx2 node of one stage process, and the instance its services belong to.
+pub struct Ports {
+    node: Node<ipc::Service>,
+    instance: String,
+}
+
+impl Ports {
+    /// Creates the node `<instance>/<stage>` (cleaning up after dead nodes of the instance).
+    pub fn new(instance: &str, stage: &str) -> Result<Ports, StageError> {
+        Ok(Ports { node: reachline_wire::create_node(instance, stage)?, instance: instance.to_string() })
+    }
+
+    /// The instance name.
+    pub fn instance(&self) -> &str {
+        &self.instance
+    }
+
+    fn notifier(&self, boundary: &str) -> Result<Notifier<ipc::Service>, StageError> {
+        let events = reachline_wire::open_event_service(&self.node, &self.instance, boundary)?;
+        Ok(events
+            .notifier_builder()
+            .default_event_id(EventId::new(DATA_EVENT))
+            .create()
+            .map_err(|e| WireError::transport(format!("create notifier on {boundary}"), e))?)
+    }
+
+    fn listener(&self, boundary: &str) -> Result<Listener<ipc::Service>, StageError> {
+        let events = reachline_wire::open_event_service(&self.node, &self.instance, boundary)?;
+        Ok(events
+            .listener_builder()
+            .create()
+            .map_err(|e| WireError::transport(format!("create listener on {boundary}"), e))?)
+    }
+
+    /// A publisher of fixed-size messages `T` at `boundary`.
+    pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(&self, boundary: &str) -> Result<Output<T>, StageError> {
+        let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| WireError::transport(format!("create publisher on {boundary}"), e))?;
+        Ok(Output { publisher, notifier: self.notifier(boundary)?, boundary: boundary.to_string() })
+    }
+
+    /// A subscriber of fixed-size messages `T` at `boundary`.
+    pub fn input<T: Debug + ZeroCopySend + 'static>(&self, boundary: &str) -> Result<Input<T>, StageError> {
+        let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(service::qos(boundary).buffer)
+            .create()
+            .map_err(|e| WireError::transport(format!("create subscriber on {boundary}"), e))?;
+        Ok(Input {
+            subscriber,
+            listener: self.listener(boundary)?,
+            ended: Cell::new(false),
+            boundary: boundary.to_string(),
+        })
+    }
+
+    /// A publisher of images at `boundary`, with room for `max_len` bytes per image.
+    pub fn image_output(&self, boundary: &str, max_len: usize) -> Result<ImageOutput, StageError> {
+        let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(max_len)
+            .create()
+            .map_err(|e| WireError::transport(format!("create image publisher on {boundary}"), e))?;
+        Ok(ImageOutput { publisher, notifier: self.notifier(boundary)?, boundary: boundary.to_string() })
+    }
+
+    /// A subscriber of images at `boundary`.
+    pub fn image_input(&self, boundary: &str) -> Result<ImageInput, StageError> {
+        let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(service::qos(boundary).buffer)
+            .create()
+            .map_err(|e| WireError::transport(format!("create image subscriber on {boundary}"), e))?;
+        Ok(ImageInput {
+            subscriber,
+            listener: self.listener(boundary)?,
+            ended: Cell::new(false),
+            boundary: boundary.to_string(),
+        })
+    }
+}
+
+/// Publishes `T` and wakes the boundary's subscribers.
+pub struct Output<T: Debug + ZeroCopySend + 'static> {
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    boundary: String,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
+    /// Writes `value` once into shared memory, sends it and notifies.
+    pub fn send(&self, value: T) -> Result<(), StageError> {
+        let sample =
+            self.publisher.loan_uninit().map_err(|e| WireError::transport(format!("loan on {}", self.boundary), e))?;
+        sample
+            .write_payload(value)
+            .send()
+            .map_err(|e| WireError::transport(format!("send on {}", self.boundary), e))?;
+        self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
+        Ok(())
+    }
+
+    /// Tells the subscribers nothing more will come.
+    pub fn end(&self) -> Result<(), StageError> {
+        end(&self.notifier, &self.boundary)
+    }
+}
+
+fn end(notifier: &Notifier<ipc::Service>, boundary: &str) -> Result<(), StageError> {
+    notifier
+        .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
+        .map_err(|e| WireError::transport(format!("notify end of stream on {boundary}"), e))?;
+    Ok(())
+}
+
+/// Publishes images loaned from shared memory.
+pub struct ImageOutput {
+    /// The publisher; loan with `loan_slice_uninit`, then [`ImageOutput::sent`] after sending.
+    pub publisher: Publisher<ipc::Service, [u8], ImageHeader>,
+    notifier: Notifier<ipc::Service>,
+    boundary: String,
+}
+
+impl ImageOutput {
+    /// Wakes the subscribers after a send.
+    pub fn sent(&self) -> Result<(), StageError> {
+        self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
+        Ok(())
+    }
+
+    /// Tells the subscribers nothing more will come.
+    pub fn end(&self) -> Result<(), StageError> {
+        end(&self.notifier, &self.boundary)
+    }
+
+    /// The boundary's name.
+    pub fn boundary(&self) -> &str {
+        &self.boundary
+    }
+}
+
+/// Something a stage waits on: a listener, and whether its producer said it has ended.
+pub trait Wake {
+    /// The listener to attach to the wait set.
+    fn listener(&self) -> &Listener<ipc::Service>;
+    /// Consumes pending notifications; remembers an end of stream.
+    fn take_events(&self) -> Result<(), StageError>;
+    /// True once the producer has said it ended.
+    fn ended(&self) -> bool;
+}
+
+macro_rules! wake_impl {
+    ($t:ty $(, $g:ident)?) => {
+        impl$(<$g: Debug + ZeroCopySend + 'static>)? Wake for $t {
+            fn listener(&self) -> &Listener<ipc::Service> {
+                &self.listener
+            }
+            fn take_events(&self) -> Result<(), StageError> {
+                let ended = &self.ended;
+                self.listener
+                    .try_wait(|event| {
+                        if event.id.as_value() == END_OF_STREAM {
+                            ended.set(true);
+                        }
+                    })
+                    .map_err(|e| WireError::transport(format!("wait on {}", self.boundary), e))?;
+                Ok(())
+            }
+            fn ended(&self) -> bool {
+                self.ended.get()
+            }
+        }
+    };
+}
+
+/// Receives `T` from a boundary.
+pub struct Input<T: Debug + ZeroCopySend + 'static> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+    ended: Cell<bool>,
+    boundary: String,
+}
+
+impl<T: Debug + ZeroCopySend + 'static> Input<T> {
+    /// The next queued sample, oldest first; `None` when the queue is empty.
+    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, StageError> {
+        Ok(self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?)
+    }
+
+    /// The boundary's name.
+    pub fn boundary(&self) -> &str {
+        &self.boundary
+    }
+}
+wake_impl!(Input<T>, T);
+
+/// Receives images from a boundary.
+pub struct ImageInput {
+    subscriber: Subscriber<ipc::Service, [u8], ImageHeader>,
+    listener: Listener<ipc::Service>,
+    ended: Cell<bool>,
+    boundary: String,
+}
+
+impl ImageInput {
+    /// The next queued image, oldest first.
+    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
+        Ok(self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?)
+    }
+
+    /// The boundary's name.
+    pub fn boundary(&self) -> &str {
+        &self.boundary
+    }
+}
+wake_impl!(ImageInput);
+
+/// Why a stage's wait loop stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// Every input said it ended, and everything queued was handled.
+    EndOfStream,
+    /// SIGINT or SIGTERM: everything already queued was handled.
+    Signal,
+}
+
+/// Runs a stage's event loop: sleeps until any input is notified (no polling), then calls
+/// `step` to drain every input. Returns once every input has ended and `step` has drained
+/// them, or on SIGINT/SIGTERM after a last `step`.
+pub fn run_until_end(
+    inputs: &[&dyn Wake],
+    mut step: impl FnMut() -> Result<(), StageError>,
+) -> Result<Stop, StageError> {
+    let waitset = WaitSetBuilder::new()
+        .create::<ipc::Service>()
+        .map_err(|e| WireError::transport("create wait set", format!("{e:?}")))?;
+    let _guards = inputs
+        .iter()
+        .map(|i| waitset.attach_notification(i.listener()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| WireError::transport("attach listener to wait set", format!("{e:?}")))?;
+    loop {
+        // A timeout only as a safety net against a lost wake-up; an idle stage sleeps.
+        let result = waitset
+            .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(500))
+            .map_err(|e| WireError::transport("wait", format!("{e:?}")))?;
+        for input in inputs {
+            input.take_events()?;
+        }
+        // Drain after taking the events: a sample is queued before its producer's end of
+        // stream is notified, so this step sees everything an ended input will ever send.
+        step()?;
+        match result {
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(Stop::Signal),
+            _ => {}
+        }
+        if inputs.iter().all(|i| i.ended()) {
+            return Ok(Stop::EndOfStream);
+        }
+    }
+}

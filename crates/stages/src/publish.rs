@@ -1,0 +1,167 @@
+//! The publish stage: the gate between the pipeline and the robot's controllers, and the run's
+//! scorer.
+//!
+//! A verdict becomes a published target only when it is reachable and younger than the latency
+//! budget at the gate; everything else is counted under its failure label and never sent.
+//! With a ground-truth input (a synthetic source), every placed point is scored against the
+//! true surface point behind its pixel, per extrinsic version, so a calibration run shows the
+//! accuracy before and after refinement.
+//!
+//! Config (`config/stages/publish.toml`):
+//!
+//! ```toml
+//! score = true      # score against ground truth when the pipeline has a truth boundary
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use reachline_wire::service::{TARGETS, TRUTH, VERDICTS};
+use reachline_wire::{GroundTruth, StageId, Target, Verdict};
+use serde::Deserialize;
+
+use crate::ingest::error_label;
+use crate::ports::{Input, Wake, run_until_end};
+use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+
+/// The publish stage's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Score against ground truth when it is available.
+    pub score: bool,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    score: Option<bool>,
+}
+
+impl Config {
+    /// Reads the config.
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
+        Ok(Config { score: doc.score.unwrap_or(true) })
+    }
+}
+
+/// A placed point waiting for its frame's ground truth.
+struct Placed {
+    detection_index: u32,
+    p_WT: [f64; 3],
+    extrinsic_version: u32,
+}
+
+/// Runs publish until its inputs end or a signal arrives.
+pub fn run(
+    config: &Config,
+    spec: &StageSpec,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let verdicts_in = ports.input::<Target>(VERDICTS)?;
+    let truth_in: Option<Input<GroundTruth>> =
+        (config.score && spec.has_input(TRUTH)).then(|| ports.input::<GroundTruth>(TRUTH)).transpose()?;
+    let targets_out = ports.output::<Target>(TARGETS)?;
+    let mut stats = Stats::default();
+    let mut placed: BTreeMap<u64, Vec<Placed>> = BTreeMap::new();
+    let mut truths: BTreeMap<u64, GroundTruth> = BTreeMap::new();
+    ready();
+
+    let mut inputs: Vec<&dyn Wake> = vec![&verdicts_in];
+    if let Some(t) = &truth_in {
+        inputs.push(t);
+    }
+    run_until_end(&inputs, || {
+        while let Some(sample) = verdicts_in.receive()? {
+            let recv = clock.now_ns();
+            let target = sample.payload();
+            if let Err(e) = target.validate() {
+                stats.label("rejected", &format!("malformed_{}", error_label(&e)));
+                continue;
+            }
+            let mut verdict = target.verdict()?;
+            if truth_in.is_some()
+                && !matches!(verdict, Verdict::InvalidDepth | Verdict::UnresolvedTransform | Verdict::InvalidInput)
+            {
+                placed.entry(target.header.seq).or_default().push(Placed {
+                    detection_index: target.detection_index,
+                    p_WT: target.p_WT,
+                    extrinsic_version: target.extrinsic_version,
+                });
+            }
+            let age = recv - target.header.capture_ns;
+            if verdict == Verdict::Reachable && age > limits.latency_budget_ns {
+                verdict = Verdict::Stale;
+            }
+            for hop in target.header.trail.per_hop(target.header.capture_ns) {
+                let name = hop.stage.name().unwrap_or("external");
+                stats.sample(&format!("transit_us.{name}"), hop.transit_ns as f64 * 1e-3);
+                stats.sample(&format!("work_us.{name}"), hop.work_ns as f64 * 1e-3);
+            }
+            if verdict != Verdict::Reachable {
+                stats.label("rejected", verdict.as_str());
+                continue;
+            }
+            let mut out = *target;
+            out.header.trail.push_hop(StageId::PUBLISH, recv, clock.now_ns())?;
+            let send_ns = out.header.trail.last_send_ns().unwrap_or(recv);
+            targets_out.send(out)?;
+            stats.count("published", 1);
+            stats.sample("e2e_us", (send_ns - out.header.capture_ns) as f64 * 1e-3);
+            let first_send = out.header.trail.hops().first().map_or(out.header.capture_ns, |h| h.send_ns);
+            stats.sample("pipeline_us", (send_ns - first_send) as f64 * 1e-3);
+            stats.sample(
+                "transit_us.publish",
+                (recv - target.header.trail.last_send_ns().unwrap_or(recv)) as f64 * 1e-3,
+            );
+            stats.sample("work_us.publish", (send_ns - recv) as f64 * 1e-3);
+        }
+        if let Some(input) = &truth_in {
+            while let Some(sample) = input.receive()? {
+                let truth = sample.payload();
+                match truth.validate() {
+                    Ok(()) => {
+                        truths.insert(truth.header.seq, *truth);
+                    }
+                    Err(e) => stats.label("rejected_truth", error_label(&e)),
+                }
+            }
+        }
+        score(&mut placed, &mut truths, &mut stats);
+        Ok(())
+    })?;
+    score(&mut placed, &mut truths, &mut stats);
+    stats.count("unscored_frames", placed.len() as u64);
+    targets_out.end()?;
+    Ok(stats)
+}
+
+/// Scores every frame that has both its placed points and its truth; forgets old unmatched ones.
+fn score(placed: &mut BTreeMap<u64, Vec<Placed>>, truths: &mut BTreeMap<u64, GroundTruth>, stats: &mut Stats) {
+    let ready: Vec<u64> = placed.keys().filter(|s| truths.contains_key(s)).copied().collect();
+    for seq in ready {
+        // Truth stays (bounded below): a frame's verdicts may still be arriving after it.
+        let (points, Some(truth)) = (placed.remove(&seq).unwrap_or_default(), truths.get(&seq)) else { continue };
+        for p in points {
+            let Some(t) = truth.as_slice().iter().find(|t| t.detection_index == p.detection_index) else { continue };
+            if t.surface == -2 {
+                continue;
+            }
+            let e = ((p.p_WT[0] - t.p_W[0]).powi(2) + (p.p_WT[1] - t.p_W[1]).powi(2) + (p.p_WT[2] - t.p_W[2]).powi(2))
+                .sqrt();
+            stats.sample("world_error_m", e);
+            stats.sample(&format!("world_error_m.extrinsic_v{}", p.extrinsic_version), e);
+        }
+    }
+    // Truth for frames with no placed points, and points whose truth never came, expire.
+    while truths.len() > 512 {
+        truths.pop_first();
+    }
+    while placed.len() > 512 {
+        placed.pop_first();
+        stats.count("unscored_frames", 1);
+    }
+}

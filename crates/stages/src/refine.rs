@@ -1,0 +1,239 @@
+//! The refine stage: serves the camera extrinsic `X_BC` and, in a calibration run, refines it
+//! from this run's hand-eye observations.
+//!
+//! At start it publishes the configured extrinsic as version 1 (the boundary keeps it as
+//! history, so a stage that connects later still gets it). With `calibrate = true` it pairs each
+//! calibration target observation `X_CT` with the body pose `X_WB` at the same capture time
+//! (the body is the "gripper" of an eye-in-hand setup, the world its "base") and, once
+//! `min_pairs` pairs exist and then after every `solve_every` new ones, solves with
+//! `reachline-handeye`; a solve the diagnostics accept becomes the next version, and
+//! backproject switches to it for the next frame.
+//!
+//! Config (`config/stages/refine.toml`):
+//!
+//! ```toml
+//! initial_world = "../worlds/calibration.toml"   # the mounting a world file says is configured
+//! # or: initial_translation_m = [0.25, 0.0, 0.6] and initial_quaternion_xyzw = [...] (of X_BC)
+//! calibrate = true
+//! min_pairs = 15
+//! solve_every = 10
+//! max_pairs = 300
+//! ```
+
+use std::collections::VecDeque;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Translation3, Vector3};
+use reachline_config::ConfigError;
+use reachline_frames::tree::{FrameTree, Provenance};
+use reachline_frames::{Stamp, Transform};
+use reachline_handeye::{NoProgress, Options, PosePair, Setup, calibrate};
+use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
+use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId};
+use reachline_world::World;
+use serde::Deserialize;
+
+use crate::ingest::error_label;
+use crate::math::{isometry, pose};
+use crate::ports::{Input, Wake, run_until_end};
+use crate::{Clock, Ports, StageError, StageSpec, Stats};
+
+/// The refine stage's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The configured extrinsic.
+    pub initial: Isometry3<f64>,
+    /// Whether to refine.
+    pub calibrate: bool,
+    /// Pairs needed before the first solve.
+    pub min_pairs: usize,
+    /// New pairs between solves.
+    pub solve_every: usize,
+    /// The most pairs kept (the oldest are dropped).
+    pub max_pairs: usize,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    initial_world: Option<std::path::PathBuf>,
+    initial_translation_m: Option<[f64; 3]>,
+    initial_quaternion_xyzw: Option<[f64; 4]>,
+    calibrate: Option<bool>,
+    min_pairs: Option<usize>,
+    solve_every: Option<usize>,
+    max_pairs: Option<usize>,
+}
+
+impl Config {
+    /// Reads and checks the config (and the world file it names).
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
+        let bad = |key: &'static str, m: String| ConfigError::value(path, "refine", key, m);
+        let initial = match (&doc.initial_world, doc.initial_translation_m, doc.initial_quaternion_xyzw) {
+            (Some(world), None, None) => {
+                let world = World::load(&path.parent().unwrap_or(Path::new(".")).join(world))?;
+                *world.X_BC_configured().isometry()
+            }
+            (None, Some(t), Some(q)) => {
+                let x_bc =
+                    reachline_frames::rotation::from_quaternion_xyzw(q, reachline_frames::rotation::DEFAULT_TOLERANCE)
+                        .map_err(|e| bad("initial_quaternion_xyzw", format!("{q:?}: {e}")))?;
+                if t.iter().any(|v| !v.is_finite()) {
+                    return Err(bad("initial_translation_m", format!("{t:?}: values must be finite")).into());
+                }
+                Isometry3::from_parts(Translation3::from(Vector3::from(t)), x_bc)
+            }
+            _ => {
+                return Err(bad(
+                    "initial_world",
+                    "give either initial_world, or both initial_translation_m and initial_quaternion_xyzw".into(),
+                )
+                .into());
+            }
+        };
+        let min_pairs = doc.min_pairs.unwrap_or(15);
+        if min_pairs < 4 {
+            return Err(bad("min_pairs", format!("{min_pairs}: a hand-eye solve needs at least 4 pairs")).into());
+        }
+        let solve_every = doc.solve_every.unwrap_or(10).max(1);
+        let max_pairs = doc.max_pairs.unwrap_or(300);
+        if max_pairs < min_pairs {
+            return Err(bad("max_pairs", format!("{max_pairs}: must be at least min_pairs ({min_pairs})")).into());
+        }
+        Ok(Config { initial, calibrate: doc.calibrate.unwrap_or(false), min_pairs, solve_every, max_pairs })
+    }
+}
+
+/// Runs refine until its inputs end or a signal arrives.
+pub fn run(
+    config: &Config,
+    spec: &StageSpec,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let state_in = ports.input::<RobotState>(STATE)?;
+    let observations_in: Option<Input<Observation>> = (config.calibrate && spec.has_input(OBSERVATIONS))
+        .then(|| ports.input::<Observation>(OBSERVATIONS))
+        .transpose()?;
+    let extrinsic_out = ports.output::<Extrinsic>(EXTRINSIC)?;
+    let (body, optical) = (FrameName::new("base_link")?, FrameName::new("camera_optical")?);
+    let mut stats = Stats::default();
+    let mut version = 1u32;
+    let publish = |X_BC: &Isometry3<f64>, version: u32, source: ExtrinsicSource, quality: [f64; 4], pairs: usize| {
+        let now = clock.now_ns();
+        let mut e = Extrinsic {
+            header: Header::new(u64::from(version), now, body),
+            child: optical,
+            X_BC: pose(X_BC),
+            version,
+            source: source as u32,
+            pairs: pairs as u32,
+            reserved: 0,
+            std_rotation_deg: quality[0],
+            std_translation_m: quality[1],
+            rms_rotation_deg: quality[2],
+            rms_translation_m: quality[3],
+        };
+        e.header.trail.push_hop(StageId::REFINE, now, now)?;
+        extrinsic_out.send(e)
+    };
+    publish(&config.initial, version, ExtrinsicSource::Config, [0.0; 4], 0)?;
+    let mut published = vec![extrinsic_json(&config.initial, version, "config", 0)];
+    let mut tree = FrameTree::new(0);
+    tree.add_dynamic("world", "base_link", 4096, Provenance::si("robot state stream"))
+        .map_err(|e| StageError::Other(e.to_string()))?;
+    let mut waiting: VecDeque<Observation> = VecDeque::new();
+    let mut pairs: Vec<PosePair> = Vec::new();
+    let mut since_solve = 0usize;
+    ready();
+
+    let mut inputs: Vec<&dyn Wake> = vec![&state_in];
+    if let Some(o) = &observations_in {
+        inputs.push(o);
+    }
+    run_until_end(&inputs, || {
+        while let Some(sample) = state_in.receive()? {
+            let s = sample.payload();
+            match s.validate() {
+                Ok(()) => {
+                    let _ = tree.push_sample(
+                        "world",
+                        "base_link",
+                        Stamp::from_nanos(s.header.capture_ns),
+                        isometry(&s.X_PC),
+                    );
+                }
+                Err(e) => stats.label("rejected_state", error_label(&e)),
+            }
+        }
+        let Some(input) = &observations_in else { return Ok(()) };
+        while let Some(sample) = input.receive()? {
+            match sample.payload().validate() {
+                Ok(()) => waiting.push_back(*sample.payload()),
+                Err(e) => stats.label("rejected_observations", error_label(&e)),
+            }
+        }
+        while let Some(obs) = waiting.front() {
+            match tree.lookup("world", "base_link", Stamp::from_nanos(obs.header.capture_ns)) {
+                Ok(lookup) => {
+                    pairs.push(PosePair {
+                        id: obs.header.seq.to_string(),
+                        X_BG: Transform::from_isometry(lookup.pose),
+                        X_CT: Transform::from_isometry(isometry(&obs.X_CT)),
+                    });
+                    since_solve += 1;
+                    stats.count("pairs", 1);
+                    waiting.pop_front();
+                }
+                // The state after the capture has not arrived yet: try again on the next wake-up,
+                // unless the observation is older than the buffer could ever cover.
+                Err(_) if clock.now_ns() - obs.header.capture_ns < 1_000_000_000 => break,
+                Err(_) => {
+                    stats.label("rejected_observations", "no_state_at_capture");
+                    waiting.pop_front();
+                }
+            }
+        }
+        if pairs.len() > config.max_pairs {
+            pairs.drain(..pairs.len() - config.max_pairs);
+        }
+        if pairs.len() >= config.min_pairs && since_solve >= config.solve_every.min(pairs.len()) {
+            since_solve = 0;
+            let started = clock.now_ns();
+            match calibrate(&pairs, Setup::EyeInHand, &Options::default(), &mut NoProgress) {
+                Ok(c) if c.uncertainty.is_some() => {
+                    let u = c.uncertainty.as_ref().expect("checked");
+                    let std_r = u.rotation_std_deg.iter().fold(0.0f64, |m, v| m.max(*v));
+                    let std_t = u.translation_std_m.iter().fold(0.0f64, |m, v| m.max(*v));
+                    version += 1;
+                    publish(
+                        &c.X,
+                        version,
+                        ExtrinsicSource::Refined,
+                        [std_r, std_t, c.rotation_rms_deg, c.translation_rms_m],
+                        pairs.len(),
+                    )?;
+                    published.push(extrinsic_json(&c.X, version, "refined", pairs.len()));
+                    stats.count("solves", 1);
+                    stats.sample("solve_ms", (clock.now_ns() - started) as f64 * 1e-6);
+                }
+                Ok(_) => stats.label("solves_refused", "undetermined_direction"),
+                Err(e) => {
+                    stats.label("solves_refused", "degenerate_or_failed");
+                    eprintln!("refine: {} pairs not enough yet: {e}", pairs.len());
+                }
+            }
+        }
+        Ok(())
+    })?;
+    extrinsic_out.end()?;
+    stats.extra.insert("extrinsics".into(), serde_json::Value::Array(published));
+    Ok(stats)
+}
+
+fn extrinsic_json(x: &Isometry3<f64>, version: u32, source: &str, pairs: usize) -> serde_json::Value {
+    let p = pose(x);
+    serde_json::json!({ "version": version, "source": source, "pairs": pairs, "p": p.p, "q": p.q })
+}

@@ -1,0 +1,154 @@
+//! End-to-end: the real stage processes, started by `reachline run` from the shipped pipeline
+//! files, scored against the synthetic world's ground truth.
+//!
+//! Each run gets its own instance name, so its services and iceoryx2 files are its own; the test
+//! checks both the launcher's own account (`shm_leftovers`) and, independently, that no file with
+//! the instance's prefix is left in `/dev/shm` or the iceoryx2 root. Runs are serialised: each is
+//! six processes at 30 Hz on a 2-core machine.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+use serde_json::Value;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs `pipeline` for `frames` frames as `instance` and returns its summary.
+fn run(pipeline: &Path, frames: u64, instance: &str) -> Value {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pipeline-runs").join(instance);
+    let _ = std::fs::remove_dir_all(&out);
+    let status = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", instance, "--out"])
+        .arg(&out)
+        .arg(pipeline)
+        .status()
+        .expect("start reachline run");
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json written");
+    let summary: Value = serde_json::from_str(&text).expect("summary.json is JSON");
+    assert!(status.success(), "reachline run failed: {status}\n{text}");
+    // Nothing of the run is left: the launcher says so, and the file system agrees.
+    assert_eq!(summary["shm_leftovers"], Value::Array(vec![]), "{text}");
+    let left = reachline_wire::service::instance_files(instance).expect("list files");
+    assert!(left.is_empty(), "iceoryx2 files left behind: {left:?}");
+    for (name, exit) in summary["stage_exits"].as_object().expect("stage_exits") {
+        assert_eq!(exit["code"], 0, "stage {name} did not exit cleanly: {exit}");
+    }
+    summary
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn the_default_pipeline_places_targets_at_the_true_points_and_shuts_down_cleanly() {
+    let s = run(&root().join("pipelines/default.toml"), 90, &format!("t-default-{}", std::process::id()));
+    assert_eq!(s["frames_captured"], 90, "{s:#}");
+    // Every frame reached backproject: nothing was lost between the processes.
+    assert_eq!(s["frames_processed"], 90, "{s:#}");
+    assert!(s["detections"].as_u64().unwrap() >= 3 * 90, "{s:#}");
+    assert!(s["targets_published"].as_u64().unwrap() > 0, "no reachable target: {s:#}");
+    // The far side of the lap is out of the arm's reach, and counted as such.
+    assert!(s["rejected"]["outside_envelope"].as_u64().unwrap_or(0) > 0, "{s:#}");
+    let acc = &s["accuracy"]["world_error_m"];
+    assert!(acc["n"].as_u64().unwrap() >= 3 * 90, "{s:#}");
+    // Depth noise is 1 mm + 1 mm/m^2 (about 3 mm at 1.5 m); the median window and edge pixels add a little.
+    assert!(f(&acc["p50"]) < 0.005, "median world error {} m", acc["p50"]);
+    assert!(f(&acc["p90"]) < 0.02, "p90 world error {} m", acc["p90"]);
+    let e2e = &s["latency_us"]["e2e"];
+    assert!(e2e["n"].as_u64().unwrap() > 0 && f(&e2e["p50"]) >= 8000.0, "the camera's 8 ms is part of e2e: {e2e}");
+    for stage in ["ingest", "detect", "backproject", "reach"] {
+        assert!(s["latency_us"]["stages"][stage]["n"].as_u64().unwrap_or(0) > 0, "no {stage} hop in the trails: {s:#}");
+    }
+}
+
+#[test]
+fn capture_time_lookups_stay_accurate_on_a_moving_base_where_latest_lookups_do_not() {
+    // A camera that delivers its frames 40 ms after capture (a USB camera with on-board
+    // processing), so the newest robot state is 40 ms ahead of the image. One pipeline looks
+    // X_WB up at the capture time, the other takes the newest sample; same frames, same noise.
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lookup-policies");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = root().join("config");
+    let ingest = std::fs::read_to_string(config.join("stages/ingest.toml"))
+        .unwrap()
+        .replace("camera_latency_ms = 8.0", "camera_latency_ms = 40.0")
+        .replace("\"../worlds", &format!("\"{}/worlds", config.display()));
+    std::fs::write(dir.join("ingest_slow_camera.toml"), ingest).unwrap();
+    let text = std::fs::read_to_string(root().join("pipelines/default.toml"))
+        .unwrap()
+        .replace("../config/stages/ingest.toml", &dir.join("ingest_slow_camera.toml").display().to_string())
+        .replace("\"../config", &format!("\"{}", config.display()));
+    let capture_file = dir.join("capture_time.toml");
+    let latest_file = dir.join("latest.toml");
+    std::fs::write(&capture_file, &text).unwrap();
+    std::fs::write(&latest_file, text.replace("stages/backproject.toml", "stages/backproject_latest.toml")).unwrap();
+    let id = std::process::id();
+    let capture = run(&capture_file, 60, &format!("t-capture-{id}"));
+    let naive = run(&latest_file, 60, &format!("t-latest-{id}"));
+    let (c, l) = (&capture["accuracy"]["world_error_m"], &naive["accuracy"]["world_error_m"]);
+    eprintln!("world error p50: capture time {} m, latest {} m", c["p50"], l["p50"]);
+    assert!(f(&c["p50"]) < 0.003, "{c}");
+    // 40 ms at 0.6 m/s and 0.4 rad/s: millimetres of smear on every target.
+    assert!(f(&l["p50"]) > 2.5 * f(&c["p50"]), "latest {l} vs capture time {c}");
+    // Held 40 ms old, every target is also stale at the 20 ms gate: none reaches a controller.
+    assert_eq!(naive["targets_published"], 0, "{naive:#}");
+    assert!(naive["rejected"]["stale"].as_u64().unwrap_or(0) > 0, "{naive:#}");
+}
+
+#[test]
+fn a_calibration_run_refines_the_extrinsic_and_the_targets_follow() {
+    let s = run(&root().join("pipelines/calibration.toml"), 240, &format!("t-calib-{}", std::process::id()));
+    let versions = s["calibration"]["extrinsics"].as_array().expect("extrinsics");
+    assert!(versions.len() >= 2, "refine never published a refined extrinsic: {s:#}");
+    let (first, last) = (&versions[0], &versions[versions.len() - 1]);
+    assert_eq!(first["source"], "config");
+    assert_eq!(last["source"], "refined");
+    // The configured extrinsic is 27 mm and about 1.9 degrees off.
+    assert!(f(&first["translation_error_mm"]) > 20.0, "{first}");
+    assert!(f(&last["translation_error_mm"]) < 5.0, "{last}");
+    assert!(f(&last["rotation_error_deg"]) < 0.3 * f(&first["rotation_error_deg"]), "{first} -> {last}");
+    let by = s["accuracy"]["by_extrinsic"].as_object().expect("by_extrinsic");
+    let before = f(&by["v1"]["p50"]);
+    let after_key = format!("v{}", last["version"]);
+    let after = f(&by.get(&after_key).unwrap_or_else(|| panic!("no targets placed with {after_key}: {s:#}"))["p50"]);
+    eprintln!("world error p50: {before} m with the configured extrinsic, {after} m with {after_key}");
+    assert!(after < 0.5 * before, "before {before} after {after}");
+}
+
+#[test]
+fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one() {
+    let out = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .arg("validate")
+        .args([root().join("pipelines/default.toml"), root().join("pipelines/calibration.toml")])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad-pipelines");
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = std::fs::read_to_string(root().join("pipelines/default.toml"))
+        .unwrap()
+        .replace("\"../config", &format!("\"{}", root().join("config").display()));
+    for (name, from, to, expect) in [
+        ("unknown_key", "frames = 300", "frame = 300", "unknown field `frame`"),
+        ("misspelled_kind", "kind = \"detect\"", "kind = \"detector\"", "unknown stage kind \"detector\""),
+        ("dangling_input", "outputs = [\"verdicts\"]", "outputs = [\"verdict\"]", "\"verdict\" is not a port"),
+        ("missing_file", "publish.toml", "publsh.toml", "publsh.toml does not exist"),
+        ("negative_budget", "latency_budget_ms = 20.0", "latency_budget_ms = -1.0", "latency_budget_ms"),
+        ("bad_stage_config", "colour_blobs.toml", "../stages/reach.toml", "stage \"detect\""),
+    ] {
+        assert!(good.contains(from), "{name}: {from}");
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, good.replacen(from, to, 1)).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("validate").arg(&path).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(!out.status.success(), "{name} was accepted");
+        assert!(text.contains(expect), "{name}: {text}");
+    }
+}
