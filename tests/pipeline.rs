@@ -152,3 +152,36 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         assert!(text.contains(expect), "{name}: {text}");
     }
 }
+
+#[test]
+fn ctrl_c_stops_the_run_cleanly_and_drains_what_was_captured() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let instance = format!("t-sigint-{}", std::process::id());
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pipeline-runs").join(&instance);
+    let _ = std::fs::remove_dir_all(&out);
+    // Unbounded: only the interrupt ends it.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--quiet", "--duration", "600", "--instance", &instance, "--out"])
+        .arg(&out)
+        .arg(root().join("pipelines/default.toml"))
+        .spawn()
+        .unwrap();
+    // Wait until frames flow, then interrupt the launcher as a terminal's Ctrl-C would.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while !out.join("logs/ingest.log").exists() && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let status = child.wait().unwrap();
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json written on Ctrl-C");
+    let s: Value = serde_json::from_str(&text).unwrap();
+    assert!(status.success(), "{status}: {text}");
+    let captured = s["frames_captured"].as_u64().unwrap();
+    assert!(captured > 10, "{s:#}");
+    // Drained, not dropped: every captured frame was processed.
+    assert_eq!(s["frames_processed"].as_u64().unwrap(), captured, "{s:#}");
+    assert_eq!(s["shm_leftovers"], Value::Array(vec![]), "{s:#}");
+    assert!(reachline_wire::service::instance_files(&instance).unwrap().is_empty());
+}

@@ -20,7 +20,9 @@ pub struct ColourBlobs {
     order: Vec<(u32, u32)>,
 }
 
-/// The per-sample test: a table for the common case, the exact test for the rest.
+/// The per-sample test: a table lookup for almost every colour, the exact
+/// test (a distance per class) for the few in cells that straddle a
+/// boundary. The table holds for any stride, so it is built once.
 #[derive(Debug)]
 struct Classifier {
     min_chroma: u8,
@@ -291,8 +293,8 @@ const LANES: usize = 96;
 ///
 /// Most of a frame is floor or background, so a whole row is first put
 /// to [`quiet`], then each block of [`BLOCK`] samples: where no pixel can
-/// reach the chroma floor, it is done. A block that fails goes through the
-/// per-sample test: the floor, then the class. (Without the row test, the
+/// reach the chroma floor, it is done. A block that fails goes sample by
+/// sample through [`Classifier::class_of`]. (Without the row test, the
 /// per-block reductions cost more than the folding itself.)
 #[inline]
 fn scan_row<const STRIDE: usize>(c: &Classifier, lab: &mut Labeller, row: &[u8], stride: u32, j: u32) {

@@ -8,6 +8,11 @@
 //! colour per class suffices, and a chroma floor (`max - min` channel)
 //! rejects the grey floor and the dark background in a few instructions.
 //!
+//! Per frame it allocates nothing once its scratch has grown, and it is
+//! exact: the SIMD prefilter over grey rows and the colour table behind
+//! the per-sample test are shortcuts proven (and tested, on all 2^24
+//! colours) to give the answer of the plain per-pixel definition.
+//!
 //! ```
 //! use reachline_detect::{Blob, ColourBlobs};
 //! use std::path::Path;

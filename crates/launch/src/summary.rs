@@ -4,6 +4,7 @@
 //! |---|---|
 //! | `ok` | every stage exited 0 and no iceoryx2 file of the run is left |
 //! | `frames_captured` | frames ingest published |
+//! | `frames_dropped_by_camera` | capture slots the synthetic camera skipped because rendering could not keep up |
 //! | `frames_processed` | frames backproject turned into points |
 //! | `detections` | detections the detector published |
 //! | `targets_published` | reachable, fresh targets sent to controllers |
@@ -121,6 +122,7 @@ pub fn build(
         "ran_for_s": ran_for.as_secs_f64(),
         "latency_budget_ms": pipeline.latency_budget_ns as f64 * 1e-6,
         "frames_captured": counter(ingest, "frames"),
+        "frames_dropped_by_camera": counter(ingest, "dropped_frames"),
         "frames_processed": counter(backproject, "frames"),
         "detections": counter(detect, "detections"),
         "targets_published": counter(publish, "published"),
@@ -177,8 +179,12 @@ pub fn table(summary: &Value) -> String {
     let mut out = String::new();
     let f = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.1}"));
     out += &format!(
-        "frames {} captured, {} processed; {} detections; {} targets published\n",
-        summary["frames_captured"], summary["frames_processed"], summary["detections"], summary["targets_published"]
+        "frames {} captured ({} dropped by the camera), {} processed; {} detections; {} targets published\n",
+        summary["frames_captured"],
+        summary["frames_dropped_by_camera"],
+        summary["frames_processed"],
+        summary["detections"],
+        summary["targets_published"]
     );
     if let Some(r) = summary["rejected"].as_object().filter(|r| !r.is_empty()) {
         let list: Vec<String> = r.iter().map(|(k, v)| format!("{k} {v}")).collect();

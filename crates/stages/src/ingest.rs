@@ -7,7 +7,9 @@
 //! publishes the robot state samples up to that moment (200 Hz, so a sample after the capture
 //! time exists when the latency is at least one state period), then the RGB and depth frames
 //! stamped with the capture time. Its trail hop's receive time is the delivery, so the
-//! camera's latency shows as ingest's transit.
+//! camera's latency shows as ingest's transit. When rendering cannot finish by a slot's delivery
+//! time (a loaded machine, a large image), that slot is dropped, as a real camera drops frames:
+//! `seq` has a gap and `dropped_frames` counts it, but no frame is ever delivered late.
 //!
 //! Config (`config/stages/ingest.toml`):
 //!
@@ -210,9 +212,21 @@ pub fn run(
     let anchor = clock.now_ns() + config.start_delay_ns;
     let mut next_state = 0u64;
     let mut awaiting: VecDeque<u64> = VecDeque::new(); // frames whose detections are not yet answered
-    let mut n = 0u64;
-    let mut last_send_ns = 0i64;
-    while limits.frames.is_none_or(|f| n < f) && !iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+    let (mut n, mut captured) = (0u64, 0u64);
+    let (mut last_send_ns, mut last_render_ns) = (0i64, 0i64);
+    while limits.frames.is_none_or(|f| captured < f)
+        && !iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+    {
+        // The synthetic camera costs CPU a real one does not: give the pipeline the previous
+        // frame first, then render on every core while the stages sleep.
+        clock.sleep_until(last_send_ns + config.render_quiet_ns);
+        // Like a real camera it never falls behind: a slot whose frame could not be rendered
+        // by its delivery time is skipped (a dropped frame, a gap in `seq`), not delivered late.
+        let ready_at = clock.now_ns() + last_render_ns;
+        while anchor + world.frame_time(n).nanos() + config.camera_latency_ns < ready_at {
+            n += 1;
+            stats.count("dropped_frames", 1);
+        }
         let t = world.frame_time(n);
         let capture_ns = anchor + t.nanos();
         let deliver_ns = capture_ns + config.camera_latency_ns;
@@ -232,12 +246,10 @@ pub fn run(
         *depth.user_header_mut() = ImageHeader::packed(header, w, h, Encoding::DepthU16, scale);
         let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
             .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
-        // The synthetic camera costs CPU a real one does not: give the pipeline the previous
-        // frame first, then render on every core while the stages sleep.
-        clock.sleep_until(last_send_ns + config.render_quiet_ns);
         let render_start = clock.now_ns();
         let valid = render_bands(&world, t, config.render_threads, rgb.payload_mut(), depth_px)?;
-        stats.sample("render_ms", (clock.now_ns() - render_start) as f64 * 1e-6);
+        last_render_ns = clock.now_ns() - render_start;
+        stats.sample("render_ms", last_render_ns as f64 * 1e-6);
         stats.count("valid_depth_pixels", valid as u64);
 
         if clock.now_ns() > deliver_ns {
@@ -290,7 +302,7 @@ pub fn run(
         }
 
         if let (Some(marker), Some(out)) = (&config.marker, &observations_out)
-            && n.is_multiple_of(marker.every)
+            && captured.is_multiple_of(marker.every)
             && let Some(X_CT) = observe(&world, t, marker, &mut rng)
         {
             let mut obs = Observation {
@@ -307,6 +319,7 @@ pub fn run(
             answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
         }
         n += 1;
+        captured += 1;
     }
 
     // The last frames' detections are still on their way: answer them before ending.

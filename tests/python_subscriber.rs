@@ -1,0 +1,111 @@
+//! A controller in another language can subscribe to a running pipeline's targets.
+//!
+//! The wire format is meant for readers outside this workspace (`crates/wire/src/lib.rs` has the
+//! layout tables for C, C++ and Python), so this test holds the repository to it with a reader
+//! that shares no code with the Rust side: `tools/python/print_targets.py`, on the iceoryx2
+//! Python binding pinned in `tools/python/requirements.txt`. It opens `reachline/<instance>/targets`
+//! under the instance's file prefix with a ctypes `reachline.Target.v1`, so a change of layout,
+//! type name, QoS, prefix or event ids that breaks outside subscribers fails here. The venv lives
+//! under `CARGO_TARGET_TMPDIR` and is reused; pip needs PyPI (or a pip cache) the first time, and
+//! a failed install fails the test rather than skipping it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn show(o: &Output) -> String {
+    let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    format!("{}\nstdout:\n{stdout}\nstderr:\n{stderr}", o.status)
+}
+
+/// The venv's python with the pinned iceoryx2 installed (created on first use).
+fn venv_python() -> PathBuf {
+    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("venv-iox2");
+    let python = venv.join("bin/python");
+    if !python.exists() {
+        let o = Command::new("python3").arg("-m").arg("venv").arg(&venv).output().expect("run python3 -m venv");
+        assert!(o.status.success(), "python3 -m venv {} failed: {}", venv.display(), show(&o));
+    }
+    let requirements = root().join("tools/python/requirements.txt");
+    let o = Command::new(&python)
+        .args(["-m", "pip", "install", "--disable-pip-version-check", "-r"])
+        .arg(&requirements)
+        .output()
+        .expect("run pip");
+    assert!(o.status.success(), "pip install -r {} failed: {}", requirements.display(), show(&o));
+    python
+}
+
+/// Stops the pipeline (SIGTERM: the launcher drains and reaps its stages) if a check fails first.
+struct Pipeline(Child);
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        if self.0.try_wait().ok().flatten().is_none() {
+            let _ = Command::new("kill").arg("-TERM").arg(self.0.id().to_string()).status();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+#[test]
+fn a_python_subscriber_receives_reachable_targets_with_their_latency_trail() {
+    let python = venv_python();
+    let instance = format!("t-py-{}", std::process::id());
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-subscriber").join(&instance);
+    let _ = std::fs::remove_dir_all(&out);
+    let mut pipeline = Pipeline(
+        Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .args(["run", "pipelines/default.toml", "--frames", "240", "--instance", &instance, "--quiet", "--out"])
+            .arg(&out)
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start reachline run"),
+    );
+    // The script waits for the service to appear, so it may start before the stages are up.
+    let script = Command::new(&python)
+        .arg(root().join("tools/python/print_targets.py"))
+        .args(["--json", "--count", "3", "--timeout", "30", "--instance", &instance])
+        .output()
+        .expect("run print_targets.py");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = pipeline.0.try_wait().expect("wait for reachline run") {
+            break status;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "reachline run hung for two minutes");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap_or_default();
+    // On a loaded machine the renderer falls behind 30 Hz and most targets go `stale`: the summary says.
+    let counts: Value = serde_json::from_str(&summary).unwrap_or_default();
+    let (published, rejected) = (&counts["targets_published"], &counts["rejected"]);
+    let why = format!("{}\npipeline: {published} targets published, rejected {rejected}", show(&script));
+    assert!(script.status.success(), "print_targets.py failed: {why}");
+    assert!(status.success(), "reachline run failed: {status}\n{summary}");
+
+    let text = String::from_utf8_lossy(&script.stdout);
+    let targets: Vec<Value> =
+        text.lines().map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}"))).collect();
+    assert_eq!(targets.len(), 3, "{why}");
+    let mut previous_seq = 0;
+    for t in &targets {
+        assert_eq!(t["verdict"], "reachable", "{t}");
+        let seq = t["seq"].as_u64().expect("seq");
+        assert!(seq >= previous_seq, "seq went back from {previous_seq} to {seq}");
+        previous_seq = seq;
+        let p_wt = t["p_WT"].as_array().expect("p_WT");
+        assert!(p_wt.len() == 3 && p_wt.iter().all(|v| v.as_f64().is_some_and(f64::is_finite)), "{t}");
+        let trail = t["trail"].as_array().expect("trail");
+        let stages: Vec<u64> = trail.iter().map(|h| h["stage"].as_u64().expect("stage")).collect();
+        assert_eq!(stages.first(), Some(&1), "the trail starts at ingest: {t}");
+        assert!(stages.contains(&6), "the trail holds the publish hop: {t}");
+    }
+}
