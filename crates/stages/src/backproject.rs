@@ -144,6 +144,30 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     let mut latest_state: Option<i64> = None;
     let mut held: VecDeque<Sample<ipc::Service, [u8], ImageHeader>> = VecDeque::new();
     let mut stats = Stats::default();
+    // The extrinsic is needed for every point: wait (up to 10 s) for refine to serve one before
+    // saying ready, so the first frames are not all unresolved.
+    let deadline = clock.now_ns() + 10_000_000_000;
+    let mut first_extrinsic = None;
+    while first_extrinsic.is_none() && clock.now_ns() < deadline {
+        extrinsic_in
+            .listener()
+            .timed_wait(|_| {}, core::time::Duration::from_millis(100))
+            .map_err(|e| reachline_wire::WireError::transport("wait for the first extrinsic", e))?;
+        while let Some(sample) = extrinsic_in.receive()? {
+            if sample.payload().validate().is_ok() {
+                first_extrinsic = Some(*sample.payload());
+            }
+        }
+    }
+    match first_extrinsic {
+        Some(e) => {
+            tree.set_static(BODY, OPTICAL, isometry(&e.X_BC), None, Provenance::si(format!("extrinsic v{}", e.version)))
+                .map_err(|e| StageError::Other(e.to_string()))?;
+            extrinsic_version = e.version;
+            stats.count("extrinsic_updates", 1);
+        }
+        None => eprintln!("backproject: no extrinsic after 10 s; points stay unresolved until one arrives"),
+    }
     ready();
 
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
@@ -151,6 +175,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         while let Some(sample) = extrinsic_in.receive()? {
             let e = sample.payload();
             match e.validate() {
+                Ok(()) if e.version == extrinsic_version => {} // refine's periodic re-send
                 Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
                     tree.set_static(
                         BODY,

@@ -139,7 +139,12 @@ pub fn run(
         e.header.trail.push_hop(StageId::REFINE, now, now)?;
         extrinsic_out.send(e)
     };
-    publish(&config.initial, version, ExtrinsicSource::Config, [0.0; 4], 0)?;
+    // iceoryx2 delivers a sample only to the subscribers connected when it is sent, so the current
+    // extrinsic is sent again every 100 ms (on the next wake-up): a backproject that starts, or
+    // restarts, after a version was sent still gets it.
+    let mut current = (config.initial, ExtrinsicSource::Config, [0.0; 4], 0usize);
+    publish(&current.0, version, current.1, current.2, current.3)?;
+    let mut last_sent = clock.now_ns();
     let mut published = vec![extrinsic_json(&config.initial, version, "config", 0)];
     let mut tree = FrameTree::new(0);
     tree.add_dynamic("world", "base_link", 4096, Provenance::si("robot state stream"))
@@ -154,6 +159,10 @@ pub fn run(
         inputs.push(o);
     }
     run_until_end(&inputs, || {
+        if clock.now_ns() - last_sent >= 100_000_000 {
+            publish(&current.0, version, current.1, current.2, current.3)?;
+            last_sent = clock.now_ns();
+        }
         while let Some(sample) = state_in.receive()? {
             let s = sample.payload();
             match s.validate() {
