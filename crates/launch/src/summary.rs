@@ -201,6 +201,8 @@ pub fn table(summary: &Value) -> String {
             acc["n"]
         );
         if let Some(by) = summary["accuracy"]["by_extrinsic"].as_object().filter(|b| b.len() > 1) {
+            let mut by: Vec<_> = by.iter().collect();
+            by.sort_by_key(|(v, _)| v.trim_start_matches('v').parse::<u64>().unwrap_or(u64::MAX));
             for (v, s) in by {
                 out += &format!("  with extrinsic {v}: p50 {} mm (n {})\n", mm(&s["p50"]), s["n"]);
             }

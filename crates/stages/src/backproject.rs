@@ -161,8 +161,14 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     }
     match first_extrinsic {
         Some(e) => {
-            tree.set_static(BODY, OPTICAL, isometry(&e.X_BC), None, Provenance::si(format!("extrinsic v{}", e.version)))
-                .map_err(|e| StageError::Other(e.to_string()))?;
+            tree.set_static(
+                BODY,
+                OPTICAL,
+                isometry(&e.X_BC),
+                None,
+                Provenance::si(format!("extrinsic v{}", e.version)),
+            )
+            .map_err(|e| StageError::Other(e.to_string()))?;
             extrinsic_version = e.version;
             stats.count("extrinsic_updates", 1);
         }

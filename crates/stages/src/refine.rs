@@ -18,7 +18,14 @@
 //! min_pairs = 15
 //! solve_every = 10
 //! max_pairs = 300
+//! max_offset_m = 0.05                # the camera is within 5 cm of its configured mount (hard bound)
+//! accept_std_translation_m = 0.003   # publish a solve only when it is this certain
+//! accept_std_rotation_deg = 0.3
 //! ```
+//!
+//! A solve is published only when the hand-eye diagnostics determine every direction and its
+//! uncertainty is below the acceptance: an early solve from a few poses about one axis can have
+//! a translation off by kilometres with a plausible rotation, and backproject would act on it.
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -27,7 +34,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use reachline_config::ConfigError;
 use reachline_frames::tree::{FrameTree, Provenance};
 use reachline_frames::{Stamp, Transform};
-use reachline_handeye::{NoProgress, Options, PosePair, Setup, calibrate};
+use reachline_handeye::{NoProgress, Options, PosePair, Setup, TranslationPrior, calibrate};
 use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
 use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId};
 use reachline_world::World;
@@ -51,6 +58,13 @@ pub struct Config {
     pub solve_every: usize,
     /// The most pairs kept (the oldest are dropped).
     pub max_pairs: usize,
+    /// The camera sits within this distance of the configured mount (the mechanical drawing's
+    /// tolerance): a hard bound on every solve (a second-order cone in clarabel), m.
+    pub max_offset_m: f64,
+    /// A solve is published only when its 1-sigma translation uncertainty is below this, m.
+    pub accept_std_translation_m: f64,
+    /// ... and its 1-sigma rotation uncertainty below this, degrees.
+    pub accept_std_rotation_deg: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -63,6 +77,9 @@ struct Doc {
     min_pairs: Option<usize>,
     solve_every: Option<usize>,
     max_pairs: Option<usize>,
+    max_offset_m: Option<f64>,
+    accept_std_translation_m: Option<f64>,
+    accept_std_rotation_deg: Option<f64>,
 }
 
 impl Config {
@@ -101,7 +118,24 @@ impl Config {
         if max_pairs < min_pairs {
             return Err(bad("max_pairs", format!("{max_pairs}: must be at least min_pairs ({min_pairs})")).into());
         }
-        Ok(Config { initial, calibrate: doc.calibrate.unwrap_or(false), min_pairs, solve_every, max_pairs })
+        let positive = |key: &'static str, v: Option<f64>, default: f64| -> Result<f64, StageError> {
+            let v = v.unwrap_or(default);
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(bad(key, format!("{v}: expected a finite value > 0")).into())
+            }
+        };
+        Ok(Config {
+            initial,
+            calibrate: doc.calibrate.unwrap_or(false),
+            min_pairs,
+            solve_every,
+            max_pairs,
+            max_offset_m: positive("max_offset_m", doc.max_offset_m, 0.05)?,
+            accept_std_translation_m: positive("accept_std_translation_m", doc.accept_std_translation_m, 0.003)?,
+            accept_std_rotation_deg: positive("accept_std_rotation_deg", doc.accept_std_rotation_deg, 0.3)?,
+        })
     }
 }
 
@@ -211,24 +245,48 @@ pub fn run(
         if pairs.len() >= config.min_pairs && since_solve >= config.solve_every.min(pairs.len()) {
             since_solve = 0;
             let started = clock.now_ns();
-            match calibrate(&pairs, Setup::EyeInHand, &Options::default(), &mut NoProgress) {
-                Ok(c) if c.uncertainty.is_some() => {
-                    let u = c.uncertainty.as_ref().expect("checked");
+            let t0 = config.initial.translation.vector;
+            let options = Options {
+                prior: Some(TranslationPrior { nominal_m: [t0.x, t0.y, t0.z], radius_m: config.max_offset_m }),
+                ..Options::default()
+            };
+            let solved = calibrate(&pairs, Setup::EyeInHand, &options, &mut NoProgress);
+            let quality = |c: &reachline_handeye::Calibration| {
+                c.uncertainty.as_ref().map(|u| {
                     let std_r = u.rotation_std_deg.iter().fold(0.0f64, |m, v| m.max(*v));
                     let std_t = u.translation_std_m.iter().fold(0.0f64, |m, v| m.max(*v));
+                    (std_r, std_t)
+                })
+            };
+            match solved.as_ref().map(|c| (c, quality(c))) {
+                Ok((_, None)) => stats.label("solves_refused", "undetermined_direction"),
+                Ok((_, Some((std_r, std_t))))
+                    if !(std_t <= config.accept_std_translation_m && std_r <= config.accept_std_rotation_deg) =>
+                {
+                    // Not yet determined well enough to act on: wait for more (and more varied) poses.
+                    stats.label("solves_refused", "uncertain");
+                    eprintln!(
+                        "refine: {} pairs: uncertainty {std_r:.3} deg / {:.1} mm is above the acceptance ({} deg / {} mm); waiting for more poses",
+                        pairs.len(),
+                        std_t * 1e3,
+                        config.accept_std_rotation_deg,
+                        config.accept_std_translation_m * 1e3
+                    );
+                }
+                Ok((c, Some((std_r, std_t)))) => {
                     version += 1;
-                    publish(
-                        &c.X,
-                        version,
+                    current = (
+                        c.X,
                         ExtrinsicSource::Refined,
                         [std_r, std_t, c.rotation_rms_deg, c.translation_rms_m],
                         pairs.len(),
-                    )?;
+                    );
+                    publish(&current.0, version, current.1, current.2, current.3)?;
+                    last_sent = clock.now_ns();
                     published.push(extrinsic_json(&c.X, version, "refined", pairs.len()));
                     stats.count("solves", 1);
                     stats.sample("solve_ms", (clock.now_ns() - started) as f64 * 1e-6);
                 }
-                Ok(_) => stats.label("solves_refused", "undetermined_direction"),
                 Err(e) => {
                     stats.label("solves_refused", "degenerate_or_failed");
                     eprintln!("refine: {} pairs not enough yet: {e}", pairs.len());
