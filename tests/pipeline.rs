@@ -124,12 +124,17 @@ fn a_calibration_run_refines_the_extrinsic_and_the_targets_follow() {
 
 #[test]
 fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one() {
-    let out = Command::new(env!("CARGO_BIN_EXE_reachline"))
-        .arg("validate")
-        .args([root().join("pipelines/default.toml"), root().join("pipelines/calibration.toml")])
-        .output()
-        .unwrap();
+    // Every shipped pipeline file.
+    let mut shipped: Vec<PathBuf> = std::fs::read_dir(root().join("pipelines"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    shipped.sort();
+    assert!(shipped.len() >= 2, "{shipped:?}");
+    let out = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("validate").args(&shipped).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(String::from_utf8_lossy(&out.stdout).matches(": ok").count(), shipped.len());
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad-pipelines");
     std::fs::create_dir_all(&dir).unwrap();
     let good = std::fs::read_to_string(root().join("pipelines/default.toml"))

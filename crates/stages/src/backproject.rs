@@ -36,7 +36,6 @@ use reachline_wire::{
 };
 use serde::Deserialize;
 
-use crate::ingest::error_label;
 use crate::math::{isometry, pose};
 use crate::ports::{Wake, run_until_end};
 use crate::{Clock, Ports, StageError, Stats};
@@ -147,56 +146,24 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     // The extrinsic is needed for every point: wait (up to 10 s) for refine to serve one before
     // saying ready, so the first frames are not all unresolved.
     let deadline = clock.now_ns() + 10_000_000_000;
-    let mut first_extrinsic = None;
-    while first_extrinsic.is_none() && clock.now_ns() < deadline {
+    while extrinsic_version == 0 && clock.now_ns() < deadline {
         extrinsic_in
             .listener()
             .timed_wait(|_| {}, core::time::Duration::from_millis(100))
             .map_err(|e| reachline_wire::WireError::transport("wait for the first extrinsic", e))?;
         while let Some(sample) = extrinsic_in.receive()? {
-            if sample.payload().validate().is_ok() {
-                first_extrinsic = Some(*sample.payload());
-            }
+            apply_extrinsic(sample.payload(), &mut tree, &mut extrinsic_version, &mut stats)?;
         }
     }
-    match first_extrinsic {
-        Some(e) => {
-            tree.set_static(
-                BODY,
-                OPTICAL,
-                isometry(&e.X_BC),
-                None,
-                Provenance::si(format!("extrinsic v{}", e.version)),
-            )
-            .map_err(|e| StageError::Other(e.to_string()))?;
-            extrinsic_version = e.version;
-            stats.count("extrinsic_updates", 1);
-        }
-        None => eprintln!("backproject: no extrinsic after 10 s; points stay unresolved until one arrives"),
+    if extrinsic_version == 0 {
+        eprintln!("backproject: no extrinsic after 10 s; points stay unresolved until one arrives");
     }
     ready();
 
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
     run_until_end(&inputs, || {
         while let Some(sample) = extrinsic_in.receive()? {
-            let e = sample.payload();
-            match e.validate() {
-                Ok(()) if e.version == extrinsic_version => {} // refine's periodic re-send
-                Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
-                    tree.set_static(
-                        BODY,
-                        OPTICAL,
-                        isometry(&e.X_BC),
-                        None,
-                        Provenance::si(format!("extrinsic v{}", e.version)),
-                    )
-                    .map_err(|e| StageError::Other(e.to_string()))?;
-                    extrinsic_version = e.version;
-                    stats.count("extrinsic_updates", 1);
-                }
-                Ok(()) => stats.label("rejected_extrinsic", "wrong_frames"),
-                Err(err) => stats.label("rejected_extrinsic", error_label(&err)),
-            }
+            apply_extrinsic(sample.payload(), &mut tree, &mut extrinsic_version, &mut stats)?;
         }
         while let Some(sample) = state_in.receive()? {
             let s = sample.payload();
@@ -209,12 +176,12 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                     }
                 }
                 Ok(()) => stats.label("rejected_state", "wrong_frames"),
-                Err(err) => stats.label("rejected_state", error_label(&err)),
+                Err(err) => stats.label("rejected_state", err.label()),
             }
         }
         while let Some(sample) = depth_in.receive()? {
             let image = sample.user_header();
-            let ok = image.validate(sample.payload().len()).map_err(|e| error_label(&e)).and_then(|()| {
+            let ok = image.validate(sample.payload().len()).map_err(|e| e.label()).and_then(|()| {
                 let packed = image.stride_bytes == image.width * 2;
                 match image.encoding() {
                     Ok(Encoding::DepthU16) if packed => Ok(()),
@@ -237,7 +204,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             let recv = clock.now_ns();
             let d = sample.payload();
             if let Err(e) = d.validate() {
-                stats.label("rejected_detections", error_label(&e));
+                stats.label("rejected_detections", e.label());
                 continue;
             }
             let depth = held.iter().find(|s| s.user_header().header.seq == d.header.seq);
@@ -287,6 +254,28 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     })?;
     points_out.end()?;
     Ok(stats)
+}
+
+/// Uses a new extrinsic version from refine (a re-send of the current one changes nothing).
+fn apply_extrinsic(
+    e: &Extrinsic,
+    tree: &mut FrameTree,
+    version: &mut u32,
+    stats: &mut Stats,
+) -> Result<(), StageError> {
+    match e.validate() {
+        Ok(()) if e.version == *version => {}
+        Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
+            let provenance = Provenance::si(format!("extrinsic v{}", e.version));
+            tree.set_static(BODY, OPTICAL, isometry(&e.X_BC), None, provenance)
+                .map_err(|e| StageError::Other(e.to_string()))?;
+            *version = e.version;
+            stats.count("extrinsic_updates", 1);
+        }
+        Ok(()) => stats.label("rejected_extrinsic", "wrong_frames"),
+        Err(err) => stats.label("rejected_extrinsic", err.label()),
+    }
+    Ok(())
 }
 
 type Placed = ([f64; 3], [f64; 9]);

@@ -10,7 +10,6 @@ use reachline_detect::{Blob, ColourBlobs};
 use reachline_wire::service::{DETECTIONS, FRAMES};
 use reachline_wire::{Detection, Detections, Encoding, StageId};
 
-use crate::ingest::error_label;
 use crate::ports::run_until_end;
 use crate::{Clock, Ports, StageError, Stats};
 
@@ -45,7 +44,7 @@ pub fn run(
             let recv = clock.now_ns();
             let image = sample.user_header();
             if let Err(e) = image.validate(sample.payload().len()) {
-                stats.label("rejected_frames", error_label(&e));
+                stats.label("rejected_frames", e.label());
                 continue;
             }
             if image.encoding() != Ok(Encoding::Rgb8) {

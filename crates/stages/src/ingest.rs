@@ -391,7 +391,7 @@ fn answer(
     while let Some(sample) = input.receive()? {
         let d = sample.payload();
         if let Err(e) = d.validate() {
-            stats.label("rejected_detections", error_label(&e));
+            stats.label("rejected_detections", e.label());
             continue;
         }
         let Some(pos) = awaiting.iter().position(|&s| s == d.header.seq) else {
@@ -446,19 +446,6 @@ fn observe(world: &World, t: Stamp, marker: &Marker, rng: &mut Rng) -> Option<Is
         Translation3::from(X_CT.translation.vector + dt),
         X_CT.rotation * UnitQuaternion::from_scaled_axis(dr),
     ))
-}
-
-pub(crate) fn error_label(e: &WireError) -> &'static str {
-    match e {
-        WireError::NonFinite { .. } => "non_finite",
-        WireError::OutOfRange { .. } => "out_of_range",
-        WireError::CountBeyondCapacity { .. } => "count_beyond_capacity",
-        WireError::UnknownCode { .. } => "unknown_code",
-        WireError::BadFrameName { .. } => "bad_frame_name",
-        WireError::TrailFull { .. } | WireError::BadTrail { .. } => "bad_trail",
-        WireError::BadImageGeometry { .. } => "bad_image_geometry",
-        WireError::BadName { .. } | WireError::Transport { .. } => "transport",
-    }
 }
 
 /// SplitMix64 and Box-Muller: reproducible observation noise from the world's seed.

@@ -20,7 +20,6 @@ use reachline_wire::service::{TARGETS, TRUTH, VERDICTS};
 use reachline_wire::{GroundTruth, StageId, Target, Verdict};
 use serde::Deserialize;
 
-use crate::ingest::error_label;
 use crate::ports::{Input, Wake, run_until_end};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -79,7 +78,7 @@ pub fn run(
             let recv = clock.now_ns();
             let target = sample.payload();
             if let Err(e) = target.validate() {
-                stats.label("rejected", &format!("malformed_{}", error_label(&e)));
+                stats.label("rejected", &format!("malformed_{}", e.label()));
                 continue;
             }
             let mut verdict = target.verdict()?;
@@ -126,7 +125,7 @@ pub fn run(
                     Ok(()) => {
                         truths.insert(truth.header.seq, *truth);
                     }
-                    Err(e) => stats.label("rejected_truth", error_label(&e)),
+                    Err(e) => stats.label("rejected_truth", e.label()),
                 }
             }
         }

@@ -21,7 +21,6 @@ use reachline_wire::{FrameName, PointStatus, Points, StageId, Target, Verdict};
 use reachline_workspace::{ReasonCode, Workspace};
 use serde::Deserialize;
 
-use crate::ingest::error_label;
 use crate::math::isometry;
 use crate::ports::run_until_end;
 use crate::{Clock, Ports, StageError, Stats};
@@ -85,7 +84,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             let recv = clock.now_ns();
             let points = sample.payload();
             if let Err(e) = points.validate() {
-                stats.label("rejected_points", error_label(&e));
+                stats.label("rejected_points", e.label());
                 continue;
             }
             if points.header.frame.as_str() != Ok("base_link") {

@@ -40,7 +40,6 @@ use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation,
 use reachline_world::World;
 use serde::Deserialize;
 
-use crate::ingest::error_label;
 use crate::math::{isometry, pose};
 use crate::ports::{Input, Wake, run_until_end};
 use crate::{Clock, Ports, StageError, StageSpec, Stats};
@@ -208,14 +207,14 @@ pub fn run(
                         isometry(&s.X_PC),
                     );
                 }
-                Err(e) => stats.label("rejected_state", error_label(&e)),
+                Err(e) => stats.label("rejected_state", e.label()),
             }
         }
         let Some(input) = &observations_in else { return Ok(()) };
         while let Some(sample) = input.receive()? {
             match sample.payload().validate() {
                 Ok(()) => waiting.push_back(*sample.payload()),
-                Err(e) => stats.label("rejected_observations", error_label(&e)),
+                Err(e) => stats.label("rejected_observations", e.label()),
             }
         }
         while let Some(obs) = waiting.front() {

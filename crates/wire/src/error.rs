@@ -99,6 +99,20 @@ pub enum WireError {
 }
 
 impl WireError {
+    /// A snake_case label of the kind of error, for counting rejected messages per reason.
+    pub fn label(&self) -> &'static str {
+        match self {
+            WireError::NonFinite { .. } => "non_finite",
+            WireError::OutOfRange { .. } => "out_of_range",
+            WireError::CountBeyondCapacity { .. } => "count_beyond_capacity",
+            WireError::UnknownCode { .. } => "unknown_code",
+            WireError::BadFrameName { .. } => "bad_frame_name",
+            WireError::TrailFull { .. } | WireError::BadTrail { .. } => "bad_trail",
+            WireError::BadImageGeometry { .. } => "bad_image_geometry",
+            WireError::BadName { .. } | WireError::Transport { .. } => "transport",
+        }
+    }
+
     /// Wraps an iceoryx2 error with the operation that failed.
     pub fn transport(op: impl Into<String>, detail: impl core::fmt::Display) -> WireError {
         WireError::Transport { op: op.into(), detail: detail.to_string() }

@@ -91,7 +91,7 @@ impl CameraPoint {
         PointStatus::from_code(self.status).ok_or(WireError::UnknownCode { field: "point.status", code: self.status })
     }
 
-    /// Checks the status code, the detection index, and, for an ok point, that the point is
+    /// Checks the status code, the detection index, the score (0 to 1), and, for an ok point, that the point is
     /// finite and the covariance finite, symmetric and non-negative on its diagonal.
     pub fn validate(&self) -> Result<(), WireError> {
         let status = self.status()?;
@@ -101,6 +101,10 @@ impl CameraPoint {
                 value: f64::from(self.detection_index),
                 allowed: "below the detection capacity (32)",
             });
+        }
+        let score = finite("point.score", f64::from(self.score))?;
+        if !(0.0..=1.0).contains(&score) {
+            return Err(WireError::OutOfRange { field: "point.score", value: score, allowed: "0 to 1" });
         }
         if status == PointStatus::Ok {
             for value in self.p {
@@ -228,6 +232,9 @@ mod tests {
         assert!(matches!(nan.validate(), Err(WireError::NonFinite { field: "point.p", .. })));
         let zeroed = CameraPoint::default();
         assert_eq!(zeroed.validate(), Err(WireError::UnknownCode { field: "point.status", code: 0 }));
+        let score = CameraPoint { score: 1.5, ..ok_point() };
+        assert!(matches!(score.validate(), Err(WireError::OutOfRange { field: "point.score", .. })));
+        assert_eq!(CameraPoint { score: f32::NAN, ..ok_point() }.validate().unwrap_err().label(), "non_finite");
         let index = CameraPoint { detection_index: 32, ..ok_point() };
         assert!(matches!(index.validate(), Err(WireError::OutOfRange { field: "point.detection_index", .. })));
         let mut points = Points::new(Header::new(1, 5, FrameName::new("camera_optical").unwrap()));
