@@ -54,13 +54,13 @@ pub enum LaunchError {
         /// The error.
         source: std::io::Error,
     },
-    /// A stage did not report ready.
-    #[error("stage {stage:?} did not become ready within {timeout_s} s (see {log})")]
+    /// A stage did not report ready: it exited first, or the wait timed out.
+    #[error("stage {stage:?} {reason} (see {log})")]
     NotReady {
         /// The stage.
         stage: String,
-        /// How long the launcher waited.
-        timeout_s: u64,
+        /// What happened.
+        reason: String,
         /// Its log file.
         log: String,
     },

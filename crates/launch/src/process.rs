@@ -58,13 +58,13 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
         .chain(pipeline.stages.iter().filter(|s| is_source(s.kind)))
         .collect();
     let started = Instant::now();
-    let mut waiting_ready = 0usize;
+    let mut ready: Vec<bool> = Vec::new();
     let mut failure: Option<LaunchError> = None;
     for (i, spec) in order.iter().enumerate() {
         // Sources start only once every consumer is ready, so no frame is published to nobody.
         if is_source(spec.kind)
-            && waiting_ready > 0
-            && let Err(e) = wait_ready(&rx, &mut waiting_ready, &running)
+            && ready.iter().any(|r| !r)
+            && let Err(e) = wait_ready(&rx, &mut ready, &mut running)
         {
             failure = Some(e);
             break;
@@ -104,10 +104,10 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             eprintln!("reachline run: started {} (pid {})", spec.name, child.id());
         }
         running.push(Running { spec: (*spec).clone(), child, exit: None, log });
-        waiting_ready += 1;
+        ready.push(false);
     }
     if failure.is_none()
-        && let Err(e) = wait_ready(&rx, &mut waiting_ready, &running)
+        && let Err(e) = wait_ready(&rx, &mut ready, &mut running)
     {
         failure = Some(e);
     }
@@ -185,28 +185,40 @@ fn report_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
     options.out.join("stages").join(format!("{}.json", spec.name))
 }
 
-fn wait_ready(rx: &mpsc::Receiver<usize>, waiting: &mut usize, running: &[Running]) -> Result<(), LaunchError> {
+/// Waits until every started stage has printed `READY`; fails at once when one exits first.
+fn wait_ready(rx: &mpsc::Receiver<usize>, ready: &mut Vec<bool>, running: &mut [Running]) -> Result<(), LaunchError> {
+    ready.resize(running.len(), false);
     let deadline = Instant::now() + READY_TIMEOUT;
-    while *waiting > 0 {
-        let left = deadline.saturating_duration_since(Instant::now());
-        match rx.recv_timeout(left.min(TICK)) {
-            Ok(_) => *waiting -= 1,
-            Err(mpsc::RecvTimeoutError::Timeout) if Instant::now() < deadline => {
-                if SignalHandler::termination_requested() {
-                    return Err(LaunchError::Io {
-                        what: "wait for the stages to become ready".into(),
-                        source: std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"),
-                    });
-                }
-            }
-            Err(_) => {
-                let stage = running.iter().rev().find(|r| r.exit.is_none()).or(running.last());
-                return Err(LaunchError::NotReady {
-                    stage: stage.map_or_else(String::new, |r| r.spec.name.clone()),
-                    timeout_s: READY_TIMEOUT.as_secs(),
-                    log: stage.map_or_else(String::new, |r| r.log.display().to_string()),
+    while ready.iter().any(|r| !r) {
+        match rx.recv_timeout(TICK) {
+            Ok(i) => ready[i] = true,
+            Err(_) if SignalHandler::termination_requested() => {
+                return Err(LaunchError::Io {
+                    what: "wait for the stages to become ready".into(),
+                    source: std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"),
                 });
             }
+            Err(_) => {}
+        }
+        reap(running);
+        let not_ready = |reason: String| {
+            let r = running.iter().zip(ready.iter()).find(|(_, ok)| !**ok).map(|(r, _)| r);
+            LaunchError::NotReady {
+                stage: r.map_or_else(String::new, |r| r.spec.name.clone()),
+                reason,
+                log: r.map_or_else(String::new, |r| r.log.display().to_string()),
+            }
+        };
+        if let Some((r, _)) = running.iter().zip(ready.iter()).find(|(r, ok)| !**ok && r.exit.is_some()) {
+            let status = r.exit.expect("checked");
+            return Err(LaunchError::NotReady {
+                stage: r.spec.name.clone(),
+                reason: format!("exited ({status}) before it was ready"),
+                log: r.log.display().to_string(),
+            });
+        }
+        if Instant::now() >= deadline {
+            return Err(not_ready(format!("did not become ready within {} s", READY_TIMEOUT.as_secs())));
         }
     }
     Ok(())
