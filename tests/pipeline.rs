@@ -129,6 +129,9 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        // tum.toml replays a folder a clean clone does not have: tests/tum.rs validates and runs
+        // it against a fresh export, and checks the message when the folder is missing.
+        .filter(|p| !p.ends_with("tum.toml"))
         .collect();
     shipped.sort();
     assert!(shipped.len() >= 2, "{shipped:?}");

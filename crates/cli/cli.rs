@@ -107,6 +107,20 @@ enum Command {
         #[arg(required = true)]
         pipelines: Vec<PathBuf>,
     },
+    /// Render the synthetic world to a TUM RGB-D folder (rgb/, depth/, rgb.txt, depth.txt, groundtruth.txt).
+    ///
+    /// The folder can be replayed by a pipeline whose ingest has `source = "tum"` (see
+    /// pipelines/tum.toml), with the camera's true trajectory as its ground truth.
+    ExportTum {
+        /// World TOML (see config/worlds/).
+        world: PathBuf,
+        /// Frames to render.
+        #[arg(long, default_value_t = 90)]
+        frames: u64,
+        /// The folder to create (it must not hold a sequence already).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run one stage process of a pipeline (the launcher does this; useful by hand to debug).
     Stage {
         /// ingest, detect, backproject, refine, reach or publish.
@@ -257,6 +271,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Reach(args) => reach(args, &mut diag),
         Command::Run { pipeline, frames, duration, out, instance, quiet } => {
             commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet)
+        }
+        Command::ExportTum { world, frames, out } => {
+            commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)
         }
         Command::Validate { pipelines } => commands::pipeline::validate(&pipelines, &mut io::stdout().lock()),
         Command::Stage { kind, pipeline, name, instance, frames, report } => {

@@ -1,6 +1,7 @@
 //! One module per subcommand, each a `run` over readers and writers.
 
 pub mod calibrate;
+pub mod export_tum;
 pub mod pipeline;
 pub mod project;
 pub mod reach;

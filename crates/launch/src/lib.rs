@@ -17,7 +17,7 @@ pub mod summary;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use reachline_stages::{Kind, Pipeline, StageError, check_stage_config};
+use reachline_stages::{Kind, Pipeline, StageError, check_stage};
 use thiserror::Error;
 
 pub use process::run;
@@ -79,7 +79,7 @@ impl From<StageError> for LaunchError {
 pub fn validate(path: &Path) -> Result<Pipeline, LaunchError> {
     let pipeline = Pipeline::load(path)?;
     for stage in &pipeline.stages {
-        check_stage_config(stage.kind, &stage.config).map_err(|source| LaunchError::StageConfig {
+        check_stage(stage).map_err(|source| LaunchError::StageConfig {
             stage: stage.name.clone(),
             kind: stage.kind.as_str(),
             source: Box::new(source),

@@ -26,14 +26,13 @@ pub mod detect;
 mod error;
 pub mod ingest;
 mod math;
+mod mount;
 pub mod pipeline;
 pub mod ports;
 pub mod publish;
 pub mod reach;
 pub mod refine;
 pub mod stats;
-
-use std::path::Path;
 
 pub use clock::{Clock, MonotonicClock};
 pub use error::StageError;
@@ -50,10 +49,15 @@ pub struct RunLimits {
     pub latency_budget_ns: i64,
 }
 
-/// Checks a stage's config file the way the stage would load it, without starting anything.
-pub fn check_stage_config(kind: Kind, path: &Path) -> Result<(), StageError> {
-    match kind {
-        Kind::Ingest => ingest::Config::load(path).map(|_| ()),
+/// Checks a stage's config file the way the stage would load it, and that its source can serve
+/// the ports the pipeline gives it, without starting anything.
+pub fn check_stage(spec: &StageSpec) -> Result<(), StageError> {
+    let path = spec.config.as_path();
+    match spec.kind {
+        Kind::Ingest => match ingest::Config::load(path)?.source {
+            ingest::Source::Tum(_) => ingest::tum::check_ports(spec),
+            ingest::Source::Synthetic(_) => Ok(()),
+        },
         Kind::Detect => detect::Config::load(path).map(|_| ()),
         Kind::Backproject => backproject::Config::load(path).map(|_| ()),
         Kind::Refine => refine::Config::load(path).map(|_| ()),

@@ -19,7 +19,7 @@
 //! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
 //! not its kind's ports, an input nobody produces (unless listed in `external_inputs`), two
 //! producers of one boundary, a duplicate name and a missing config file; each error names the
-//! file, the entry and the key. Each stage's own config is checked by [`crate::check_stage_config`].
+//! file, the entry and the key. Each stage's own config is checked by [`crate::check_stage`].
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -187,7 +187,7 @@ struct StageDoc {
 
 impl Pipeline {
     /// Reads and checks a pipeline file (not the stages' own config files: see
-    /// [`crate::check_stage_config`]).
+    /// [`crate::check_stage`]).
     pub fn load(path: &Path) -> Result<Pipeline, StageError> {
         let text = reachline_config::read(path)?;
         let doc: Doc = reachline_config::from_toml(&text, path)?;

@@ -30,17 +30,17 @@
 use std::collections::VecDeque;
 use std::path::Path;
 
-use nalgebra::{Isometry3, Translation3, Vector3};
+use nalgebra::Isometry3;
 use reachline_config::ConfigError;
 use reachline_frames::tree::{FrameTree, Provenance};
 use reachline_frames::{Stamp, Transform};
 use reachline_handeye::{NoProgress, Options, PosePair, Setup, TranslationPrior, calibrate};
 use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
 use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId};
-use reachline_world::World;
 use serde::Deserialize;
 
 use crate::math::{isometry, pose};
+use crate::mount::{MountKeys, read_mount};
 use crate::ports::{Input, Wake, run_until_end};
 use crate::{Clock, Ports, StageError, StageSpec, Stats};
 
@@ -86,28 +86,19 @@ impl Config {
     pub fn load(path: &Path) -> Result<Config, StageError> {
         let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
         let bad = |key: &'static str, m: String| ConfigError::value(path, "refine", key, m);
-        let initial = match (&doc.initial_world, doc.initial_translation_m, doc.initial_quaternion_xyzw) {
-            (Some(world), None, None) => {
-                let world = World::load(&path.parent().unwrap_or(Path::new(".")).join(world))?;
-                *world.X_BC_configured().isometry()
-            }
-            (None, Some(t), Some(q)) => {
-                let x_bc =
-                    reachline_frames::rotation::from_quaternion_xyzw(q, reachline_frames::rotation::DEFAULT_TOLERANCE)
-                        .map_err(|e| bad("initial_quaternion_xyzw", format!("{q:?}: {e}")))?;
-                if t.iter().any(|v| !v.is_finite()) {
-                    return Err(bad("initial_translation_m", format!("{t:?}: values must be finite")).into());
-                }
-                Isometry3::from_parts(Translation3::from(Vector3::from(t)), x_bc)
-            }
-            _ => {
-                return Err(bad(
-                    "initial_world",
-                    "give either initial_world, or both initial_translation_m and initial_quaternion_xyzw".into(),
-                )
-                .into());
-            }
+        let keys = MountKeys {
+            world: "initial_world",
+            translation: "initial_translation_m",
+            quaternion: "initial_quaternion_xyzw",
         };
+        let initial = read_mount(
+            path,
+            "refine",
+            &keys,
+            doc.initial_world.as_ref(),
+            doc.initial_translation_m,
+            doc.initial_quaternion_xyzw,
+        )?;
         let min_pairs = doc.min_pairs.unwrap_or(15);
         if min_pairs < 4 {
             return Err(bad("min_pairs", format!("{min_pairs}: a hand-eye solve needs at least 4 pairs")).into());

@@ -1,5 +1,5 @@
-//! The ingest stage: the synthetic world as a camera, a robot state stream, a calibration
-//! target detector and the ground truth.
+//! The synthetic source of ingest: the ray-cast world as a camera, a robot state stream, a
+//! calibration target detector and the ground truth.
 //!
 //! Frame `n` is captured at world time `n / frame_rate` and delivered `camera_latency_ms`
 //! later, as a real camera's frames are (exposure, readout, USB transfer). It is rendered by ray
@@ -11,13 +11,11 @@
 //! time (a loaded machine, a large image), that slot is dropped, as a real camera drops frames:
 //! `seq` has a gap and `dropped_frames` counts it, but no frame is ever delivered late.
 //!
-//! Config (`config/stages/ingest.toml`):
+//! Config (`config/stages/ingest.toml`, with the keys every source takes, in [`super`]):
 //!
 //! ```toml
 //! source = "synthetic"
 //! world = "../worlds/default.toml"   # relative to this file
-//! camera_latency_ms = 8.0            # capture to delivery, >= 0
-//! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
 //! render_threads = 2                 # the synthetic camera's ray casting, in bands of rows
 //! render_quiet_ms = 3.0              # after sending a frame, wait this long before rendering the next
 //! [marker]                           # optional: a calibration target fixed in the world
@@ -35,27 +33,23 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use reachline_camera::Pixel;
 use reachline_config::ConfigError;
 use reachline_frames::{CameraOptical, Point, Stamp};
-use reachline_wire::service::{DEPTH, DETECTIONS, FRAMES, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
 use reachline_wire::{
-    Detections, Encoding, FrameName, GroundTruth, Header, ImageHeader, Observation, RobotState, StageId, TruthPoint,
-    WireError,
+    Detections, FrameName, GroundTruth, Header, Observation, RobotState, StageId, TruthPoint, WireError,
 };
 use reachline_world::{Surface, World};
 use serde::Deserialize;
 
+use super::{CameraOutputs, Timing, non_negative_ms, send_state};
 use crate::math::{pose, pose_of};
 use crate::ports::{Input, Wake};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
-/// The ingest stage's config.
+/// The synthetic source's config.
 #[derive(Debug, Clone)]
 pub struct Config {
     /// The world file.
     pub world: PathBuf,
-    /// Capture to delivery, ns.
-    pub camera_latency_ns: i64,
-    /// Ready to first capture, ns.
-    pub start_delay_ns: i64,
     /// The simulated calibration target.
     pub marker: Option<Marker>,
     /// Threads the synthetic camera renders with.
@@ -80,7 +74,8 @@ pub struct Marker {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Doc {
-    source: String,
+    #[serde(rename = "source")]
+    _source: String, // "synthetic", checked by `ingest::Config::load`
     world: PathBuf,
     camera_latency_ms: Option<f64>,
     start_delay_ms: Option<f64>,
@@ -99,27 +94,11 @@ struct MarkerDoc {
     every: Option<u64>,
 }
 
-fn non_negative_ms(path: &Path, entry: &str, key: &'static str, v: f64) -> Result<i64, ConfigError> {
-    if (0.0..60_000.0).contains(&v) {
-        Ok((v * 1e6).round() as i64)
-    } else {
-        Err(ConfigError::value(path, entry, key, format!("{v}: expected milliseconds, 0 to 60000")))
-    }
-}
-
 impl Config {
-    /// Reads and checks the config; the world file is loaded too, so its errors show here.
-    pub fn load(path: &Path) -> Result<Config, StageError> {
-        let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
-        if doc.source != "synthetic" {
-            return Err(ConfigError::value(
-                path,
-                "ingest",
-                "source",
-                format!("{:?}: the sources built so far are: synthetic", doc.source),
-            )
-            .into());
-        }
+    /// Reads and checks the config (`text`, read from `path`); the world file is loaded too, so
+    /// its errors show here.
+    pub(crate) fn load(path: &Path, text: &str) -> Result<(Config, Timing), StageError> {
+        let doc: Doc = reachline_config::from_toml(text, path)?;
         let world = path.parent().unwrap_or(Path::new(".")).join(&doc.world);
         World::load(&world)?;
         let marker = match doc.marker {
@@ -157,15 +136,8 @@ impl Config {
                 })
             }
         };
-        Ok(Config {
+        let config = Config {
             world,
-            camera_latency_ns: non_negative_ms(
-                path,
-                "ingest",
-                "camera_latency_ms",
-                doc.camera_latency_ms.unwrap_or(8.0),
-            )?,
-            start_delay_ns: non_negative_ms(path, "ingest", "start_delay_ms", doc.start_delay_ms.unwrap_or(200.0))?,
             marker,
             render_threads: match doc.render_threads.unwrap_or(2) {
                 n @ 1..=64 => n,
@@ -176,13 +148,15 @@ impl Config {
                 }
             },
             render_quiet_ns: non_negative_ms(path, "ingest", "render_quiet_ms", doc.render_quiet_ms.unwrap_or(3.0))?,
-        })
+        };
+        Ok((config, Timing { camera_latency_ms: doc.camera_latency_ms, start_delay_ms: doc.start_delay_ms }))
     }
 }
 
-/// Runs ingest: `limits.frames` frames (or until SIGINT/SIGTERM), then answers the last
-/// detections with ground truth and ends every output.
-pub fn run(
+/// Runs the synthetic camera: `limits.frames` frames (or until SIGINT/SIGTERM), then answers
+/// the last detections with ground truth and ends every output.
+pub(crate) fn run(
+    common: &super::Config,
     config: &Config,
     spec: &StageSpec,
     limits: &RunLimits,
@@ -192,9 +166,7 @@ pub fn run(
 ) -> Result<Stats, StageError> {
     let world = World::load(&config.world)?;
     let (w, h) = (world.camera().width(), world.camera().height());
-    let (rgb_len, depth_len) = (world.rgb_len(), world.depth_len() * 2);
-    let frames_out = ports.image_output(FRAMES, rgb_len)?;
-    let depth_out = ports.image_output(DEPTH, depth_len)?;
+    let camera = CameraOutputs::open(ports, w, h)?;
     let state_out = ports.output::<RobotState>(STATE)?;
     let truth_out = spec.has_output(TRUTH).then(|| ports.output::<GroundTruth>(TRUTH)).transpose()?;
     let observations_out = match (&config.marker, spec.has_output(OBSERVATIONS)) {
@@ -203,13 +175,12 @@ pub fn run(
     };
     let detections_in = spec.has_input(DETECTIONS).then(|| ports.input::<Detections>(DETECTIONS)).transpose()?;
     let optical = FrameName::new("camera_optical")?;
-    let (world_frame, body_frame) = (FrameName::new("world")?, FrameName::new("base_link")?);
     let scale = world.spec().depth_scale.units_per_metre();
     let mut rng = Rng(world.spec().seed ^ 0x9E37_79B9_7F4A_7C15);
     let mut stats = Stats::default();
     ready();
 
-    let anchor = clock.now_ns() + config.start_delay_ns;
+    let anchor = clock.now_ns() + common.start_delay_ns;
     let mut next_state = 0u64;
     let mut awaiting: VecDeque<u64> = VecDeque::new(); // frames whose detections are not yet answered
     let (mut n, mut captured) = (0u64, 0u64);
@@ -223,27 +194,16 @@ pub fn run(
         // Like a real camera it never falls behind: a slot whose frame could not be rendered
         // by its delivery time is skipped (a dropped frame, a gap in `seq`), not delivered late.
         let ready_at = clock.now_ns() + last_render_ns;
-        while anchor + world.frame_time(n).nanos() + config.camera_latency_ns < ready_at {
+        while anchor + world.frame_time(n).nanos() + common.camera_latency_ns < ready_at {
             n += 1;
             stats.count("dropped_frames", 1);
         }
         let t = world.frame_time(n);
         let capture_ns = anchor + t.nanos();
-        let deliver_ns = capture_ns + config.camera_latency_ns;
+        let deliver_ns = capture_ns + common.camera_latency_ns;
         let header = Header::new(n, capture_ns, optical);
 
-        let rgb = frames_out
-            .publisher
-            .loan_slice_uninit(rgb_len)
-            .map_err(|e| WireError::transport("loan an RGB frame", e))?;
-        let mut rgb = rgb.write_from_fn(|_| 0);
-        *rgb.user_header_mut() = ImageHeader::packed(header, w, h, Encoding::Rgb8, 0.0);
-        let depth = depth_out
-            .publisher
-            .loan_slice_uninit(depth_len)
-            .map_err(|e| WireError::transport("loan a depth frame", e))?;
-        let mut depth = depth.write_from_fn(|_| 0);
-        *depth.user_header_mut() = ImageHeader::packed(header, w, h, Encoding::DepthU16, scale);
+        let (mut rgb, mut depth) = camera.loan(header, scale)?;
         let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
             .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
         let render_start = clock.now_ns();
@@ -262,37 +222,12 @@ pub fn run(
             if ts > until {
                 break;
             }
-            let mut state = RobotState {
-                header: Header::new(next_state, anchor + ts.nanos(), world_frame),
-                child: body_frame,
-                X_PC: pose_of(&world.X_WB(ts)),
-            };
-            let now = clock.now_ns();
-            state.header.trail.push_hop(
-                StageId::INGEST,
-                now.max(state.header.capture_ns),
-                now.max(state.header.capture_ns),
-            )?;
-            state_out.send(state)?;
+            send_state(&state_out, next_state, anchor + ts.nanos(), world.X_WB(ts).isometry(), clock)?;
             stats.count("states", 1);
             next_state += 1;
         }
 
-        let recv = clock.now_ns();
-        for sample in [&mut rgb, &mut depth] {
-            sample.user_header_mut().header.trail.push_hop(
-                StageId::INGEST,
-                recv.max(capture_ns),
-                clock.now_ns().max(recv),
-            )?;
-        }
-        let send = |sample: iceoryx2::sample_mut::SampleMut<_, [u8], ImageHeader>, what: &str| {
-            sample.send().map_err(|e| WireError::transport(format!("send a {what} frame"), e))
-        };
-        send(depth, "depth")?;
-        depth_out.sent()?;
-        send(rgb, "RGB")?;
-        frames_out.sent()?;
+        camera.send(rgb, depth, clock.now_ns(), clock)?;
         last_send_ns = clock.now_ns();
         stats.count("frames", 1);
         awaiting.push_back(n);
@@ -334,8 +269,7 @@ pub fn run(
         }
         stats.count("truth_unanswered", awaiting.len() as u64);
     }
-    frames_out.end()?;
-    depth_out.end()?;
+    camera.end()?;
     state_out.end()?;
     if let Some(out) = &truth_out {
         out.end()?;

@@ -1,0 +1,234 @@
+//! The ingest stage: the camera and the robot state of a pipeline, from one of two sources.
+//!
+//! - `synthetic` ([`synthetic`]): the ray-cast world of `config/worlds/`, with its robot state,
+//!   an optional calibration target and the ground truth every run is scored against.
+//! - `tum` ([`tum`]): a recorded RGB-D sequence in the TUM RGB-D folder layout, replayed at its
+//!   recorded rate, with the body's trajectory from the sequence's `groundtruth.txt`.
+//!
+//! Either way frame `n` is published as an RGB frame on `frames` and a depth frame on `depth`
+//! (same `seq`, same capture time, loaned from shared memory and written once), and the robot
+//! state `X_WB` up to each frame's delivery is published on `state` before the frame.
+//!
+//! Config (`config/stages/ingest.toml`; the source's own keys are in its module):
+//!
+//! ```toml
+//! source = "synthetic"               # or "tum"
+//! camera_latency_ms = 8.0            # capture to delivery, >= 0
+//! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
+//! ```
+
+pub mod synthetic;
+pub mod tum;
+
+use std::path::Path;
+
+use iceoryx2::prelude::ipc;
+use iceoryx2::sample_mut::SampleMut;
+use nalgebra::Isometry3;
+use reachline_config::ConfigError;
+use reachline_wire::service::{DEPTH, FRAMES};
+use reachline_wire::{Encoding, FrameName, Header, ImageHeader, RobotState, StageId, WireError};
+use serde::Deserialize;
+
+use crate::math::pose;
+use crate::ports::{ImageOutput, Output};
+use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+
+/// The ingest stage's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Where the frames come from.
+    pub source: Source,
+    /// Capture to delivery, ns.
+    pub camera_latency_ns: i64,
+    /// Ready to first capture, ns.
+    pub start_delay_ns: i64,
+}
+
+/// A camera source and its settings.
+#[derive(Debug, Clone)]
+pub enum Source {
+    /// The synthetic world.
+    Synthetic(synthetic::Config),
+    /// A TUM RGB-D folder.
+    Tum(tum::Config),
+}
+
+/// The keys every source takes (each source's reader parses them with its own, so a key of
+/// another source is an unknown key).
+#[derive(Debug, Default)]
+pub(crate) struct Timing {
+    pub camera_latency_ms: Option<f64>,
+    pub start_delay_ms: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SourceKey {
+    source: Option<String>,
+}
+
+/// Milliseconds from a config key as nanoseconds, 0 to 60 s.
+pub(crate) fn non_negative_ms(path: &Path, entry: &str, key: &'static str, v: f64) -> Result<i64, ConfigError> {
+    if (0.0..60_000.0).contains(&v) {
+        Ok((v * 1e6).round() as i64)
+    } else {
+        Err(ConfigError::value(path, entry, key, format!("{v}: expected milliseconds, 0 to 60000")))
+    }
+}
+
+impl Config {
+    /// Reads and checks the config and everything it names (the world file, the TUM folder),
+    /// so their errors show before a process starts.
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        let text = reachline_config::read(path)?;
+        let key: SourceKey = reachline_config::from_toml(&text, path)?;
+        let (source, timing, default_latency_ms) = match key.source.as_deref() {
+            Some("synthetic") => {
+                let (c, t) = synthetic::Config::load(path, &text)?;
+                (Source::Synthetic(c), t, 8.0)
+            }
+            Some("tum") => {
+                let (c, t) = tum::Config::load(path, &text)?;
+                (Source::Tum(c), t, 0.0)
+            }
+            other => {
+                let m = format!("{other:?}: expected \"synthetic\" or \"tum\"");
+                return Err(ConfigError::value(path, "ingest", "source", m).into());
+            }
+        };
+        let ms = |key, v: Option<f64>, default| non_negative_ms(path, "ingest", key, v.unwrap_or(default));
+        Ok(Config {
+            source,
+            camera_latency_ns: ms("camera_latency_ms", timing.camera_latency_ms, default_latency_ms)?,
+            start_delay_ns: ms("start_delay_ms", timing.start_delay_ms, 200.0)?,
+        })
+    }
+}
+
+/// Runs ingest: `limits.frames` frames (or the whole recording, or until SIGINT/SIGTERM), then
+/// ends every output.
+pub fn run(
+    config: &Config,
+    spec: &StageSpec,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    match &config.source {
+        Source::Synthetic(s) => synthetic::run(config, s, spec, limits, clock, ports, ready),
+        Source::Tum(t) => tum::run(config, t, spec, limits, clock, ports, ready),
+    }
+}
+
+/// A loaned RGB or depth frame being written.
+pub(crate) type Frame = SampleMut<ipc::Service, [u8], ImageHeader>;
+
+/// The camera's two image outputs, `frames` (RGB8) and `depth` (u16).
+pub(crate) struct CameraOutputs {
+    rgb: ImageOutput,
+    depth: ImageOutput,
+    width: u32,
+    height: u32,
+}
+
+impl CameraOutputs {
+    pub(crate) fn open(ports: &Ports, width: u32, height: u32) -> Result<Self, StageError> {
+        let px = width as usize * height as usize;
+        Ok(CameraOutputs {
+            rgb: ports.image_output(FRAMES, px * 3)?,
+            depth: ports.image_output(DEPTH, px * 2)?,
+            width,
+            height,
+        })
+    }
+
+    /// Loans the next RGB and depth frames from shared memory, headers written, pixels zeroed.
+    pub(crate) fn loan(&self, header: Header, depth_units_per_m: f64) -> Result<(Frame, Frame), StageError> {
+        let px = self.width as usize * self.height as usize;
+        let loan = |out: &ImageOutput, len: usize, what: &str| {
+            out.publisher.loan_slice_uninit(len).map_err(|e| WireError::transport(format!("loan a {what} frame"), e))
+        };
+        let mut rgb = loan(&self.rgb, px * 3, "RGB")?.write_from_fn(|_| 0);
+        *rgb.user_header_mut() = ImageHeader::packed(header, self.width, self.height, Encoding::Rgb8, 0.0);
+        let mut depth = loan(&self.depth, px * 2, "depth")?.write_from_fn(|_| 0);
+        *depth.user_header_mut() =
+            ImageHeader::packed(header, self.width, self.height, Encoding::DepthU16, depth_units_per_m);
+        Ok((rgb, depth))
+    }
+
+    /// Stamps ingest's hop (received at `recv_ns`, the delivery) and sends depth, then RGB: the
+    /// detector wakes on RGB, and backproject must already hold the depth when its detections come.
+    pub(crate) fn send(
+        &self,
+        mut rgb: Frame,
+        mut depth: Frame,
+        recv_ns: i64,
+        clock: &dyn Clock,
+    ) -> Result<(), StageError> {
+        for sample in [&mut rgb, &mut depth] {
+            let capture = sample.user_header().header.capture_ns;
+            sample.user_header_mut().header.trail.push_hop(
+                StageId::INGEST,
+                recv_ns.max(capture),
+                clock.now_ns().max(recv_ns),
+            )?;
+        }
+        depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
+        self.depth.sent()?;
+        rgb.send().map_err(|e| WireError::transport("send an RGB frame", e))?;
+        self.rgb.sent()
+    }
+
+    /// Ends both streams.
+    pub(crate) fn end(&self) -> Result<(), StageError> {
+        self.rgb.end()?;
+        self.depth.end()
+    }
+}
+
+/// Publishes the body's pose `X_WB` at `capture_ns` as robot state sample `seq`.
+pub(crate) fn send_state(
+    out: &Output<RobotState>,
+    seq: u64,
+    capture_ns: i64,
+    X_WB: &Isometry3<f64>,
+    clock: &dyn Clock,
+) -> Result<(), StageError> {
+    let mut state = RobotState {
+        header: Header::new(seq, capture_ns, FrameName::new("world")?),
+        child: FrameName::new("base_link")?,
+        X_PC: pose(X_WB),
+    };
+    let now = clock.now_ns().max(capture_ns);
+    state.header.trail.push_hop(StageId::INGEST, now, now)?;
+    out.send(state)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(name: &str, text: &str) -> String {
+        let dir = std::env::temp_dir().join(format!("reachline-ingest-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let e = Config::load(&path).err().map(|e| e.to_string()).unwrap_or_default();
+        let _ = std::fs::remove_file(&path);
+        e
+    }
+
+    #[test]
+    fn each_source_takes_only_its_own_keys_and_names_what_is_accepted() {
+        let e = load("unknown_source", "source = \"kinect\"\n");
+        assert!(e.contains("key `source`") && e.contains("\"synthetic\" or \"tum\""), "{e}");
+        let e = load("no_source", "world = \"w.toml\"\n");
+        assert!(e.contains("key `source`"), "{e}");
+        let e =
+            load("tum_with_world_key", "source = \"tum\"\nfolder = \"x\"\ncamera = \"c.yaml\"\nrender_threads = 2\n");
+        assert!(e.contains("unknown field `render_threads`"), "{e}");
+        let e = load("synthetic_with_tum_key", "source = \"synthetic\"\nworld = \"w.toml\"\nspeed = 2.0\n");
+        assert!(e.contains("unknown field `speed`"), "{e}");
+    }
+}

@@ -1,0 +1,251 @@
+//! The TUM source of ingest: a recorded RGB-D sequence in the TUM RGB-D layout
+//! ([`reachline_tum`]) replayed as a camera.
+//!
+//! Colour frames are paired with the closest depth frame (TUM's `associate.py` rule) and
+//! replayed at the recorded pace (`speed` times it): pair `n` is captured at the monotonic time
+//! `start + (t_n - t_0) / speed` and delivered `camera_latency_ms` later, decoded straight into
+//! loaned shared memory. Replay never skips a frame; one that decodes past its delivery time is
+//! delivered late and counted (`late_frames`).
+//!
+//! The body's trajectory comes from the sequence's `groundtruth.txt`, which gives the colour
+//! camera in the world, `X_WC`. Through the configured mount, `X_WB = X_WC · X_BC⁻¹`, so with
+//! refine serving the same mount every point lands where the recording's camera saw it. Its
+//! samples are published as robot state up to each frame's delivery, so capture-time lookups
+//! need a sample after the capture time by then: TUM's motion capture runs at 100 Hz, hence a
+//! default camera latency of 30 ms (a Kinect v1's order). `pose = "static"` instead holds the
+//! body at the world origin (for sequences without ground truth, or a fixed camera).
+//!
+//! There is no per-pixel ground truth, so the source has no `truth` (or `detections`) port.
+//!
+//! Config (`config/stages/ingest_tum.toml`, with the keys every source takes, in [`super`]):
+//!
+//! ```toml
+//! source = "tum"
+//! folder = "../../data/tum/rgbd_dataset_freiburg1_xyz"  # relative to this file
+//! camera = "../cameras/tum_fr1_rgb.yaml"   # the frames must be its size (backproject uses it too)
+//! max_difference_ms = 20.0                 # colour-depth pairing window
+//! speed = 1.0                              # replay pace: 1 = as recorded, 0.5 = half speed
+//! decode_quiet_ms = 3.0                    # after sending a frame, wait this long before decoding the next
+//! pose = "groundtruth"                     # or "static"
+//! mount_world = "../worlds/default.toml"   # X_BC: a world file's configured mounting, or
+//! # mount_translation_m = [...] and mount_quaternion_xyzw = [...]
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Isometry3;
+use reachline_config::ConfigError;
+use reachline_tum::{DEPTH_UNITS_PER_M, Sequence, read_depth, read_rgb};
+use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::{FrameName, Header, RobotState};
+use serde::Deserialize;
+
+use super::{CameraOutputs, Timing, non_negative_ms, send_state};
+use crate::mount::{MountKeys, read_mount};
+use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+
+/// Where the body is while the sequence plays.
+#[derive(Debug, Clone)]
+pub enum BodyPose {
+    /// From `groundtruth.txt` through the mount `X_BC`.
+    GroundTruth {
+        /// The camera's optical frame in the body.
+        X_BC: Isometry3<f64>,
+    },
+    /// At the world origin throughout.
+    Static,
+}
+
+/// The TUM source's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The folder.
+    pub folder: PathBuf,
+    /// The sequence, opened and checked.
+    pub sequence: Sequence,
+    /// The frames' size, from the camera file.
+    pub width: u32,
+    /// The frames' size, from the camera file.
+    pub height: u32,
+    /// Replay pace relative to the recording.
+    pub speed: f64,
+    /// How long after sending a frame the next one starts decoding, ns.
+    pub decode_quiet_ns: i64,
+    /// The body's trajectory.
+    pub pose: BodyPose,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    #[serde(rename = "source")]
+    _source: String, // "tum", checked by `ingest::Config::load`
+    camera_latency_ms: Option<f64>,
+    start_delay_ms: Option<f64>,
+    folder: PathBuf,
+    camera: PathBuf,
+    max_difference_ms: Option<f64>,
+    speed: Option<f64>,
+    decode_quiet_ms: Option<f64>,
+    pose: Option<String>,
+    mount_world: Option<PathBuf>,
+    mount_translation_m: Option<[f64; 3]>,
+    mount_quaternion_xyzw: Option<[f64; 4]>,
+}
+
+impl Config {
+    /// Reads and checks the config (`text`, read from `path`); the folder is opened and every
+    /// frame file checked, so a broken sequence is refused before a process starts.
+    pub(crate) fn load(path: &Path, text: &str) -> Result<(Config, Timing), StageError> {
+        let doc: Doc = reachline_config::from_toml(text, path)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let bad = |key: &'static str, m: String| StageError::from(ConfigError::value(path, "ingest", key, m));
+        let camera = reachline_camera::file::load(&dir.join(&doc.camera), None)?.camera;
+        let max_difference_ns =
+            non_negative_ms(path, "ingest", "max_difference_ms", doc.max_difference_ms.unwrap_or(20.0))?;
+        let folder = dir.join(&doc.folder);
+        let sequence = Sequence::open(&folder, max_difference_ns).map_err(|e| {
+            let hint = if folder.exists() { "" } else { " (make one with `reachline export-tum WORLD --out FOLDER`)" };
+            bad("folder", format!("{e}{hint}"))
+        })?;
+        let speed = doc.speed.unwrap_or(1.0);
+        if !(speed.is_finite() && (0.01..=100.0).contains(&speed)) {
+            return Err(bad("speed", format!("{speed}: expected 0.01 to 100 (1 = as recorded)")));
+        }
+        let keys =
+            MountKeys { world: "mount_world", translation: "mount_translation_m", quaternion: "mount_quaternion_xyzw" };
+        let pose = match doc.pose.as_deref() {
+            None | Some("groundtruth") => {
+                if sequence.trajectory.as_ref().is_none_or(|t| t.samples.is_empty()) {
+                    return Err(bad(
+                        "pose",
+                        format!(
+                            "\"groundtruth\", but {} has no ground truth poses: add groundtruth.txt, or set pose = \"static\"",
+                            folder.display()
+                        ),
+                    ));
+                }
+                let X_BC = read_mount(
+                    path,
+                    "ingest",
+                    &keys,
+                    doc.mount_world.as_ref(),
+                    doc.mount_translation_m,
+                    doc.mount_quaternion_xyzw,
+                )?;
+                BodyPose::GroundTruth { X_BC }
+            }
+            Some("static") => {
+                if doc.mount_world.is_some() || doc.mount_translation_m.is_some() || doc.mount_quaternion_xyzw.is_some()
+                {
+                    return Err(bad("mount_world", "a static pose needs no mount: remove the mount_* keys".into()));
+                }
+                BodyPose::Static
+            }
+            Some(other) => return Err(bad("pose", format!("{other:?}: expected \"groundtruth\" or \"static\""))),
+        };
+        let decode_quiet_ns = non_negative_ms(path, "ingest", "decode_quiet_ms", doc.decode_quiet_ms.unwrap_or(3.0))?;
+        let config =
+            Config { folder, sequence, width: camera.width(), height: camera.height(), speed, decode_quiet_ns, pose };
+        Ok((config, Timing { camera_latency_ms: doc.camera_latency_ms, start_delay_ms: doc.start_delay_ms }))
+    }
+}
+
+/// Refuses ports this source cannot serve (it has no ground truth to answer detections with).
+pub(crate) fn check_ports(spec: &StageSpec) -> Result<(), StageError> {
+    for (port, has) in [
+        (TRUTH, spec.has_output(TRUTH)),
+        (OBSERVATIONS, spec.has_output(OBSERVATIONS)),
+        (DETECTIONS, spec.has_input(DETECTIONS)),
+    ] {
+        if has {
+            return Err(StageError::Other(format!(
+                "stage {:?}: the tum source has no ground truth or calibration target, so it cannot serve `{port}`: remove it from the stage's ports",
+                spec.name
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Replays the sequence: every pair (or `limits.frames`), or until SIGINT/SIGTERM.
+pub(crate) fn run(
+    common: &super::Config,
+    config: &Config,
+    spec: &StageSpec,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    check_ports(spec)?;
+    let seq = &config.sequence;
+    let camera = CameraOutputs::open(ports, config.width, config.height)?;
+    let state_out = ports.output::<RobotState>(STATE)?;
+    let optical = FrameName::new("camera_optical")?;
+    let mut stats = Stats::default();
+    stats.count("unpaired_rgb", seq.unpaired_rgb as u64);
+    let frames = limits.frames.map_or(seq.pairs.len(), |f| (f as usize).min(seq.pairs.len()));
+    ready();
+
+    let t0 = seq.pairs[0].rgb.time_ns;
+    let anchor = clock.now_ns() + common.start_delay_ns;
+    let replay = |t_ns: i64| anchor + ((t_ns - t0) as f64 / config.speed).round() as i64;
+    // The poses from a second before the first frame on, so its capture time has one either side.
+    let poses: Vec<(i64, Isometry3<f64>)> = match (&config.pose, &seq.trajectory) {
+        (BodyPose::GroundTruth { X_BC }, Some(t)) => {
+            let X_CB = X_BC.inverse();
+            t.samples.iter().filter(|s| s.time_ns >= t0 - 1_000_000_000).map(|s| (s.time_ns, s.X_WC * X_CB)).collect()
+        }
+        _ => Vec::new(),
+    };
+    let mut next_pose = 0usize;
+    let mut last_send_ns = 0i64;
+    for (n, pair) in seq.pairs.iter().take(frames).enumerate() {
+        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+            break;
+        }
+        // Decoding a PNG takes a core for milliseconds: give the pipeline the previous frame first.
+        clock.sleep_until(last_send_ns + config.decode_quiet_ns);
+        let capture_ns = replay(pair.rgb.time_ns);
+        let deliver_ns = capture_ns + common.camera_latency_ns;
+        let (mut rgb, mut depth) = camera.loan(Header::new(n as u64, capture_ns, optical), DEPTH_UNITS_PER_M)?;
+        let decode_start = clock.now_ns();
+        read_rgb(&seq.rgb_path(n), config.width, config.height, rgb.payload_mut())
+            .map_err(|e| StageError::Other(e.to_string()))?;
+        let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
+            .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
+        read_depth(&seq.depth_path(n), config.width, config.height, depth_px)
+            .map_err(|e| StageError::Other(e.to_string()))?;
+        stats.sample("decode_ms", (clock.now_ns() - decode_start) as f64 * 1e-6);
+        stats.count("valid_depth_pixels", depth_px.iter().filter(|&&d| d != 0).count() as u64);
+        if clock.now_ns() > deliver_ns {
+            stats.count("late_frames", 1);
+        }
+        clock.sleep_until(deliver_ns);
+
+        match &config.pose {
+            BodyPose::GroundTruth { .. } => {
+                while let Some(&(t, ref X_WB)) = poses.get(next_pose) {
+                    let at = replay(t);
+                    if at > deliver_ns {
+                        break;
+                    }
+                    send_state(&state_out, next_pose as u64, at, X_WB, clock)?;
+                    stats.count("states", 1);
+                    next_pose += 1;
+                }
+            }
+            BodyPose::Static => {
+                send_state(&state_out, n as u64, capture_ns, &Isometry3::identity(), clock)?;
+                stats.count("states", 1);
+            }
+        }
+        camera.send(rgb, depth, clock.now_ns(), clock)?;
+        last_send_ns = clock.now_ns();
+        stats.count("frames", 1);
+    }
+    camera.end()?;
+    state_out.end()?;
+    Ok(stats)
+}
