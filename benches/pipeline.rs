@@ -1,9 +1,9 @@
 //! End-to-end latency of the real process graph: `reachline run` of the default pipeline at
-//! 320x240, 640x480 and 1280x720 RGB-D, every stage its own process, frames loaned from shared
-//! memory. A benchmark, not a test: it prints a table and writes
+//! 320x240, 640x480 and 1280x720 RGB-D without its recorder, and at 640x480 with it, every stage
+//! its own process, frames loaned from shared memory. A benchmark, not a test: it prints a table and writes
 //! `target/bench-pipeline/results.json`; nothing here asserts a time.
 //!
-//! `cargo bench --bench pipeline` (frames per size: `REACHLINE_BENCH_FRAMES`, default 300).
+//! `cargo bench --bench pipeline` (frames per run: `REACHLINE_BENCH_FRAMES`, default 300).
 //!
 //! The synthetic camera is the one part that costs CPU a real camera does not: it ray-casts each
 //! frame on both cores, starting 3 ms after the previous frame was sent, so it does not compete
@@ -19,8 +19,9 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Writes the default pipeline's files for a camera of `w` x `h` at `rate_hz` into `dir`.
-fn pipeline_for(dir: &Path, w: u32, h: u32, rate_hz: f64) -> PathBuf {
+/// Writes the default pipeline's files for a camera of `w` x `h` at `rate_hz` into `dir`, with
+/// or without its record stage.
+fn pipeline_for(dir: &Path, w: u32, h: u32, rate_hz: f64, record: bool) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     let config = root().join("config");
     // The D435i's IR intrinsics, scaled: the same field of view at every size.
@@ -48,6 +49,12 @@ fn pipeline_for(dir: &Path, w: u32, h: u32, rate_hz: f64) -> PathBuf {
         .replace("\"../config/stages/ingest.toml\"", &format!("{:?}", dir.join("ingest.toml")))
         .replace("\"../config/stages/backproject.toml\"", &format!("{:?}", dir.join("backproject.toml")))
         .replace("\"../config", &format!("\"{}", config.display()));
+    let pipeline = if record {
+        pipeline
+    } else {
+        let at = pipeline.find("[[stage]]\nname = \"record\"").expect("the default pipeline records");
+        pipeline[..at].to_string()
+    };
     let path = dir.join("pipeline.toml");
     std::fs::write(&path, pipeline).unwrap();
     path
@@ -62,9 +69,11 @@ fn main() {
     let frames: u64 = std::env::var("REACHLINE_BENCH_FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
     let out = root().join("target/bench-pipeline");
     let mut results = Vec::new();
-    for (w, h, rate) in [(320u32, 240u32, 30.0), (640, 480, 30.0), (1280, 720, 10.0)] {
-        let dir = out.join(format!("{w}x{h}"));
-        let pipeline = pipeline_for(&dir.join("config"), w, h, rate);
+    let runs =
+        [(320u32, 240u32, 30.0, false), (640, 480, 30.0, false), (640, 480, 30.0, true), (1280, 720, 10.0, false)];
+    for (w, h, rate, record) in runs {
+        let dir = out.join(format!("{w}x{h}{}", if record { "-recording" } else { "" }));
+        let pipeline = pipeline_for(&dir.join("config"), w, h, rate, record);
         let status = Command::new(env!("CARGO_BIN_EXE_reachline"))
             .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", &format!("bench-{w}x{h}"), "--out"])
             .arg(dir.join("run"))
@@ -74,13 +83,13 @@ fn main() {
         let summary: Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).expect("summary")).unwrap();
         assert!(status.success(), "run at {w}x{h} failed: {summary:#}");
-        results.push(json!({ "width": w, "height": h, "rate_hz": rate, "frames": frames, "summary": summary }));
+        results.push(json!({ "width": w, "height": h, "rate_hz": rate, "recording": record, "frames": frames, "summary": summary }));
     }
     println!("\nend-to-end latency, µs (ingest's send to publish's send: the pipeline's own cost)\n");
     println!(
-        "| frame | rate | targets | p50 | p90 | p99 | max | into detect p50 / p99 | into backproject p50 / p99 | into reach p50 / p99 | into publish p50 / p99 | detect work p50 |"
+        "| frame | rate | recording | dropped frames | targets | p50 | p90 | p99 | max | into detect p50 / p99 | into backproject p50 / p99 | into reach p50 / p99 | into publish p50 / p99 | detect work p50 |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &results {
         let s = &r["summary"];
         let p = &s["latency_us"]["pipeline"];
@@ -89,10 +98,12 @@ fn main() {
             format!("{} / {}", us(&h["p50"]), us(&h["p99"]))
         };
         println!(
-            "| {}x{} | {} Hz | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {}x{} | {} Hz | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r["width"],
             r["height"],
             r["rate_hz"],
+            if r["recording"] == json!(true) { "on" } else { "off" },
+            s["frames_dropped_by_camera"],
             s["targets_published"],
             us(&p["p50"]),
             us(&p["p90"]),

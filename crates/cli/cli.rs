@@ -140,6 +140,9 @@ enum Command {
         /// Write the stage's counters as JSON here when it stops.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// The run directory, for stages that write files (default: the current directory).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
     },
 }
 
@@ -276,8 +279,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)
         }
         Command::Validate { pipelines } => commands::pipeline::validate(&pipelines, &mut io::stdout().lock()),
-        Command::Stage { kind, pipeline, name, instance, frames, report } => {
-            commands::pipeline::stage(&kind, &pipeline, name, instance, frames, report)
+        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir } => {
+            commands::pipeline::stage(&kind, &pipeline, name, instance, frames, report, out_dir)
         }
     }
 }

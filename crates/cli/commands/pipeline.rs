@@ -70,6 +70,7 @@ pub fn stage(
     instance: Option<String>,
     frames: Option<u64>,
     report: Option<PathBuf>,
+    out_dir: Option<PathBuf>,
 ) -> Result<ExitCode> {
     let kind = Kind::parse(kind).with_context(|| {
         format!("unknown stage kind {kind:?} (accepted: {})", Kind::ALL.map(Kind::as_str).join(", "))
@@ -93,7 +94,12 @@ pub fn stage(
         );
     }
     let instance = instance.unwrap_or_else(|| p.instance.clone());
-    let limits = RunLimits { frames: frames.or(p.frames), latency_budget_ns: p.latency_budget_ns };
+    let limits = RunLimits {
+        frames: frames.or(p.frames),
+        latency_budget_ns: p.latency_budget_ns,
+        pipeline: pipeline.to_path_buf(),
+        out_dir: out_dir.unwrap_or_else(|| PathBuf::from(".")),
+    };
     let mut ready = || {
         println!("READY");
         let _ = std::io::stdout().flush();

@@ -83,6 +83,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             .arg(&instance)
             .arg("--report")
             .arg(report_path(options, spec))
+            .arg("--out-dir")
+            .arg(&options.out)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(stderr)

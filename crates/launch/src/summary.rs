@@ -15,6 +15,7 @@
 //! | `latency_us.stages.<stage>` | the stage's own work (receive to send), µs |
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
 //! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
+//! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` per channel, `chunks` |
 //! | `stage_exits.<stage>` | exit code or signal, log and report files |
 //! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
 
@@ -71,6 +72,15 @@ pub fn build(
     let reports: BTreeMap<&str, Value> =
         exits.iter().filter_map(|e| read(&e.report).map(|r| (e.name.as_str(), r))).collect();
     let of_kind = |kind: Kind| exits.iter().find(|e| e.kind == kind).and_then(|e| reports.get(e.name.as_str()));
+    let recording = of_kind(Kind::Record).map(|r| {
+        json!({
+            "file": r["extra"]["file"],
+            "recorded": r["labelled"]["recorded"],
+            "subsampled": r["labelled"]["subsampled"],
+            "not_recorded": r["labelled"]["not_recorded"],
+            "chunks": r["counters"]["chunks"],
+        })
+    });
     let (ingest, detect, backproject, publish, refine) = (
         of_kind(Kind::Ingest),
         of_kind(Kind::Detect),
@@ -138,6 +148,7 @@ pub fn build(
             "hops": hops,
         },
         "calibration": calibration(ingest, refine),
+        "recording": recording,
         "stage_exits": stage_exits,
         "stages": stage_counters,
         "shm_leftovers": left,
@@ -235,6 +246,16 @@ pub fn table(summary: &Value) -> String {
                 }
             }
         }
+    }
+    if let Some(r) = summary["recording"].as_object() {
+        let total: u64 = r["recorded"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum();
+        let lost: u64 = r["not_recorded"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum();
+        out += &format!(
+            "recording: {} ({total} messages in {} chunks{})\n",
+            r["file"].as_str().unwrap_or("?"),
+            r["chunks"],
+            if lost > 0 { format!(", {lost} NOT recorded") } else { String::new() }
+        );
     }
     for (name, e) in summary["stage_exits"].as_object().into_iter().flatten() {
         if e["code"] != json!(0) {

@@ -51,9 +51,10 @@
 //! `tools/python/check_mcap.py` decodes every message of a file with Foxglove's own schema
 //! classes, so a field-number slip cannot go unnoticed.
 //!
-//! The project's messages ([`reachline`]: latency trails, verdicts, points, extrinsic updates)
-//! are **JSON** with a JSON Schema each (schema encoding `jsonschema`): they are small, Foxglove
-//! plots and shows JSON fields directly, and they stay readable with no schema compiler.
+//! The project's messages ([`reachline`]: latency trails, detections, points, verdicts, ground
+//! truth, calibration observations, extrinsic updates) are **JSON** with a JSON Schema each
+//! (schema encoding `jsonschema`): they are small, Foxglove plots and shows JSON fields
+//! directly, and they stay readable with no schema compiler.
 //!
 //! # Chunks, compression and crashes
 //!

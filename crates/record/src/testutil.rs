@@ -1,7 +1,8 @@
 //! Sample messages for the unit tests.
 
 use crate::reachline::{
-    ExtrinsicUpdate, HopRecord, LatencyRecord, PointRecord, PointsRecord, PoseRecord, VerdictRecord,
+    DetectionRecord, DetectionsRecord, ExtrinsicUpdate, HopRecord, LatencyRecord, ObservationRecord, PointRecord,
+    PointsRecord, PoseRecord, TruthPointRecord, TruthRecord, VerdictRecord,
 };
 
 pub(crate) fn latency() -> LatencyRecord {
@@ -69,5 +70,47 @@ pub(crate) fn extrinsic() -> ExtrinsicUpdate {
         std_translation_m: 0.0,
         rms_rotation_deg: 0.0,
         rms_translation_m: 0.0,
+    }
+}
+
+pub(crate) fn detections() -> DetectionsRecord {
+    DetectionsRecord {
+        seq: 7,
+        capture_ns: 1_000,
+        frame: "camera_optical".into(),
+        detections: vec![DetectionRecord {
+            u: 380.0,
+            v: 210.5,
+            box_min_u: 370.0,
+            box_min_v: 200.0,
+            box_max_u: 390.0,
+            box_max_v: 221.0,
+            score: 0.75,
+            class: 2,
+        }],
+    }
+}
+
+pub(crate) fn truth() -> TruthRecord {
+    TruthRecord {
+        seq: 7,
+        capture_ns: 1_000,
+        X_WB: PoseRecord { p: [1.0, 2.0, 0.0], q: [0.0, 0.0, 0.0, 1.0] },
+        X_WC: PoseRecord { p: [1.3, 2.0, 0.8], q: [-0.5, 0.5, -0.5, 0.5] },
+        points: vec![
+            TruthPointRecord { detection_index: 0, p_W: [3.3, 1.9, 0.6], surface: 0 },
+            TruthPointRecord { detection_index: 1, p_W: [2.5, 2.2, 0.0], surface: -1 },
+            TruthPointRecord { detection_index: 2, p_W: [0.0, 0.0, 0.0], surface: -2 },
+        ],
+    }
+}
+
+pub(crate) fn observation() -> ObservationRecord {
+    ObservationRecord {
+        seq: 7,
+        capture_ns: 1_000,
+        frame: "camera_optical".into(),
+        target: "calibration_target".into(),
+        X_CT: PoseRecord { p: [0.05, -0.02, 0.6], q: [1.0, 0.0, 0.0, 0.0] },
     }
 }

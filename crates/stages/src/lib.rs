@@ -31,8 +31,11 @@ pub mod pipeline;
 pub mod ports;
 pub mod publish;
 pub mod reach;
+pub mod record;
 pub mod refine;
 pub mod stats;
+
+use std::path::PathBuf;
 
 pub use clock::{Clock, MonotonicClock};
 pub use error::StageError;
@@ -47,6 +50,10 @@ pub struct RunLimits {
     pub frames: Option<u64>,
     /// Capture-to-publish budget, ns (publish rejects older targets as stale).
     pub latency_budget_ns: i64,
+    /// The pipeline file the stage belongs to (the recorder stores it and every config it names).
+    pub pipeline: PathBuf,
+    /// The run directory, where a stage that writes files (the recorder) writes them.
+    pub out_dir: PathBuf,
 }
 
 /// Checks a stage's config file the way the stage would load it, and that its source can serve
@@ -63,6 +70,7 @@ pub fn check_stage(spec: &StageSpec) -> Result<(), StageError> {
         Kind::Refine => refine::Config::load(path).map(|_| ()),
         Kind::Reach => reach::Config::load(path).map(|_| ()),
         Kind::Publish => publish::Config::load(path).map(|_| ()),
+        Kind::Record => record::Config::load(path).map(|_| ()),
     }
 }
 
@@ -83,5 +91,6 @@ pub fn run_stage(
         Kind::Refine => refine::run(&refine::Config::load(&spec.config)?, spec, clock, &ports, ready),
         Kind::Reach => reach::run(&reach::Config::load(&spec.config)?, clock, &ports, ready),
         Kind::Publish => publish::run(&publish::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
+        Kind::Record => record::run(&record::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
     }
 }

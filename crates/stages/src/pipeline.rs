@@ -8,7 +8,7 @@
 //!
 //! [[stage]]
 //! name = "detect"               # the process's name, [a-z0-9_-]{1,32}, unique
-//! kind = "detect"               # ingest, detect, backproject, refine, reach or publish
+//! kind = "detect"               # ingest, detect, backproject, refine, reach, publish or record
 //! config = "../config/detectors/colour_blobs.toml"   # relative to this file
 //! inputs = ["frames"]           # the boundaries it subscribes to
 //! outputs = ["detections"]      # the boundaries it publishes
@@ -45,12 +45,14 @@ pub enum Kind {
     Reach,
     /// The gate that publishes targets to controllers, and the run's scorer.
     Publish,
+    /// The MCAP recorder of the boundaries it subscribes to.
+    Record,
 }
 
 impl Kind {
     /// Every kind, in the order the data flows.
-    pub const ALL: [Kind; 6] =
-        [Kind::Ingest, Kind::Detect, Kind::Backproject, Kind::Refine, Kind::Reach, Kind::Publish];
+    pub const ALL: [Kind; 7] =
+        [Kind::Ingest, Kind::Detect, Kind::Backproject, Kind::Refine, Kind::Reach, Kind::Publish, Kind::Record];
 
     /// The kind's name in pipeline files.
     pub fn as_str(self) -> &'static str {
@@ -61,6 +63,7 @@ impl Kind {
             Kind::Refine => "refine",
             Kind::Reach => "reach",
             Kind::Publish => "publish",
+            Kind::Record => "record",
         }
     }
 
@@ -81,6 +84,7 @@ impl Kind {
             Kind::Refine => (&[service::OBSERVATIONS, service::STATE], &[service::STATE]),
             Kind::Reach => (&[service::POINTS], &[service::POINTS]),
             Kind::Publish => (&[service::VERDICTS, service::TRUTH], &[service::VERDICTS]),
+            Kind::Record => (service::BOUNDARIES, &[]),
         }
     }
 
@@ -96,6 +100,7 @@ impl Kind {
             Kind::Refine => (&[service::EXTRINSIC], &[service::EXTRINSIC]),
             Kind::Reach => (&[service::VERDICTS], &[service::VERDICTS]),
             Kind::Publish => (&[service::TARGETS], &[service::TARGETS]),
+            Kind::Record => (&[], &[]),
         }
     }
 }

@@ -59,6 +59,10 @@ pub const OBSERVATIONS: &str = "observations";
 /// The boundary of a synthetic source's [`crate::GroundTruth`].
 pub const TRUTH: &str = "truth";
 
+/// Every boundary, in the order the data flows.
+pub const BOUNDARIES: &[&str] =
+    &[FRAMES, DEPTH, STATE, EXTRINSIC, OBSERVATIONS, DETECTIONS, POINTS, VERDICTS, TARGETS, TRUTH];
+
 /// The event id a publisher notifies after each send.
 pub const DATA_EVENT: usize = 1;
 /// The event id a producer notifies once, after its last send: nothing more will come on this

@@ -6,14 +6,20 @@
 //! recording stays readable after a layout change. The recorder fills them from the samples it
 //! receives; this crate does not depend on the shared-memory transport.
 
+mod detections;
 mod extrinsic;
 mod latency;
+mod observation;
 mod points;
+mod truth;
 mod verdict;
 
+pub use detections::{DetectionRecord, DetectionsRecord};
 pub use extrinsic::ExtrinsicUpdate;
 pub use latency::{HopRecord, LatencyRecord};
+pub use observation::ObservationRecord;
 pub use points::{PointRecord, PointsRecord};
+pub use truth::{TruthPointRecord, TruthRecord};
 pub use verdict::VerdictRecord;
 
 /// A rigid transform `X_AB` as it appears in JSON: `p` (m) and `q` (unit `[x, y, z, w]`).
@@ -74,7 +80,6 @@ pub(crate) fn reject_null(value: &serde_json::Value, schema: &'static str) -> Re
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::Encode;
     use serde_json::Value;
 
@@ -145,6 +150,9 @@ mod tests {
         check(&crate::testutil::verdict());
         check(&crate::testutil::points());
         check(&crate::testutil::extrinsic());
+        check(&crate::testutil::detections());
+        check(&crate::testutil::truth());
+        check(&crate::testutil::observation());
     }
 
     #[test]
@@ -155,12 +163,21 @@ mod tests {
         assert!(matches!(err, crate::RecordError::InvalidMessage { schema: "reachline.Verdict", .. }), "{err}");
     }
 
+    fn read_back<M: Encode + PartialEq + std::fmt::Debug + serde::de::DeserializeOwned>(message: &M) {
+        let mut buf = Vec::new();
+        message.encode(&mut buf).unwrap();
+        let back: M = serde_json::from_slice(&buf).unwrap();
+        assert_eq!(&back, message, "{}", M::SCHEMA_NAME);
+    }
+
     #[test]
     fn messages_read_back_into_their_types() {
-        let v = crate::testutil::points();
-        let mut buf = Vec::new();
-        v.encode(&mut buf).unwrap();
-        let back: PointsRecord = serde_json::from_slice(&buf).unwrap();
-        assert_eq!(back, v);
+        read_back(&crate::testutil::latency());
+        read_back(&crate::testutil::verdict());
+        read_back(&crate::testutil::points());
+        read_back(&crate::testutil::extrinsic());
+        read_back(&crate::testutil::detections());
+        read_back(&crate::testutil::truth());
+        read_back(&crate::testutil::observation());
     }
 }

@@ -10,7 +10,8 @@ use reachline_record::foxglove::{
     SceneUpdate,
 };
 use reachline_record::reachline::{
-    ExtrinsicUpdate, HopRecord, LatencyRecord, PointRecord, PointsRecord, PoseRecord, VerdictRecord,
+    DetectionRecord, DetectionsRecord, ExtrinsicUpdate, HopRecord, LatencyRecord, ObservationRecord, PointRecord,
+    PointsRecord, PoseRecord, TruthPointRecord, TruthRecord, VerdictRecord,
 };
 use reachline_record::{Encode, RecordWriter, RunMetadata, WriterOptions};
 
@@ -61,8 +62,9 @@ fn encoded(m: &impl Encode) -> Vec<u8> {
 }
 
 /// Writes `frames` frames at 30 Hz, starting at 1 s: per frame an RGB and a depth image
-/// (`width` x `height`), a frame transform, a scene update, a latency record, points and a
-/// verdict; a calibration and an extrinsic once, a log line every 10 frames.
+/// (`width` x `height`), a frame transform, a scene update, a latency record, detections, ground
+/// truth, points and a verdict; a calibration and an extrinsic once, a log line every 10 frames
+/// and a calibration-target observation every 5.
 pub fn write_sample<W: std::io::Write + std::io::Seek>(
     writer: &mut RecordWriter<W>,
     frames: u64,
@@ -84,6 +86,9 @@ pub fn write_sample<W: std::io::Write + std::io::Seek>(
     let points = add(writer, "reachline/test/points", PointsRecord::schema());
     let verdicts = add(writer, "reachline/test/verdicts", VerdictRecord::schema());
     let extrinsic = add(writer, "reachline/test/extrinsic", ExtrinsicUpdate::schema());
+    let detections = add(writer, "reachline/test/detections", DetectionsRecord::schema());
+    let truth = add(writer, "reachline/test/truth", TruthRecord::schema());
+    let observations = add(writer, "reachline/test/observations", ObservationRecord::schema());
     writer.write_run(&run_metadata()).unwrap();
     writer.write_recording_metadata(&recording_metadata()).unwrap();
 
@@ -176,6 +181,48 @@ pub fn write_sample<W: std::io::Write + std::io::Seek>(
             ],
         };
         put(writer, latency, "reachline/test/latency", t + 400_000, encoded(&trail));
+        let found = DetectionsRecord {
+            seq: i,
+            capture_ns: t as i64,
+            frame: "camera_optical".into(),
+            detections: (0..i % 3)
+                .map(|d| DetectionRecord {
+                    u: 20.0 + d as f64 * 10.0,
+                    v: 24.5,
+                    box_min_u: 15.0 + d as f64 * 10.0,
+                    box_min_v: 20.0,
+                    box_max_u: 25.0 + d as f64 * 10.0,
+                    box_max_v: 29.0,
+                    score: 0.9,
+                    class: 2,
+                })
+                .collect(),
+        };
+        put(writer, detections, "reachline/test/detections", t + 300_000, encoded(&found));
+        let real = TruthRecord {
+            seq: i,
+            capture_ns: t as i64,
+            X_WB: PoseRecord { p: [yaw.cos(), yaw.sin(), 0.0], q: [0.0, 0.0, (yaw / 2.0).sin(), (yaw / 2.0).cos()] },
+            X_WC: PoseRecord { p: [yaw.cos() + 0.3, yaw.sin(), 0.8], q: [-0.5, 0.5, -0.5, 0.5] },
+            points: (0..i % 3)
+                .map(|d| TruthPointRecord {
+                    detection_index: d as u32,
+                    p_W: [2.0, -0.1 + d as f64 * 0.1, if d == 1 { 0.0 } else { 0.4 }],
+                    surface: [0, -1, -2][d as usize],
+                })
+                .collect(),
+        };
+        put(writer, truth, "reachline/test/truth", t + 1_000, encoded(&real));
+        if i % 5 == 0 {
+            let seen = ObservationRecord {
+                seq: i,
+                capture_ns: t as i64,
+                frame: "camera_optical".into(),
+                target: "calibration_target".into(),
+                X_CT: PoseRecord { p: [0.05, -0.02, 0.6 + i as f64 * 1e-3], q: [1.0, 0.0, 0.0, 0.0] },
+            };
+            put(writer, observations, "reachline/test/observations", t + 200_000, encoded(&seen));
+        }
         let pts = PointsRecord {
             seq: i,
             capture_ns: t as i64,

@@ -1,0 +1,499 @@
+//! The record stage: every boundary it subscribes to, written to one MCAP file in the run
+//! directory (`reachline-record`), so a run can be opened in Foxglove, reported on and replayed.
+//!
+//! It is a process of its own, a subscriber like any other: the stages never wait for it. Its
+//! queues are the boundaries' (iceoryx2 drops the oldest sample when a subscriber falls behind),
+//! so a recorder that cannot keep up loses records, never stalls the pipeline; each boundary's
+//! recorded count is in the stage's counters to compare with what its producer sent. On a
+//! small machine its CPU is the pipeline's CPU, so it wakes in batches (`batch_ms`) rather than
+//! for each of the few hundred messages a second, and records one RGB-D frame in `frames_every`.
+//!
+//! | channel | schema | from |
+//! |---|---|---|
+//! | `reachline/<instance>/depth` | `foxglove.RawImage` (16UC1, in the frame header's units) | every `frames_every`-th depth frame received |
+//! | `reachline/<instance>/frames` | `foxglove.RawImage` (rgb8) | the RGB frames of the same `seq` |
+//! | `reachline/<instance>/camera_info` | `foxglove.CameraCalibration` | with each recorded frame, when `camera` is set |
+//! | `reachline/<instance>/state` | `foxglove.FrameTransforms` (`world` → `base_link`) | robot state |
+//! | `reachline/<instance>/extrinsic` | `reachline.ExtrinsicUpdate` | refine's versions and re-sends |
+//! | `reachline/<instance>/extrinsic/tf` | `foxglove.FrameTransforms` (`base_link` → `camera_optical`) | the same |
+//! | `reachline/<instance>/detections` | `reachline.Detections` | |
+//! | `reachline/<instance>/points` | `reachline.Points` | |
+//! | `reachline/<instance>/verdicts` | `reachline.Verdict` | every verdict, reachable or not |
+//! | `reachline/<instance>/targets` | `reachline.Verdict` | what controllers received |
+//! | `reachline/<instance>/targets/latency` | `reachline.LatencyRecord` | each target's latency trail |
+//! | `reachline/<instance>/targets/scene` | `foxglove.SceneUpdate` | each target as a sphere in `world` |
+//! | `reachline/<instance>/truth`, `…/observations` | `reachline.GroundTruth`, `reachline.Observation` | synthetic runs |
+//!
+//! Times: the MCAP log time is when the recorder received a message and the publish time its
+//! capture, both as Unix ns (so Foxglove shows dates); the JSON fields keep the wire's
+//! `CLOCK_MONOTONIC` ns, and `reachline.recording` metadata holds the offset between the two.
+//!
+//! Config (`config/stages/record.toml`):
+//!
+//! ```toml
+//! file = "recording.mcap"    # relative to the run directory
+//! frames_every = 1           # record one RGB-D frame in N (the rest are counted, not written)
+//! chunk_ms = 1000.0          # a chunk closes after this long: what a crash can lose
+//! batch_ms = 50.0            # wake at most this often (the queues hold the rest meanwhile)
+//! compression = "lz4"        # or "none"
+//! camera = "../cameras/realsense_d435i_ir_left.yaml"   # optional: a camera_info channel
+//! ```
+
+mod convert;
+mod metadata;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use reachline_camera::Camera;
+use reachline_config::ConfigError;
+use reachline_record::foxglove::{
+    CameraCalibration, FrameTransform, FrameTransforms, ImageEncoding, Primitive, RawImage, SceneEntity, SceneUpdate,
+};
+use reachline_record::reachline::{
+    DetectionsRecord, ExtrinsicUpdate, LatencyRecord, ObservationRecord, PointsRecord, TruthRecord, VerdictRecord,
+};
+use reachline_record::{ChannelId, Compression, Encode, RecordError, RecordWriter, WriterOptions};
+use reachline_wire::service::{
+    DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS, service_name,
+};
+use reachline_wire::{
+    Detections, Encoding, Extrinsic, GroundTruth, ImageHeader, Observation, Points, RobotState, Target,
+};
+use serde::Deserialize;
+
+pub use metadata::run_metadata;
+
+use crate::ports::{Input, Wake, run_until_end};
+use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+
+/// The record stage's config.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The MCAP file, relative to the run directory (or absolute).
+    pub file: PathBuf,
+    /// One RGB-D frame in this many is written.
+    pub frames_every: u64,
+    /// The longest a chunk stays open.
+    pub chunk: Duration,
+    /// Chunk compression.
+    pub compression: Compression,
+    /// The shortest time between two wake-ups.
+    pub batch: Duration,
+    /// The camera, for the `camera_info` channel.
+    pub camera: Option<Camera>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    file: Option<PathBuf>,
+    frames_every: Option<u64>,
+    chunk_ms: Option<f64>,
+    batch_ms: Option<f64>,
+    compression: Option<String>,
+    camera: Option<PathBuf>,
+}
+
+impl Config {
+    /// Reads and checks the config (and the camera file it names).
+    pub fn load(path: &Path) -> Result<Config, StageError> {
+        let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
+        let bad = |key: &'static str, m: String| StageError::from(ConfigError::value(path, "record", key, m));
+        let frames_every = doc.frames_every.unwrap_or(1);
+        if frames_every == 0 {
+            return Err(bad("frames_every", "0: expected 1 (every frame) or more".into()));
+        }
+        let chunk_ms = doc.chunk_ms.unwrap_or(1000.0);
+        if !(chunk_ms.is_finite() && (10.0..=60_000.0).contains(&chunk_ms)) {
+            return Err(bad("chunk_ms", format!("{chunk_ms}: expected 10 to 60000 ms")));
+        }
+        let batch_ms = doc.batch_ms.unwrap_or(50.0);
+        if !(batch_ms.is_finite() && (0.0..=500.0).contains(&batch_ms)) {
+            return Err(bad(
+                "batch_ms",
+                format!("{batch_ms}: expected 0 to 500 ms (the boundaries queue about 0.4 s)"),
+            ));
+        }
+        let compression = match doc.compression.as_deref() {
+            None | Some("lz4") => Compression::Lz4,
+            Some("none") => Compression::None,
+            Some(other) => return Err(bad("compression", format!("{other:?}: expected \"lz4\" or \"none\""))),
+        };
+        let file = doc.file.unwrap_or_else(|| PathBuf::from("recording.mcap"));
+        if file.extension().is_none_or(|e| e != "mcap") {
+            return Err(bad("file", format!("{}: expected a file name ending in .mcap", file.display())));
+        }
+        let camera = match doc.camera {
+            Some(c) => {
+                Some(reachline_camera::file::load(&path.parent().unwrap_or(Path::new(".")).join(c), None)?.camera)
+            }
+            None => None,
+        };
+        Ok(Config {
+            file,
+            frames_every,
+            chunk: Duration::from_secs_f64(chunk_ms * 1e-3),
+            compression,
+            batch: Duration::from_secs_f64(batch_ms * 1e-3),
+            camera,
+        })
+    }
+}
+
+/// The writer and the channels of the boundaries being recorded.
+struct Recorder {
+    writer: RecordWriter<std::io::BufWriter<std::fs::File>>,
+    channels: BTreeMap<String, ChannelId>,
+    /// Unix ns minus `CLOCK_MONOTONIC` ns at start.
+    offset_ns: i64,
+    failed: Option<RecordError>,
+    scratch: Vec<u8>,
+}
+
+impl Recorder {
+    fn channel<M: Encode>(&mut self, topic: String) -> Result<(), StageError> {
+        let id = self.writer.add_typed_channel::<M>(&topic).map_err(record_error)?;
+        self.channels.insert(topic, id);
+        Ok(())
+    }
+
+    fn unix(&self, monotonic_ns: i64) -> u64 {
+        u64::try_from(monotonic_ns.saturating_add(self.offset_ns)).unwrap_or(0)
+    }
+
+    /// Writes one message; after a write error the recorder only counts what it cannot write.
+    fn write<M: Encode>(&mut self, topic: &str, recv_ns: i64, capture_ns: i64, message: &M, stats: &mut Stats) {
+        if self.failed.is_some() {
+            stats.label("not_recorded", topic_tail(topic));
+            return;
+        }
+        let Some(&id) = self.channels.get(topic) else { return };
+        self.scratch.clear();
+        let result = message
+            .encode(&mut self.scratch)
+            .and_then(|()| self.writer.write(id, self.unix(recv_ns), self.unix(capture_ns), &self.scratch));
+        match result {
+            Ok(()) => stats.label("recorded", topic_tail(topic)),
+            // A message the schema refuses is counted and skipped; the file stays valid.
+            Err(RecordError::InvalidMessage { .. }) => stats.label("unrecordable", topic_tail(topic)),
+            Err(e) => {
+                eprintln!("record: {e}; recording stops, the rest of the run is counted as not recorded");
+                stats.label("not_recorded", topic_tail(topic));
+                self.failed = Some(e);
+            }
+        }
+    }
+}
+
+fn topic_tail(topic: &str) -> &str {
+    topic.splitn(3, '/').nth(2).unwrap_or(topic)
+}
+
+fn record_error(e: RecordError) -> StageError {
+    StageError::Other(e.to_string())
+}
+
+/// Runs the recorder until every boundary it records has ended.
+pub fn run(
+    config: &Config,
+    spec: &StageSpec,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let instance = ports.instance().to_string();
+    let topic = |b: &str| -> Result<String, StageError> { Ok(service_name(&instance, b)?.as_str().to_string()) };
+    let path = limits.out_dir.join(&config.file);
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| StageError::Other(format!("create {}: {e}", dir.display())))?;
+    }
+    let options =
+        WriterOptions { compression: config.compression, max_chunk_duration: config.chunk, ..WriterOptions::default() };
+    let writer = RecordWriter::create(&path, options).map_err(record_error)?;
+    let unix_now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
+    let mut rec = Recorder {
+        writer,
+        channels: BTreeMap::new(),
+        offset_ns: unix_now - clock.now_ns(),
+        failed: None,
+        scratch: Vec::new(),
+    };
+    rec.writer.write_run(&run_metadata(&limits.pipeline)?).map_err(record_error)?;
+    let mut recording = BTreeMap::new();
+    recording.insert(
+        "clock".to_string(),
+        "log and publish times: Unix ns; JSON *_ns fields: CLOCK_MONOTONIC ns".to_string(),
+    );
+    recording.insert("monotonic_to_unix_ns".to_string(), rec.offset_ns.to_string());
+    recording.insert("frames.subsample".to_string(), config.frames_every.to_string());
+    recording.insert("frames.downscale".to_string(), "1".to_string());
+    recording.insert("boundaries".to_string(), spec.inputs.join(","));
+    rec.writer.write_recording_metadata(&recording).map_err(record_error)?;
+
+    let image = |b: &str| spec.has_input(b).then(|| ports.image_input(b)).transpose();
+    let frames_in = image(FRAMES)?;
+    let depth_in = image(DEPTH)?;
+    let state_in = input::<RobotState>(spec, ports, STATE)?;
+    let extrinsic_in = input::<Extrinsic>(spec, ports, EXTRINSIC)?;
+    let detections_in = input::<Detections>(spec, ports, DETECTIONS)?;
+    let points_in = input::<Points>(spec, ports, POINTS)?;
+    let verdicts_in = input::<Target>(spec, ports, VERDICTS)?;
+    let targets_in = input::<Target>(spec, ports, TARGETS)?;
+    let truth_in = input::<GroundTruth>(spec, ports, TRUTH)?;
+    let observations_in = input::<Observation>(spec, ports, OBSERVATIONS)?;
+    if frames_in.is_some() {
+        rec.channel::<RawImage<'_>>(topic(FRAMES)?)?;
+        if config.camera.is_some() {
+            rec.channel::<CameraCalibration<'_>>(topic("camera_info")?)?;
+        }
+    }
+    if depth_in.is_some() {
+        rec.channel::<RawImage<'_>>(topic(DEPTH)?)?;
+    }
+    if state_in.is_some() {
+        rec.channel::<FrameTransforms<'_>>(topic(STATE)?)?;
+    }
+    if extrinsic_in.is_some() {
+        rec.channel::<ExtrinsicUpdate>(topic(EXTRINSIC)?)?;
+        rec.channel::<FrameTransforms<'_>>(format!("{}/tf", topic(EXTRINSIC)?))?;
+    }
+    if detections_in.is_some() {
+        rec.channel::<DetectionsRecord>(topic(DETECTIONS)?)?;
+    }
+    if points_in.is_some() {
+        rec.channel::<PointsRecord>(topic(POINTS)?)?;
+    }
+    if verdicts_in.is_some() {
+        rec.channel::<VerdictRecord>(topic(VERDICTS)?)?;
+    }
+    if targets_in.is_some() {
+        rec.channel::<VerdictRecord>(topic(TARGETS)?)?;
+        rec.channel::<LatencyRecord>(format!("{}/latency", topic(TARGETS)?))?;
+        rec.channel::<SceneUpdate<'_>>(format!("{}/scene", topic(TARGETS)?))?;
+    }
+    if truth_in.is_some() {
+        rec.channel::<TruthRecord>(topic(TRUTH)?)?;
+    }
+    if observations_in.is_some() {
+        rec.channel::<ObservationRecord>(topic(OBSERVATIONS)?)?;
+    }
+    let mut stats = Stats::default();
+    stats.extra.insert("file".into(), serde_json::Value::String(path.display().to_string()));
+    ready();
+
+    let mut inputs: Vec<&dyn Wake> = Vec::new();
+    for i in [&frames_in, &depth_in].into_iter().flatten() {
+        inputs.push(i);
+    }
+    macro_rules! wake {
+        ($($i:ident),*) => { $( if let Some(i) = &$i { inputs.push(i); } )* };
+    }
+    wake!(state_in, extrinsic_in, detections_in, points_in, verdicts_in, targets_in, truth_in, observations_in);
+    if inputs.is_empty() {
+        return Err(StageError::Other(format!("stage {:?}: a recorder needs at least one input", spec.name)));
+    }
+
+    let t = |b: &str| topic(b).unwrap_or_default();
+    let (frames_t, depth_t, info_t) = (t(FRAMES), t(DEPTH), t("camera_info"));
+    let (state_t, extrinsic_t, extrinsic_tf_t) = (t(STATE), t(EXTRINSIC), format!("{}/tf", t(EXTRINSIC)));
+    let (detections_t, points_t, verdicts_t, truth_t, observations_t) =
+        (t(DETECTIONS), t(POINTS), t(VERDICTS), t(TRUTH), t(OBSERVATIONS));
+    let (targets_t, latency_t, scene_t) =
+        (t(TARGETS), format!("{}/latency", t(TARGETS)), format!("{}/scene", t(TARGETS)));
+    let (mut images_seen, mut kept) = (0u64, std::collections::VecDeque::<u64>::new());
+    run_until_end(&inputs, || {
+        // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
+        // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
+        for (input, topic, encoding) in
+            [(&depth_in, &depth_t, ImageEncoding::Depth16), (&frames_in, &frames_t, ImageEncoding::Rgb8)]
+        {
+            let Some(input) = input else { continue };
+            while let Some(sample) = input.receive()? {
+                let recv = clock.now_ns();
+                let h: &ImageHeader = sample.user_header();
+                let expected = match encoding {
+                    ImageEncoding::Rgb8 => Encoding::Rgb8,
+                    _ => Encoding::DepthU16,
+                };
+                if let Err(e) = h.validate(sample.payload().len()) {
+                    stats.label("rejected", e.label());
+                    continue;
+                }
+                if h.encoding() != Ok(expected) {
+                    stats.label("rejected", "unexpected_encoding");
+                    continue;
+                }
+                let keep = match (encoding, &depth_in) {
+                    (ImageEncoding::Depth16, _) | (_, None) => {
+                        let keep = images_seen.is_multiple_of(config.frames_every);
+                        images_seen += 1;
+                        if keep {
+                            kept.push_back(h.header.seq);
+                            while kept.len() > 8 {
+                                kept.pop_front();
+                            }
+                        }
+                        keep
+                    }
+                    _ => kept.contains(&h.header.seq),
+                };
+                if !keep {
+                    stats.label("subsampled", topic_tail(topic));
+                    continue;
+                }
+                let capture = h.header.capture_ns;
+                let frame = RawImage {
+                    timestamp_ns: rec.unix(capture),
+                    frame_id: "camera_optical",
+                    width: h.width,
+                    height: h.height,
+                    encoding,
+                    step: h.stride_bytes,
+                    data: &sample.payload()[..h.payload_len()],
+                };
+                rec.write(topic, recv, capture, &frame, &mut stats);
+                if encoding == ImageEncoding::Rgb8
+                    && let Some(c) = &config.camera
+                {
+                    let k = c.intrinsics();
+                    let info = CameraCalibration::pinhole(
+                        rec.unix(capture),
+                        "camera_optical",
+                        c.width(),
+                        c.height(),
+                        [k.fx, k.fy, k.cx, k.cy],
+                    );
+                    rec.write(&info_t, recv, capture, &info, &mut stats);
+                }
+            }
+        }
+        if let Some(input) = &state_in {
+            while let Some(sample) = input.receive()? {
+                let s = sample.payload();
+                if let Err(e) = s.validate() {
+                    stats.label("rejected", e.label());
+                    continue;
+                }
+                let tf = [FrameTransform {
+                    timestamp_ns: rec.unix(s.header.capture_ns),
+                    parent_frame_id: s.header.frame.as_str().unwrap_or("world"),
+                    child_frame_id: s.child.as_str().unwrap_or("base_link"),
+                    translation: s.X_PC.p,
+                    rotation: s.X_PC.q,
+                }];
+                rec.write(
+                    &state_t,
+                    clock.now_ns(),
+                    s.header.capture_ns,
+                    &FrameTransforms { transforms: &tf },
+                    &mut stats,
+                );
+            }
+        }
+        if let Some(input) = &extrinsic_in {
+            while let Some(sample) = input.receive()? {
+                let e = sample.payload();
+                if let Err(err) = e.validate() {
+                    stats.label("rejected", err.label());
+                    continue;
+                }
+                let recv = clock.now_ns();
+                rec.write(&extrinsic_t, recv, e.header.capture_ns, &convert::extrinsic(e), &mut stats);
+                let tf = [FrameTransform {
+                    timestamp_ns: rec.unix(e.header.capture_ns),
+                    parent_frame_id: e.header.frame.as_str().unwrap_or("base_link"),
+                    child_frame_id: e.child.as_str().unwrap_or("camera_optical"),
+                    translation: e.X_BC.p,
+                    rotation: e.X_BC.q,
+                }];
+                rec.write(&extrinsic_tf_t, recv, e.header.capture_ns, &FrameTransforms { transforms: &tf }, &mut stats);
+            }
+        }
+        drain(&detections_in, &detections_t, clock, &mut rec, &mut stats, |d| {
+            d.validate().map(|()| (d.header.capture_ns, convert::detections(d)))
+        })?;
+        drain(&points_in, &points_t, clock, &mut rec, &mut stats, |p| {
+            p.validate().map(|()| (p.header.capture_ns, convert::points(p)))
+        })?;
+        drain(&verdicts_in, &verdicts_t, clock, &mut rec, &mut stats, |v| {
+            v.validate().map(|()| (v.header.capture_ns, convert::verdict(v)))
+        })?;
+        drain(&truth_in, &truth_t, clock, &mut rec, &mut stats, |g| {
+            g.validate().map(|()| (g.header.capture_ns, convert::truth(g)))
+        })?;
+        drain(&observations_in, &observations_t, clock, &mut rec, &mut stats, |o| {
+            o.validate().map(|()| (o.header.capture_ns, convert::observation(o)))
+        })?;
+        if let Some(input) = &targets_in {
+            while let Some(sample) = input.receive()? {
+                let target = sample.payload();
+                if let Err(e) = target.validate() {
+                    stats.label("rejected", e.label());
+                    continue;
+                }
+                let (recv, capture) = (clock.now_ns(), target.header.capture_ns);
+                rec.write(&targets_t, recv, capture, &convert::verdict(target), &mut stats);
+                rec.write(&latency_t, recv, capture, &convert::latency(TARGETS, &target.header), &mut stats);
+                let id = format!("{}-{}", target.header.seq, target.detection_index);
+                let spheres = [Primitive::at(target.p_WT, [0.05; 3], [0.1, 0.9, 0.2, 0.9])];
+                let entity = SceneEntity {
+                    timestamp_ns: rec.unix(capture),
+                    frame_id: target.world_frame.as_str().unwrap_or("world"),
+                    id: &id,
+                    lifetime_ns: 500_000_000,
+                    frame_locked: false,
+                    metadata: &[],
+                    spheres: &spheres,
+                    cubes: &[],
+                };
+                rec.write(&scene_t, recv, capture, &SceneUpdate { deletions: &[], entities: &[entity] }, &mut stats);
+            }
+        }
+        if rec.failed.is_none()
+            && let Err(e) = rec.writer.flush_if_due()
+        {
+            eprintln!("record: {e}; recording stops");
+            rec.failed = Some(e);
+        }
+        clock.sleep_until(clock.now_ns() + config.batch.as_nanos() as i64);
+        Ok(())
+    })?;
+    stats.count("chunks", rec.writer.chunks_written());
+    if let Some(e) = rec.failed {
+        return Err(record_error(e));
+    }
+    rec.writer.finish().map_err(record_error)?;
+    Ok(stats)
+}
+
+fn input<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
+    spec: &StageSpec,
+    ports: &Ports,
+    boundary: &str,
+) -> Result<Option<Input<T>>, StageError> {
+    spec.has_input(boundary).then(|| ports.input::<T>(boundary)).transpose()
+}
+
+/// Records every queued message of a fixed-size boundary, validated and converted by `record`.
+fn drain<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static, M: Encode>(
+    input: &Option<Input<T>>,
+    topic: &str,
+    clock: &dyn Clock,
+    rec: &mut Recorder,
+    stats: &mut Stats,
+    record: impl Fn(&T) -> Result<(i64, M), reachline_wire::WireError>,
+) -> Result<(), StageError> {
+    let Some(input) = input else { return Ok(()) };
+    while let Some(sample) = input.receive()? {
+        match record(sample.payload()) {
+            Ok((capture, message)) => rec.write(topic, clock.now_ns(), capture, &message, stats),
+            Err(e) => stats.label("rejected", e.label()),
+        }
+    }
+    Ok(())
+}

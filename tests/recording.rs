@@ -1,0 +1,194 @@
+//! The record stage: a run of the default pipeline leaves `DIR/recording.mcap`, with a channel
+//! per boundary holding exactly what the stages say they sent; a recorder killed with SIGKILL
+//! leaves a file readable up to its last whole chunk; and a reader that is not ours (the PyPI
+//! `mcap` package, with Foxglove's published schemas) decodes every message.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir =
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("recording").join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Runs the default pipeline (which records) for `frames` frames; returns the summary.
+fn run(frames: u64, instance: &str, out: &Path) -> Value {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let status = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", instance, "--out"])
+        .arg(out)
+        .arg(root().join("pipelines/default.toml"))
+        .status()
+        .unwrap();
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json written");
+    assert!(status.success(), "reachline run: {status}\n{text}");
+    serde_json::from_str(&text).unwrap()
+}
+
+fn n(v: &Value) -> u64 {
+    v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
+}
+
+#[test]
+fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
+    let out = scratch("counts");
+    let instance = format!("t-rec-{}", std::process::id());
+    let s = run(90, &instance, &out);
+    let rec = reachline_record::read(out.join("recording.mcap")).expect("the recording reads");
+    assert!(!rec.truncated, "a finished recording is whole");
+    let topic = |b: &str| format!("reachline/{instance}/{b}");
+    let count = |b: &str| rec.message_counts.get(&topic(b)).copied().unwrap_or(0);
+    let stage = |name: &str, group: &str, key: &str| s["stages"][name][group][key].as_u64().unwrap_or(0);
+
+    // What each producer says it sent is what the file holds.
+    let captured = n(&s["frames_captured"]);
+    assert_eq!(captured, 90);
+    for b in ["frames", "depth"] {
+        assert_eq!(count(b) + n(&s["recording"]["subsampled"][b]), captured, "{b}: recorded + subsampled = captured");
+        assert_eq!(count(b), captured.div_ceil(10), "{b}: one frame in 10 is recorded");
+    }
+    assert_eq!(count("camera_info"), count("frames"));
+    assert_eq!(count("state"), stage("ingest", "counters", "states"));
+    assert_eq!(count("truth"), stage("ingest", "counters", "truth"));
+    assert_eq!(count("detections"), stage("detect", "counters", "frames"));
+    assert_eq!(count("points"), n(&s["frames_processed"]));
+    assert_eq!(count("verdicts"), n(&s["detections"]), "one verdict per detection");
+    assert_eq!(count("targets"), n(&s["targets_published"]));
+    assert_eq!(count("targets/latency"), count("targets"));
+    assert_eq!(count("targets/scene"), count("targets"));
+    assert!(count("extrinsic") >= 1 && count("extrinsic/tf") == count("extrinsic"));
+    // ... and what the recorder says it wrote.
+    for (channel, recorded) in s["recording"]["recorded"].as_object().unwrap() {
+        assert_eq!(count(channel), n(recorded), "{channel}");
+    }
+    assert!(s["recording"]["not_recorded"].is_null(), "{:#}", s["recording"]);
+
+    // The run can be reproduced from the file: the pipeline and every config it loaded.
+    let run = rec.run().unwrap().expect("reachline.run metadata");
+    assert_eq!(run.pipeline, std::fs::read_to_string(root().join("pipelines/default.toml")).unwrap());
+    assert_eq!(run.seed, 20261214, "the world's seed");
+    let world = run.configs.iter().find(|(k, _)| k.ends_with("config/worlds/default.toml")).expect("world file");
+    assert_eq!(world.1, &std::fs::read_to_string(root().join("config/worlds/default.toml")).unwrap());
+    assert!(run.configs.keys().all(|k| !k.contains("..")), "{:?}", run.configs.keys());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_recorder_killed_with_sigkill_leaves_its_whole_chunks_readable() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let out = scratch("sigkill");
+    let instance = format!("t-reckill-{}", std::process::id());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--frames", "300", "--instance", &instance, "--out"])
+        .arg(&out)
+        .arg(root().join("pipelines/default.toml"))
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut pid = None;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if let Some(rest) = line.strip_prefix("reachline run: started record (pid ") {
+            pid = rest.trim_end_matches(')').parse::<u32>().ok();
+        }
+        if line.contains("stages ready") {
+            break;
+        }
+    }
+    let pid = pid.expect("the launcher names the recorder's pid");
+    // Three seconds of frames: chunks close every second.
+    std::thread::sleep(Duration::from_millis(3500));
+    let killed_at = Instant::now();
+    assert!(Command::new("kill").args(["-KILL", &pid.to_string()]).status().unwrap().success());
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let status = child.wait().unwrap();
+    assert!(killed_at.elapsed() < Duration::from_secs(30));
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(!status.success(), "a killed stage fails the run: {}", rest.join("\n"));
+    assert_eq!(summary["stage_exits"]["record"]["signal"], 9, "{:#}", summary["stage_exits"]);
+    assert_eq!(summary["shm_leftovers"], Value::Array(vec![]), "the dead recorder's files are cleaned");
+
+    let rec = reachline_record::read(out.join("recording.mcap")).expect("a cut-off recording still reads");
+    assert!(rec.truncated, "no footer: the reader says the file was cut off");
+    assert!(rec.chunks >= 2, "{} chunks", rec.chunks);
+    let frames = rec.message_counts.get(&format!("reachline/{instance}/frames")).copied().unwrap_or(0);
+    let states = rec.message_counts.get(&format!("reachline/{instance}/state")).copied().unwrap_or(0);
+    // 3.5 s at 30 Hz with one frame in 10 and 200 Hz state; at most the last second is lost.
+    assert!(frames >= 5 && states >= 400, "frames {frames}, states {states}");
+    assert!(rec.run().unwrap().is_some(), "the run metadata was written first");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+fn show(o: &Output) -> String {
+    format!(
+        "{}\nstdout:\n{}\nstderr:\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A venv with the pinned PyPI `mcap` reader and Foxglove's schemas (created on first use).
+fn venv_python() -> PathBuf {
+    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("venv-mcap");
+    let python = venv.join("bin/python");
+    if !python.exists() {
+        let o = Command::new("python3").arg("-m").arg("venv").arg(&venv).output().expect("run python3 -m venv");
+        assert!(o.status.success(), "python3 -m venv: {}", show(&o));
+    }
+    let requirements = root().join("tools/python/requirements-mcap.txt");
+    let o = Command::new(&python)
+        .args(["-m", "pip", "install", "--disable-pip-version-check", "-r"])
+        .arg(&requirements)
+        .output()
+        .expect("run pip");
+    assert!(o.status.success(), "pip install -r {}: {}", requirements.display(), show(&o));
+    python
+}
+
+#[test]
+fn the_pypi_mcap_reader_decodes_every_message_with_foxglove_schemas() {
+    let python = venv_python();
+    let out = scratch("python");
+    let instance = format!("t-recpy-{}", std::process::id());
+    run(60, &instance, &out);
+    let file = out.join("recording.mcap");
+    let check = |args: &[&str], file: &Path| {
+        Command::new(&python).arg(root().join("tools/python/check_mcap.py")).args(args).arg(file).output().unwrap()
+    };
+    let o = check(&[], &file);
+    assert!(o.status.success(), "check_mcap.py: {}", show(&o));
+    let report: Value = serde_json::from_slice(&o.stdout).expect("check_mcap.py prints JSON");
+    assert_eq!(report["failures"], 0);
+    let rec = reachline_record::read(&file).unwrap();
+    for (topic, count) in &rec.message_counts {
+        assert_eq!(report["channels"][topic], *count, "{topic}: the two readers agree");
+    }
+    // Cut in half, as a crash would: both readers keep the same whole chunks.
+    let bytes = std::fs::read(&file).unwrap();
+    let cut = out.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let ours = reachline_record::read(&cut).unwrap();
+    assert!(ours.truncated);
+    let o = check(&[], &cut);
+    assert!(!o.status.success(), "a cut file is reported: {}", show(&o));
+    let o = check(&["--allow-truncated"], &cut);
+    assert!(o.status.success(), "check_mcap.py --allow-truncated: {}", show(&o));
+    let report: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(n(&report["messages"]), ours.messages.len() as u64, "both readers keep the same messages");
+    let _ = std::fs::remove_dir_all(&out);
+}
