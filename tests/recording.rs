@@ -83,6 +83,50 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     let world = run.configs.iter().find(|(k, _)| k.ends_with("config/worlds/default.toml")).expect("world file");
     assert_eq!(world.1, &std::fs::read_to_string(root().join("config/worlds/default.toml")).unwrap());
     assert!(run.configs.keys().all(|k| !k.contains("..")), "{:?}", run.configs.keys());
+
+    // The report, recomputed here from the raw latency records with nothing of its code.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("report").arg(&out).output().unwrap();
+    assert!(o.status.success(), "reachline report: {}", show(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("| into detect |") && stdout.contains("budget"), "{stdout}");
+    for f in ["report.md", "report.json", "latency_cdf.png", "e2e_timeline.png"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let records: Vec<Value> =
+        rec.messages_on(&topic("targets/latency")).map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
+    assert_eq!(records.len() as u64, n(&s["targets_published"]));
+    assert_eq!(n(&report["targets"]), records.len() as u64);
+    let nearest_rank = |mut v: Vec<f64>, q: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
+    };
+    let i64_of = |v: &Value| v.as_i64().unwrap();
+    let e2e: Vec<f64> = records
+        .iter()
+        .map(|r| {
+            let hops = r["hops"].as_array().unwrap();
+            (i64_of(&hops[hops.len() - 1]["send_ns"]) - i64_of(&r["capture_ns"])) as f64 * 1e-3
+        })
+        .collect();
+    let into_detect: Vec<f64> = records
+        .iter()
+        .map(|r| {
+            let hops = r["hops"].as_array().unwrap();
+            let k = hops.iter().position(|h| h["stage_name"] == "detect").expect("a detect hop");
+            (i64_of(&hops[k]["recv_ns"]) - i64_of(&hops[k - 1]["send_ns"])) as f64 * 1e-3
+        })
+        .collect();
+    let close = |a: f64, b: &Value| (a - b.as_f64().unwrap()).abs() < 1e-6;
+    for q in [(0.5, "p50"), (0.99, "p99"), (1.0, "max")] {
+        assert!(close(nearest_rank(e2e.clone(), q.0), &report["e2e_us"][q.1]), "e2e {}: {:#}", q.1, report["e2e_us"]);
+    }
+    let detect = report["components"].as_array().unwrap().iter().find(|c| c["name"] == "into detect").unwrap();
+    assert!(close(nearest_rank(into_detect, 0.5), &detect["latency_us"]["p50"]), "{detect:#}");
+    let budget_us = 20_000.0;
+    let over = e2e.iter().filter(|&&x| x > budget_us).count();
+    assert_eq!(report["violations"].as_array().unwrap().len(), over);
+    assert_eq!(report["budget_ms"], 20.0);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -130,6 +174,10 @@ fn a_recorder_killed_with_sigkill_leaves_its_whole_chunks_readable() {
     // 3.5 s at 30 Hz with one frame in 10 and 200 Hz state; at most the last second is lost.
     assert!(frames >= 5 && states >= 400, "frames {frames}, states {states}");
     assert!(rec.run().unwrap().is_some(), "the run metadata was written first");
+    // The report works on what is left, and says the file was cut off.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("report").arg(&out).output().unwrap();
+    assert!(o.status.success(), "reachline report: {}", show(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("was cut off"), "{}", show(&o));
     let _ = std::fs::remove_dir_all(&out);
 }
 

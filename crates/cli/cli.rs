@@ -107,6 +107,17 @@ enum Command {
         #[arg(required = true)]
         pipelines: Vec<PathBuf>,
     },
+    /// The latency-budget report of a recorded run: per-hop percentiles, budget violations, plots.
+    ///
+    /// RUN is a run directory (its recording.mcap) or an .mcap file; writes report.md, report.json,
+    /// latency_cdf.png and e2e_timeline.png next to it (or into --out) and prints the table.
+    Report {
+        /// A run directory or an MCAP recording.
+        run: PathBuf,
+        /// Where to write the report (default: the recording's directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Render the synthetic world to a TUM RGB-D folder (rgb/, depth/, rgb.txt, depth.txt, groundtruth.txt).
     ///
     /// The folder can be replayed by a pipeline whose ingest has `source = "tum"` (see
@@ -275,6 +286,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run { pipeline, frames, duration, out, instance, quiet } => {
             commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet)
         }
+        Command::Report { run, out } => commands::report::run(&run, out, &mut io::stdout().lock()),
         Command::ExportTum { world, frames, out } => {
             commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)
         }

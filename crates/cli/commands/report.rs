@@ -1,0 +1,37 @@
+//! `reachline report`: the latency-budget report of a recorded run (`reachline-report`).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+
+/// Reports on `run` (a run directory or an `.mcap` file) into `out` (default: beside it).
+pub fn run(run: &Path, out: Option<PathBuf>, stdout: &mut impl Write) -> Result<ExitCode> {
+    let file = if run.is_dir() { run.join("recording.mcap") } else { run.to_path_buf() };
+    if !file.is_file() {
+        anyhow::bail!(
+            "{}: no such recording (expected a run directory with recording.mcap, or an .mcap file)",
+            file.display()
+        );
+    }
+    let recording = reachline_record::read(&file)?;
+    let report = reachline_report::analyze(&recording)?;
+    let dir = out.unwrap_or_else(|| file.parent().unwrap_or(Path::new(".")).to_path_buf());
+    let md =
+        reachline_report::write(&report, &dir).with_context(|| format!("writing the report into {}", dir.display()))?;
+    if report.truncated {
+        writeln!(
+            stdout,
+            "note: {} was cut off ({} bytes unreadable); reporting on its whole chunks",
+            file.display(),
+            report.unreadable_bytes
+        )?;
+    }
+    write!(stdout, "{}", reachline_report::table(&report))?;
+    if let Some(b) = report.budget_ms {
+        writeln!(stdout, "{} of {} targets over the {b} ms budget", report.violations.len(), report.targets)?;
+    }
+    writeln!(stdout, "report: {}", md.display())?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,205 @@
+//! From raw latency records to per-hop percentiles and budget violations.
+
+use reachline_record::Recording;
+use reachline_record::reachline::LatencyRecord;
+use serde::Serialize;
+
+use crate::ReportError;
+
+/// Exact percentiles of a set of durations (nearest rank over the sorted values), µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Percentiles {
+    /// How many values.
+    pub n: usize,
+    /// Median.
+    pub p50: f64,
+    /// 90th percentile.
+    pub p90: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// 99.9th percentile.
+    pub p999: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Percentiles {
+    /// Of `values` (any order); all zero when empty.
+    pub fn of(values: &[f64]) -> Percentiles {
+        let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        let rank = |q: f64| -> f64 {
+            if v.is_empty() {
+                return 0.0;
+            }
+            // Nearest rank: the smallest value with at least q of the values at or below it.
+            let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+            v[k - 1]
+        };
+        Percentiles { n: v.len(), p50: rank(0.5), p90: rank(0.9), p99: rank(0.99), p999: rank(0.999), max: rank(1.0) }
+    }
+}
+
+/// One part of a target's trail: the transit into a stage, or a stage's work.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Component {
+    /// `into <stage>` or `work <stage>`.
+    pub name: String,
+    /// Its durations over every target, µs.
+    pub latency_us: Percentiles,
+    /// Its share of the summed medians, 0 to 1.
+    pub share_of_p50: f64,
+}
+
+/// A target that arrived later than the budget, and the part of its trail that took longest.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Violation {
+    /// The frame.
+    pub seq: u64,
+    /// Capture to publish, µs.
+    pub e2e_us: f64,
+    /// The longest part of its trail.
+    pub worst: String,
+    /// How long that part took, µs.
+    pub worst_us: f64,
+}
+
+/// The report of one recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// The recording.
+    pub file: String,
+    /// The file was cut off (a crash): the report covers its whole chunks.
+    pub truncated: bool,
+    /// Bytes after the last whole record.
+    pub unreadable_bytes: u64,
+    /// The pipeline's capture-to-publish budget, when the recording names its pipeline.
+    pub budget_ms: Option<f64>,
+    /// Latency records (one per published target).
+    pub targets: usize,
+    /// Capture to publish, µs.
+    pub e2e_us: Percentiles,
+    /// Ingest's send to publish's send (the pipeline without the camera), µs.
+    pub pipeline_us: Percentiles,
+    /// Each transit and each stage's work, in trail order.
+    pub components: Vec<Component>,
+    /// Every target over budget, in capture order.
+    pub violations: Vec<Violation>,
+    /// Seconds since the first capture and capture-to-publish ms of every target (the timeline).
+    #[serde(skip)]
+    pub timeline: Vec<(f64, f64)>,
+    /// Every component's raw durations, µs (the CDFs).
+    #[serde(skip)]
+    pub raw: Vec<(String, Vec<f64>)>,
+}
+
+/// Reads every `…/targets/latency` record of `rec` and reports on them.
+pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
+    let file = rec.path.display().to_string();
+    let topic = rec
+        .channels
+        .values()
+        .map(|c| c.topic.clone())
+        .find(|t| t.ends_with("/targets/latency"))
+        .ok_or_else(|| ReportError::NoLatency { file: file.clone() })?;
+    let mut records: Vec<LatencyRecord> = Vec::new();
+    for (index, m) in rec.messages_on(&topic).enumerate() {
+        let r: LatencyRecord = serde_json::from_slice(&m.data).map_err(|e| ReportError::BadRecord {
+            file: file.clone(),
+            topic: topic.clone(),
+            index,
+            message: e.to_string(),
+        })?;
+        if r.hops.is_empty() {
+            return Err(ReportError::BadRecord {
+                file,
+                topic: topic.clone(),
+                index,
+                message: "a trail without hops".into(),
+            });
+        }
+        records.push(r);
+    }
+    if records.is_empty() {
+        return Err(ReportError::NoLatency { file });
+    }
+    records.sort_by_key(|r| (r.capture_ns, r.seq));
+    let budget_ms = rec.run().ok().flatten().and_then(|run| run.pipeline.parse::<toml::Table>().ok()).and_then(|t| {
+        t.get("latency_budget_ms").and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+    });
+
+    // The trail's parts, named by the stages in order of their first appearance.
+    let mut names: Vec<String> = Vec::new();
+    let mut raw: Vec<Vec<f64>> = Vec::new();
+    let (mut e2e, mut pipeline, mut timeline, mut violations) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let t0 = records[0].capture_ns;
+    for r in &records {
+        let mut parts: Vec<(String, f64)> = Vec::new();
+        let mut prev_send = r.capture_ns;
+        for h in &r.hops {
+            parts.push((format!("into {}", h.stage_name), (h.recv_ns - prev_send) as f64 * 1e-3));
+            parts.push((format!("work {}", h.stage_name), (h.send_ns - h.recv_ns) as f64 * 1e-3));
+            prev_send = h.send_ns;
+        }
+        let last = r.hops[r.hops.len() - 1].send_ns;
+        let total_us = (last - r.capture_ns) as f64 * 1e-3;
+        e2e.push(total_us);
+        pipeline.push((last - r.hops[0].send_ns) as f64 * 1e-3);
+        timeline.push(((r.capture_ns - t0) as f64 * 1e-9, total_us * 1e-3));
+        for (name, us) in &parts {
+            let k = match names.iter().position(|n| n == name) {
+                Some(k) => k,
+                None => {
+                    names.push(name.clone());
+                    raw.push(Vec::new());
+                    names.len() - 1
+                }
+            };
+            raw[k].push(*us);
+        }
+        if let Some(b) = budget_ms
+            && total_us > b * 1e3
+        {
+            let (worst, worst_us) = parts
+                .iter()
+                .fold((String::new(), f64::MIN), |acc, (n, v)| if *v > acc.1 { (n.clone(), *v) } else { acc });
+            violations.push(Violation { seq: r.seq, e2e_us: total_us, worst, worst_us });
+        }
+    }
+    let medians: Vec<f64> = raw.iter().map(|v| Percentiles::of(v).p50).collect();
+    let sum: f64 = medians.iter().sum::<f64>().max(f64::MIN_POSITIVE);
+    let components = names
+        .iter()
+        .zip(&raw)
+        .zip(&medians)
+        .map(|((name, v), m)| Component { name: name.clone(), latency_us: Percentiles::of(v), share_of_p50: m / sum })
+        .collect();
+    Ok(Report {
+        file,
+        truncated: rec.truncated,
+        unreadable_bytes: rec.unreadable_bytes,
+        budget_ms,
+        targets: records.len(),
+        e2e_us: Percentiles::of(&e2e),
+        pipeline_us: Percentiles::of(&pipeline),
+        components,
+        violations,
+        timeline,
+        raw: names.into_iter().zip(raw).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v: Vec<f64> = (1..=1000).map(f64::from).collect();
+        let p = Percentiles::of(&v);
+        assert_eq!((p.n, p.p50, p.p90, p.p99, p.p999, p.max), (1000, 500.0, 900.0, 990.0, 999.0, 1000.0));
+        assert_eq!(Percentiles::of(&[7.0]).p999, 7.0);
+        assert_eq!(Percentiles::of(&[]).n, 0);
+        assert_eq!(Percentiles::of(&[3.0, f64::NAN, 1.0]).max, 3.0);
+    }
+}

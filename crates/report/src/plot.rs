@@ -1,0 +1,129 @@
+//! The report's two pictures: a latency CDF per part of the trail, and the end-to-end timeline
+//! with the budget and its violations marked.
+
+use plotters::prelude::*;
+
+use crate::{Report, ReportError};
+
+const WIDTH: u32 = 1000;
+const HEIGHT: u32 = 520;
+
+const COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+fn png(
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), ReportError>,
+) -> Result<Vec<u8>, ReportError> {
+    reachline_plot::register_font()?;
+    let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(reachline_plot::draw_error)?;
+        draw(&root)?;
+        root.present().map_err(reachline_plot::draw_error)?;
+    }
+    Ok(reachline_plot::encode_png(WIDTH, HEIGHT, &rgb)?)
+}
+
+/// The CDF of every transit ("into …") and of capture to publish, on a log time axis.
+pub fn cdf(report: &Report) -> Result<Vec<u8>, ReportError> {
+    let mut series: Vec<(String, Vec<f64>)> =
+        report.raw.iter().filter(|(n, _)| n.starts_with("into ")).map(|(n, v)| (n.clone(), v.clone())).collect();
+    let e2e: Vec<f64> = report.timeline.iter().map(|(_, ms)| ms * 1e3).collect();
+    series.push(("capture to publish".into(), e2e));
+    let lo = series.iter().flat_map(|(_, v)| v).copied().filter(|v| *v > 0.0).fold(f64::MAX, f64::min).max(1.0);
+    let hi = series.iter().flat_map(|(_, v)| v).copied().fold(lo * 10.0, f64::max);
+    png(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(14)
+            .caption(
+                "latency per hop (transport and wake-up into each stage), and capture to publish",
+                ("sans-serif", 18),
+            )
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d((lo * 0.9..hi * 1.1).log_scale(), 0f64..1f64)
+            .map_err(reachline_plot::draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("µs (log)")
+            .y_desc("fraction of targets")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(reachline_plot::draw_error)?;
+        for (k, (name, values)) in series.iter().enumerate() {
+            let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).map(|x| x.max(lo)).collect();
+            v.sort_by(f64::total_cmp);
+            let n = v.len().max(1) as f64;
+            let colour = COLOURS[k % COLOURS.len()];
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    v.iter().enumerate().map(|(i, x)| (*x, (i + 1) as f64 / n)).collect::<Vec<_>>(),
+                    colour.stroke_width(2),
+                )))
+                .map_err(reachline_plot::draw_error)?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(reachline_plot::draw_error)?;
+        Ok(())
+    })
+}
+
+/// Capture to publish of every target over the run, the budget as a line, violations in red.
+pub fn timeline(report: &Report) -> Result<Vec<u8>, ReportError> {
+    let t_max = report.timeline.iter().map(|(t, _)| *t).fold(1e-3, f64::max);
+    let budget = report.budget_ms;
+    let y_max = report.timeline.iter().map(|(_, ms)| *ms).fold(budget.unwrap_or(0.0), f64::max).max(1e-3) * 1.1;
+    png(|root| {
+        let caption = match budget {
+            Some(b) => format!("capture to publish per target; red: over the {b} ms budget"),
+            None => "capture to publish per target".to_string(),
+        };
+        let mut chart = ChartBuilder::on(root)
+            .margin(14)
+            .caption(caption, ("sans-serif", 18))
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0f64..t_max * 1.02, 0f64..y_max)
+            .map_err(reachline_plot::draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("s since the first capture")
+            .y_desc("ms")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(reachline_plot::draw_error)?;
+        let over = |ms: f64| budget.is_some_and(|b| ms > b);
+        chart
+            .draw_series(report.timeline.iter().map(|&(t, ms)| {
+                let colour = if over(ms) { RGBColor(214, 39, 40) } else { RGBColor(31, 119, 180) };
+                Circle::new((t, ms), 2, colour.filled())
+            }))
+            .map_err(reachline_plot::draw_error)?;
+        if let Some(b) = budget {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(0.0, b), (t_max * 1.02, b)],
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(reachline_plot::draw_error)?;
+        }
+        Ok(())
+    })
+}

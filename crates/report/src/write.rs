@@ -1,0 +1,95 @@
+//! The report on disk (`report.md`, `report.json`, two PNGs) and the table `reachline report`
+//! prints.
+
+use std::path::{Path, PathBuf};
+
+use crate::{Report, ReportError, plot};
+
+/// Violations listed in `report.md` (all of them are in `report.json`).
+const MAX_ROWS: usize = 50;
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+    move |source| ReportError::Write { path: path.display().to_string(), source }
+}
+
+/// The per-part table, in markdown.
+pub fn table(report: &Report) -> String {
+    let mut s = String::from(
+        "| part | n | p50 µs | p90 | p99 | p99.9 | max | share of p50 |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    let row = |name: &str, p: &crate::Percentiles, share: Option<f64>| {
+        format!(
+            "| {name} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} |\n",
+            p.n,
+            p.p50,
+            p.p90,
+            p.p99,
+            p.p999,
+            p.max,
+            share.map_or(String::new(), |x| format!("{:.0} %", x * 100.0))
+        )
+    };
+    for c in &report.components {
+        s += &row(&c.name, &c.latency_us, Some(c.share_of_p50));
+    }
+    s += &row("**capture to publish**", &report.e2e_us, None);
+    s += &row("ingest's send to publish's send", &report.pipeline_us, None);
+    s
+}
+
+/// Writes `report.md`, `report.json`, `latency_cdf.png` and `e2e_timeline.png` into `dir`;
+/// returns the markdown file.
+pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let put = |name: &str, bytes: &[u8]| -> Result<(), ReportError> {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).map_err(io(&path))
+    };
+    put("latency_cdf.png", &plot::cdf(report)?)?;
+    put("e2e_timeline.png", &plot::timeline(report)?)?;
+    let json = serde_json::to_string_pretty(report).map_err(|e| ReportError::Write {
+        path: dir.join("report.json").display().to_string(),
+        source: std::io::Error::other(e),
+    })?;
+    put("report.json", json.as_bytes())?;
+
+    let mut md = format!("# Latency budget: {}\n\n", report.file);
+    if report.truncated {
+        md += &format!(
+            "**The recording was cut off** ({} unreadable bytes at the end): this report covers its whole chunks.\n\n",
+            report.unreadable_bytes
+        );
+    }
+    md += &format!(
+        "{} published targets. Capture to publish: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs.\n\n",
+        report.targets, report.e2e_us.p50, report.e2e_us.p99, report.e2e_us.max
+    );
+    md += "Each target's latency trail, split into the transit into each stage (the previous stage's send to its \
+           receive: transport and wake-up; into ingest, the camera's capture to delivery) and each stage's work \
+           (receive to send). Percentiles are exact, over the raw records.\n\n";
+    md += &table(report);
+    md += "\n![latency CDF per hop](latency_cdf.png)\n\n";
+    match report.budget_ms {
+        Some(b) => {
+            md += &format!(
+                "## Budget: {b} ms capture to publish\n\n{} of {} targets over budget.\n\n",
+                report.violations.len(),
+                report.targets
+            );
+            if !report.violations.is_empty() {
+                md += "| seq | capture to publish µs | longest part | its µs |\n|---|---|---|---|\n";
+                for v in report.violations.iter().take(MAX_ROWS) {
+                    md += &format!("| {} | {:.1} | {} | {:.1} |\n", v.seq, v.e2e_us, v.worst, v.worst_us);
+                }
+                if report.violations.len() > MAX_ROWS {
+                    md += &format!("\nThe first {MAX_ROWS}; every one is in `report.json`.\n");
+                }
+                md += "\n";
+            }
+        }
+        None => md += "## Budget\n\nThe recording does not name its pipeline's budget.\n\n",
+    }
+    md += "![capture to publish over the run](e2e_timeline.png)\n";
+    put("report.md", md.as_bytes())?;
+    Ok(dir.join("report.md"))
+}
