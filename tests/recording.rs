@@ -127,6 +127,19 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     let over = e2e.iter().filter(|&&x| x > budget_us).count();
     assert_eq!(report["violations"].as_array().unwrap().len(), over);
     assert_eq!(report["budget_ms"], 20.0);
+
+    // A run compared with itself: every ratio is 1.
+    let o = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("compare").arg(&out).arg(&out).output().unwrap();
+    assert!(o.status.success(), "reachline compare: {}", show(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| |")).collect();
+    assert!(rows.iter().any(|r| r.starts_with("| into detect p50")), "{table}");
+    for r in &rows {
+        assert!(r.ends_with("| 1.00 |") || r.ends_with("| - |"), "{r}");
+    }
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_reachline")).arg("compare").arg(&out).arg(out.join("nope")).output().unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("nope"), "{}", show(&o));
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -118,6 +118,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Two runs side by side: latency per hop and end to end, accuracy, targets and rejections.
+    ///
+    /// A and B are run directories or summary.json files; prints a markdown table with B / A.
+    Compare {
+        /// The first run.
+        a: PathBuf,
+        /// The second run.
+        b: PathBuf,
+    },
     /// Render the synthetic world to a TUM RGB-D folder (rgb/, depth/, rgb.txt, depth.txt, groundtruth.txt).
     ///
     /// The folder can be replayed by a pipeline whose ingest has `source = "tum"` (see
@@ -286,6 +295,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run { pipeline, frames, duration, out, instance, quiet } => {
             commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet)
         }
+        Command::Compare { a, b } => commands::report::compare(&a, &b, &mut io::stdout().lock()),
         Command::Report { run, out } => commands::report::run(&run, out, &mut io::stdout().lock()),
         Command::ExportTum { world, frames, out } => {
             commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)

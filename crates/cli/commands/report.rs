@@ -1,4 +1,5 @@
-//! `reachline report`: the latency-budget report of a recorded run (`reachline-report`).
+//! `reachline report` (the latency-budget report of a recorded run) and `reachline compare`
+//! (two runs side by side), over `reachline-report`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,5 +34,14 @@ pub fn run(run: &Path, out: Option<PathBuf>, stdout: &mut impl Write) -> Result<
         writeln!(stdout, "{} of {} targets over the {b} ms budget", report.violations.len(), report.targets)?;
     }
     writeln!(stdout, "report: {}", md.display())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints runs `a` and `b` side by side.
+pub fn compare(a: &Path, b: &Path, stdout: &mut impl Write) -> Result<ExitCode> {
+    let (path_a, sa) = reachline_report::read_summary(a)?;
+    let (path_b, sb) = reachline_report::read_summary(b)?;
+    writeln!(stdout, "A: {}\nB: {}\n", path_a.display(), path_b.display())?;
+    write!(stdout, "{}", reachline_report::compare(&sa, &sb, "A", "B"))?;
     Ok(ExitCode::SUCCESS)
 }

@@ -10,13 +10,16 @@
 //! budget (from the recording's `reachline.run` metadata), naming for each violation the part
 //! of the trail that took longest. [`write`] puts it in `report.md` and `report.json` with two
 //! plots. A recording cut off by a crash is reported up to its last whole chunk, and says so.
+//! [`compare`] puts two runs' summaries side by side.
 #![forbid(unsafe_code)]
 
 mod analyze;
+mod compare;
 mod plot;
 mod write;
 
 pub use analyze::{Component, Percentiles, Report, Violation, analyze};
+pub use compare::{compare, read_summary};
 pub use write::{table, write};
 
 /// Why a report could not be made.
@@ -52,6 +55,14 @@ pub enum ReportError {
         path: String,
         /// The error.
         source: std::io::Error,
+    },
+    /// A run summary is not what `reachline run` writes.
+    #[error("{file}: {message}")]
+    BadSummary {
+        /// The file.
+        file: String,
+        /// What was wrong.
+        message: String,
     },
     /// Drawing a plot failed.
     #[error(transparent)]
