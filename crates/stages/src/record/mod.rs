@@ -33,6 +33,7 @@
 //! ```toml
 //! file = "recording.mcap"    # relative to the run directory
 //! frames_every = 1           # record one RGB-D frame in N (the rest are counted, not written)
+//! downscale = 1              # 1, 2 or 4: recorded frames (and camera_info) at 1/N of their size
 //! chunk_ms = 1000.0          # a chunk closes after this long: what a crash can lose
 //! batch_ms = 50.0            # wake at most this often (the queues hold the rest meanwhile)
 //! compression = "lz4"        # or "none"
@@ -40,6 +41,7 @@
 //! ```
 
 mod convert;
+mod downscale;
 mod metadata;
 
 use std::collections::BTreeMap;
@@ -75,6 +77,8 @@ pub struct Config {
     pub file: PathBuf,
     /// One RGB-D frame in this many is written.
     pub frames_every: u64,
+    /// Recorded frames are 1/this of their size.
+    pub downscale: u32,
     /// The longest a chunk stays open.
     pub chunk: Duration,
     /// Chunk compression.
@@ -90,6 +94,7 @@ pub struct Config {
 struct Doc {
     file: Option<PathBuf>,
     frames_every: Option<u64>,
+    downscale: Option<u32>,
     chunk_ms: Option<f64>,
     batch_ms: Option<f64>,
     compression: Option<String>,
@@ -104,6 +109,10 @@ impl Config {
         let frames_every = doc.frames_every.unwrap_or(1);
         if frames_every == 0 {
             return Err(bad("frames_every", "0: expected 1 (every frame) or more".into()));
+        }
+        let downscale = doc.downscale.unwrap_or(1);
+        if ![1, 2, 4].contains(&downscale) {
+            return Err(bad("downscale", format!("{downscale}: expected 1, 2 or 4")));
         }
         let chunk_ms = doc.chunk_ms.unwrap_or(1000.0);
         if !(chunk_ms.is_finite() && (10.0..=60_000.0).contains(&chunk_ms)) {
@@ -134,6 +143,7 @@ impl Config {
         Ok(Config {
             file,
             frames_every,
+            downscale,
             chunk: Duration::from_secs_f64(chunk_ms * 1e-3),
             compression,
             batch: Duration::from_secs_f64(batch_ms * 1e-3),
@@ -231,7 +241,7 @@ pub fn run(
     );
     recording.insert("monotonic_to_unix_ns".to_string(), rec.offset_ns.to_string());
     recording.insert("frames.subsample".to_string(), config.frames_every.to_string());
-    recording.insert("frames.downscale".to_string(), "1".to_string());
+    recording.insert("frames.downscale".to_string(), config.downscale.to_string());
     recording.insert("boundaries".to_string(), spec.inputs.join(","));
     rec.writer.write_recording_metadata(&recording).map_err(record_error)?;
 
@@ -306,6 +316,7 @@ pub fn run(
     let (targets_t, latency_t, scene_t) =
         (t(TARGETS), format!("{}/latency", t(TARGETS)), format!("{}/scene", t(TARGETS)));
     let (mut images_seen, mut kept) = (0u64, std::collections::VecDeque::<u64>::new());
+    let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     run_until_end(&inputs, || {
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
@@ -347,26 +358,36 @@ pub fn run(
                     continue;
                 }
                 let capture = h.header.capture_ns;
+                let data = &sample.payload()[..h.payload_len()];
+                let (width, height, step, data) = if config.downscale > 1 {
+                    let bpp = encoding.bytes_per_pixel() as usize;
+                    let geometry = (h.width, h.height, h.stride_bytes);
+                    let (dw, dh) = downscale::downscale(data, geometry, bpp, config.downscale, &mut small);
+                    (dw, dh, dw * bpp as u32, &small[..])
+                } else {
+                    (h.width, h.height, h.stride_bytes, data)
+                };
                 let frame = RawImage {
                     timestamp_ns: rec.unix(capture),
                     frame_id: "camera_optical",
-                    width: h.width,
-                    height: h.height,
+                    width,
+                    height,
                     encoding,
-                    step: h.stride_bytes,
-                    data: &sample.payload()[..h.payload_len()],
+                    step,
+                    data,
                 };
                 rec.write(topic, recv, capture, &frame, &mut stats);
                 if encoding == ImageEncoding::Rgb8
                     && let Some(c) = &config.camera
                 {
                     let k = c.intrinsics();
+                    let f = config.downscale;
                     let info = CameraCalibration::pinhole(
                         rec.unix(capture),
                         "camera_optical",
-                        c.width(),
-                        c.height(),
-                        [k.fx, k.fy, k.cx, k.cy],
+                        c.width() / f,
+                        c.height() / f,
+                        downscale::scale_intrinsics([k.fx, k.fy, k.cx, k.cy], f),
                     );
                     rec.write(&info_t, recv, capture, &info, &mut stats);
                 }
