@@ -14,6 +14,9 @@
 //!    └─truth (answers detections with the true point behind each pixel) ──────────────────┘
 //! ```
 //!
+//! A `record` stage ([`record`]) may subscribe to any of these boundaries and write them to an
+//! MCAP file in the run directory; no other stage waits for it.
+//!
 //! Every stage waits in an iceoryx2 wait set (no polling), validates every message it reads,
 //! appends its hop to the message's latency trail, and on its inputs' end of stream drains what
 //! is queued, ends its own outputs and returns its counters ([`Stats`]), which the launcher
