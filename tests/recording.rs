@@ -1,7 +1,8 @@
 //! The record stage: a run of the default pipeline leaves `DIR/recording.mcap`, with a channel
 //! per boundary holding exactly what the stages say they sent; a recorder killed with SIGKILL
 //! leaves a file readable up to its last whole chunk; and a reader that is not ours (the PyPI
-//! `mcap` package, with Foxglove's published schemas) decodes every message.
+//! `mcap` package, with Foxglove's published schemas) decodes every message. The run's report and
+//! evidence record are recomputed from the raw records and validated against their schema.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -128,10 +129,31 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     assert_eq!(report["violations"].as_array().unwrap().len(), over);
     assert_eq!(report["budget_ms"], 20.0);
 
-    // A run compared with itself: every ratio is 1.
+    // The evidence record carries the same numbers as the summary, and the inputs.
+    let (_, evidence) = reachline_report::read_evidence(&out).expect("evidence.json reads");
+    assert_eq!(evidence.inputs.pipeline, run.pipeline);
+    assert_eq!(evidence.inputs.seed, 20261214);
+    assert_eq!(evidence.outputs.targets_published, n(&s["targets_published"]));
+    let e2e_metric = &evidence.metrics["latency.capture_to_publish"];
+    assert_eq!(e2e_metric.p99, s["latency_us"]["e2e"]["p99"].as_f64());
+    let labelled: u64 = evidence.failure_labels.values().map(|l| l.count).sum();
+    assert_eq!(labelled, n(&s["detections"]), "every verdict has exactly one label");
+
+    // Accuracy over the run, recomputed by the report from the recorded verdicts and truth,
+    // equals what the publish stage scored live.
+    let acc = &report["accuracy"]["world_error_mm"];
+    assert_eq!(n(&acc["n"]), n(&s["accuracy"]["world_error_m"]["n"]), "{acc:#}");
+    for q in ["p50", "p99", "max"] {
+        let live = s["accuracy"]["world_error_m"][q].as_f64().unwrap() * 1e3;
+        assert!((acc[q].as_f64().unwrap() - live).abs() < 1e-9, "{q}: report {} vs live {live}", acc[q]);
+    }
+    assert!(out.join("accuracy_timeline.png").is_file());
+
+    // A run compared with itself: the same inputs, and every ratio is 1.
     let o = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("compare").arg(&out).arg(&out).output().unwrap();
     assert!(o.status.success(), "reachline compare: {}", show(&o));
     let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("Same inputs"), "{table}");
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| |")).collect();
     assert!(rows.iter().any(|r| r.starts_with("| into detect p50")), "{table}");
     for r in &rows {
@@ -235,6 +257,18 @@ fn the_pypi_mcap_reader_decodes_every_message_with_foxglove_schemas() {
     assert!(o.status.success(), "check_mcap.py: {}", show(&o));
     let report: Value = serde_json::from_slice(&o.stdout).expect("check_mcap.py prints JSON");
     assert_eq!(report["failures"], 0);
+    // The run's evidence record validates against its published JSON Schema, and a record
+    // missing its inputs does not.
+    let evidence = |file: &Path| {
+        Command::new(&python).arg(root().join("tools/python/check_evidence.py")).arg(file).output().unwrap()
+    };
+    let o = evidence(&out);
+    assert!(o.status.success(), "check_evidence.py: {}", show(&o));
+    let mut broken: Value = serde_json::from_str(&std::fs::read_to_string(out.join("evidence.json")).unwrap()).unwrap();
+    broken.as_object_mut().unwrap().remove("inputs");
+    std::fs::write(out.join("broken.json"), broken.to_string()).unwrap();
+    let o = evidence(&out.join("broken.json"));
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("inputs"), "{}", show(&o));
     let rec = reachline_record::read(&file).unwrap();
     for (topic, count) in &rec.message_counts {
         assert_eq!(report["channels"][topic], *count, "{topic}: the two readers agree");

@@ -120,7 +120,8 @@ enum Command {
     },
     /// Two runs side by side: latency per hop and end to end, accuracy, targets and rejections.
     ///
-    /// A and B are run directories or summary.json files; prints a markdown table with B / A.
+    /// A and B are run directories or their evidence.json files; says whether the two runs had
+    /// the same inputs, then prints a markdown table with B / A.
     Compare {
         /// The first run.
         a: PathBuf,

@@ -54,12 +54,25 @@ pub fn run(
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&instance_name));
     let exe = std::env::current_exe().context("cannot find the reachline binary to start the stages from")?;
     let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet };
+    // Read before the run, so the record holds the files the stages loaded.
+    let meta = reachline_stages::record::run_metadata(pipeline)?;
+    let started = unix_ns();
     let summary = reachline_launch::run(&p, &options)?;
+    let evidence = reachline_report::Evidence::new(&meta, &summary, started, unix_ns());
+    let evidence_path = out.join(reachline_report::evidence::FILE);
+    evidence.write(&evidence_path)?;
     if !quiet {
         print!("{}", summary::table(&summary));
         println!("summary: {}", out.join("summary.json").display());
+        println!("evidence: {}", evidence_path.display());
     }
     Ok(if summary["ok"] == serde_json::Value::Bool(true) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+fn unix_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
 /// `reachline stage KIND`: one stage process, as the launcher starts it (or by hand, to debug).

@@ -33,15 +33,24 @@ pub fn run(run: &Path, out: Option<PathBuf>, stdout: &mut impl Write) -> Result<
     if let Some(b) = report.budget_ms {
         writeln!(stdout, "{} of {} targets over the {b} ms budget", report.violations.len(), report.targets)?;
     }
+    if let Some(acc) = &report.accuracy {
+        let p = &acc.world_error_mm;
+        writeln!(
+            stdout,
+            "world error vs ground truth: p50 {:.2} mm, p99 {:.2} mm, max {:.2} mm over {} placed points",
+            p.p50, p.p99, p.max, p.n
+        )?;
+    }
     writeln!(stdout, "report: {}", md.display())?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// Prints runs `a` and `b` side by side.
+/// Prints runs `a` and `b` side by side, from their evidence records.
 pub fn compare(a: &Path, b: &Path, stdout: &mut impl Write) -> Result<ExitCode> {
-    let (path_a, sa) = reachline_report::read_summary(a)?;
-    let (path_b, sb) = reachline_report::read_summary(b)?;
+    let (path_a, ea) = reachline_report::read_evidence(a)?;
+    let (path_b, eb) = reachline_report::read_evidence(b)?;
     writeln!(stdout, "A: {}\nB: {}\n", path_a.display(), path_b.display())?;
-    write!(stdout, "{}", reachline_report::compare(&sa, &sb, "A", "B"))?;
+    writeln!(stdout, "{}", reachline_report::input_note(&ea, &eb))?;
+    write!(stdout, "{}", reachline_report::compare(&ea, &eb, "A", "B"))?;
     Ok(ExitCode::SUCCESS)
 }

@@ -5,6 +5,7 @@ use reachline_record::reachline::LatencyRecord;
 use serde::Serialize;
 
 use crate::ReportError;
+use crate::accuracy::{Accuracy, accuracy};
 
 /// Exact percentiles of a set of durations (nearest rank over the sorted values), µs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -85,6 +86,8 @@ pub struct Report {
     pub components: Vec<Component>,
     /// Every target over budget, in capture order.
     pub violations: Vec<Violation>,
+    /// With ground truth in the recording: each placed point's world error, over the run.
+    pub accuracy: Option<Accuracy>,
     /// Seconds since the first capture and capture-to-publish ms of every target (the timeline).
     #[serde(skip)]
     pub timeline: Vec<(f64, f64)>,
@@ -174,6 +177,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         .zip(&medians)
         .map(|((name, v), m)| Component { name: name.clone(), latency_us: Percentiles::of(v), share_of_p50: m / sum })
         .collect();
+    let accuracy = accuracy(rec, t0)?;
     Ok(Report {
         file,
         truncated: rec.truncated,
@@ -184,6 +188,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         pipeline_us: Percentiles::of(&pipeline),
         components,
         violations,
+        accuracy,
         timeline,
         raw: names.into_iter().zip(raw).collect(),
     })

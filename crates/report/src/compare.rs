@@ -1,42 +1,12 @@
-//! `reachline compare A B`: two runs side by side, from their `summary.json` files: the
-//! latency per hop and end to end, the accuracy, and what was published and rejected.
+//! `reachline compare A B`: two runs side by side, from their evidence records: what was
+//! published and rejected, every latency metric per hop and end to end, and the accuracy, each
+//! with B / A; and first, whether the two runs were given the same inputs.
 
-use std::path::{Path, PathBuf};
+use crate::evidence::{Evidence, Metric, metric_order};
 
-use serde_json::Value;
-
-use crate::ReportError;
-
-/// A run's summary, read from a run directory or a `summary.json` file.
-pub fn read_summary(run: &Path) -> Result<(PathBuf, Value), ReportError> {
-    let path = if run.is_dir() { run.join("summary.json") } else { run.to_path_buf() };
-    let text = std::fs::read_to_string(&path)
-        .map_err(|source| ReportError::Write { path: path.display().to_string(), source })?;
-    let value: Value = serde_json::from_str(&text)
-        .map_err(|e| ReportError::BadSummary { file: path.display().to_string(), message: e.to_string() })?;
-    if !value["latency_us"].is_object() {
-        return Err(ReportError::BadSummary {
-            file: path.display().to_string(),
-            message: "no `latency_us`: not a summary.json written by `reachline run`".into(),
-        });
-    }
-    Ok((path, value))
+fn cell(v: Option<f64>, scale: f64, decimals: usize) -> String {
+    v.map_or_else(|| "-".into(), |x| format!("{:.*}", decimals, x * scale))
 }
-
-fn num(v: &Value) -> Option<f64> {
-    v.as_f64()
-}
-
-fn cell(v: Option<f64>, scale: f64) -> String {
-    match v.map(|x| x * scale) {
-        Some(x) if scale == 1.0 && x.fract() == 0.0 && x.abs() < 1e15 => format!("{x:.0}"),
-        Some(x) => format!("{x:.1}"),
-        None => "-".into(),
-    }
-}
-
-/// Stages in the order the data flows through them; others after, by name.
-const FLOW: [&str; 6] = ["ingest", "detect", "backproject", "refine", "reach", "publish"];
 
 fn ratio(a: Option<f64>, b: Option<f64>) -> String {
     match (a, b) {
@@ -45,67 +15,84 @@ fn ratio(a: Option<f64>, b: Option<f64>) -> String {
     }
 }
 
-/// The side-by-side table, in markdown: each row A, B and B / A.
-pub fn compare(a: &Value, b: &Value, name_a: &str, name_b: &str) -> String {
-    let mut s = format!("| | {name_a} | {name_b} | B / A |\n|---|---|---|---|\n");
-    let mut row = |label: &str, va: Option<f64>, vb: Option<f64>, scale: f64| {
-        s += &format!("| {label} | {} | {} | {} |\n", cell(va, scale), cell(vb, scale), ratio(va, vb));
-    };
-    for key in ["frames_captured", "frames_processed", "detections", "targets_published"] {
-        row(key, num(&a[key]), num(&b[key]), 1.0);
+/// The readable name of a metric (`latency.into.detect` → `into detect`).
+fn label(name: &str) -> String {
+    match name {
+        "latency.capture_to_publish" => "capture to publish".into(),
+        "latency.ingest_to_publish" => "ingest to publish".into(),
+        "accuracy.world_error" => "world error".into(),
+        _ => name
+            .strip_prefix("latency.")
+            .map(|r| r.replace('.', " "))
+            .or_else(|| name.strip_prefix("accuracy.world_error.").map(|v| format!("world error with {v}")))
+            .unwrap_or_else(|| name.to_string()),
     }
-    for (label, path) in [("capture to publish", "e2e"), ("ingest to publish", "pipeline")] {
-        for q in ["p50", "p99"] {
-            row(&format!("{label} {q}, µs"), num(&a["latency_us"][path][q]), num(&b["latency_us"][path][q]), 1.0);
-        }
-    }
-    let mut stages: Vec<String> = Vec::new();
-    for v in [a, b] {
-        for group in ["hops", "stages"] {
-            for k in v["latency_us"][group].as_object().into_iter().flatten().map(|(k, _)| k) {
-                let name = format!("{group}/{k}");
-                if !stages.contains(&name) {
-                    stages.push(name);
-                }
-            }
-        }
-    }
-    let order = |name: &String| {
-        let (group, stage) = name.split_once('/').unwrap_or(("", name));
-        (group != "hops", FLOW.iter().position(|f| *f == stage).unwrap_or(FLOW.len()), stage.to_string())
-    };
-    stages.sort_by_key(order);
-    for name in &stages {
-        let (group, stage) = name.split_once('/').unwrap_or(("", name));
-        let label = if group == "hops" { format!("into {stage}") } else { format!("work {stage}") };
-        for q in ["p50", "p99"] {
-            row(
-                &format!("{label} {q}, µs"),
-                num(&a["latency_us"][group][stage][q]),
-                num(&b["latency_us"][group][stage][q]),
-                1.0,
-            );
-        }
-    }
-    for q in ["p50", "p95", "max"] {
-        row(
-            &format!("world error {q}, mm"),
-            num(&a["accuracy"]["world_error_m"][q]),
-            num(&b["accuracy"]["world_error_m"][q]),
-            1e3,
+}
+
+/// What differs between the inputs of A and B, one line each (empty when the same).
+pub fn input_note(a: &Evidence, b: &Evidence) -> String {
+    let diff = a.input_differences(b);
+    if diff.is_empty() {
+        return format!(
+            "Same inputs: the pipeline, {} config files and seed {} are identical.\n",
+            a.inputs.configs.len(),
+            a.inputs.seed
         );
     }
-    let mut labels: Vec<String> = Vec::new();
-    for v in [a, b] {
-        for k in v["rejected"].as_object().into_iter().flatten().map(|(k, _)| k.clone()) {
-            if !labels.contains(&k) {
-                labels.push(k);
-            }
+    let mut s = String::from("The inputs differ:\n");
+    for d in diff {
+        s += &format!("- {d}\n");
+    }
+    s
+}
+
+/// The side-by-side table, in markdown: each row A, B and B / A.
+pub fn compare(a: &Evidence, b: &Evidence, name_a: &str, name_b: &str) -> String {
+    let mut s = format!("| | {name_a} | {name_b} | B / A |\n|---|---|---|---|\n");
+    let mut row = |label: &str, va: Option<f64>, vb: Option<f64>, scale: f64, decimals: usize| {
+        s += &format!(
+            "| {label} | {} | {} | {} |\n",
+            cell(va, scale, decimals),
+            cell(vb, scale, decimals),
+            ratio(va, vb)
+        );
+    };
+    let counts = |e: &Evidence| {
+        let o = &e.outputs;
+        [o.frames_captured, o.frames_processed, o.detections, o.targets_published]
+    };
+    let names = ["frames_captured", "frames_processed", "detections", "targets_published"];
+    for (k, name) in names.iter().enumerate() {
+        row(name, Some(counts(a)[k] as f64), Some(counts(b)[k] as f64), 1.0, 0);
+    }
+    let mut metrics: Vec<&String> =
+        a.metrics.keys().chain(b.metrics.keys().filter(|k| !a.metrics.contains_key(*k))).collect();
+    metrics.sort_by_key(|n| metric_order(n));
+    for name in metrics {
+        let (ma, mb): (Option<&Metric>, Option<&Metric>) = (a.metrics.get(name), b.metrics.get(name));
+        let unit = ma.or(mb).map_or("", |m| m.unit.as_str());
+        let (scale, unit, quantiles): (f64, &str, &[&str]) = match unit {
+            "m" => (1e3, "mm", &["p50", "p95", "max"]),
+            u => (1.0, u, &["p50", "p99"]),
+        };
+        for q in quantiles {
+            let get = |m: Option<&Metric>| {
+                m.and_then(|m| match *q {
+                    "p50" => m.p50,
+                    "p95" => m.p95,
+                    "p99" => m.p99,
+                    _ => m.max,
+                })
+            };
+            row(&format!("{} {q}, {unit}", label(name)), get(ma), get(mb), scale, 1);
         }
     }
+    let mut labels: Vec<&String> =
+        a.failure_labels.keys().chain(b.failure_labels.keys().filter(|k| !a.failure_labels.contains_key(*k))).collect();
+    labels.retain(|l| *l != "reachable");
     for l in labels {
-        let get = |v: &Value| Some(num(&v["rejected"][&l]).unwrap_or(0.0));
-        row(&format!("rejected {l}"), get(a), get(b), 1.0);
+        let get = |e: &Evidence| Some(e.failure_labels.get(l).map_or(0.0, |f| f.count as f64));
+        row(&format!("rejected {l}"), get(a), get(b), 1.0, 0);
     }
     s
 }

@@ -9,17 +9,23 @@
 //! percentiles over the raw records; and checks every target against the pipeline's latency
 //! budget (from the recording's `reachline.run` metadata), naming for each violation the part
 //! of the trail that took longest. [`write`] puts it in `report.md` and `report.json` with two
-//! plots. A recording cut off by a crash is reported up to its last whole chunk, and says so.
-//! [`compare`] puts two runs' summaries side by side.
+//! plots. With ground truth in the recording, [`Accuracy`] scores every placed point against
+//! the true surface point behind its pixel, over the run and per extrinsic version. A recording cut off by a crash is reported up to its last whole chunk, and says so.
+//! [`evidence`] is the run's saved artifact (`evidence.json`: inputs, outputs, units, metrics
+//! with their definitions, failure labels), and [`compare`] puts two of them side by side.
 #![forbid(unsafe_code)]
 
+mod accuracy;
 mod analyze;
 mod compare;
+pub mod evidence;
 mod plot;
 mod write;
 
+pub use accuracy::Accuracy;
 pub use analyze::{Component, Percentiles, Report, Violation, analyze};
-pub use compare::{compare, read_summary};
+pub use compare::{compare, input_note};
+pub use evidence::{Evidence, read_evidence};
 pub use write::{table, write};
 
 /// Why a report could not be made.
@@ -56,7 +62,7 @@ pub enum ReportError {
         /// The error.
         source: std::io::Error,
     },
-    /// A run summary is not what `reachline run` writes.
+    /// An evidence record is not what `reachline run` writes.
     #[error("{file}: {message}")]
     BadSummary {
         /// The file.

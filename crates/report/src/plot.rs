@@ -1,5 +1,5 @@
-//! The report's two pictures: a latency CDF per part of the trail, and the end-to-end timeline
-//! with the budget and its violations marked.
+//! The report's pictures: a latency CDF per part of the trail, the end-to-end timeline with the
+//! budget and its violations marked, and (with ground truth) the world error over the run.
 
 use plotters::prelude::*;
 
@@ -124,6 +124,57 @@ pub fn timeline(report: &Report) -> Result<Vec<u8>, ReportError> {
                 )))
                 .map_err(reachline_plot::draw_error)?;
         }
+        Ok(())
+    })
+}
+
+/// The world error of every placed point over the run, one colour per extrinsic version.
+pub fn accuracy(acc: &crate::Accuracy) -> Result<Vec<u8>, ReportError> {
+    let t_max = acc.timeline.iter().map(|p| p.0).fold(1e-3, f64::max);
+    let y_max = acc.world_error_mm.p99.max(acc.world_error_mm.p50 * 2.0).max(1e-3) * 1.3;
+    png(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(14)
+            .caption(
+                format!(
+                    "world error of each placed point vs ground truth (p99 {:.2} mm; {} points above the plot)",
+                    acc.world_error_mm.p99,
+                    acc.timeline.iter().filter(|p| p.1 > y_max).count()
+                ),
+                ("sans-serif", 18),
+            )
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0f64..t_max * 1.02, 0f64..y_max)
+            .map_err(reachline_plot::draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("s since the first capture")
+            .y_desc("mm")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(reachline_plot::draw_error)?;
+        for (k, (version, p)) in acc.by_extrinsic.iter().enumerate() {
+            let colour = COLOURS[k % COLOURS.len()];
+            chart
+                .draw_series(
+                    acc.timeline
+                        .iter()
+                        .filter(|q| q.2 == *version && q.1 <= y_max)
+                        .map(|q| Circle::new((q.0, q.1), 2, colour.filled())),
+                )
+                .map_err(reachline_plot::draw_error)?
+                .label(format!("extrinsic v{version}: p50 {:.2} mm (n {})", p.p50, p.n))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 3, colour.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(reachline_plot::draw_error)?;
         Ok(())
     })
 }

@@ -1,4 +1,4 @@
-//! The report on disk (`report.md`, `report.json`, two PNGs) and the table `reachline report`
+//! The report on disk (`report.md`, `report.json`, two PNGs and, with ground truth, a third) and the table `reachline report`
 //! prints.
 
 use std::path::{Path, PathBuf};
@@ -37,8 +37,8 @@ pub fn table(report: &Report) -> String {
     s
 }
 
-/// Writes `report.md`, `report.json`, `latency_cdf.png` and `e2e_timeline.png` into `dir`;
-/// returns the markdown file.
+/// Writes `report.md`, `report.json`, `latency_cdf.png`, `e2e_timeline.png` and, with ground
+/// truth, `accuracy_timeline.png` into `dir`; returns the markdown file.
 pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let put = |name: &str, bytes: &[u8]| -> Result<(), ReportError> {
@@ -90,6 +90,28 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
         None => md += "## Budget\n\nThe recording does not name its pipeline's budget.\n\n",
     }
     md += "![capture to publish over the run](e2e_timeline.png)\n";
+    if let Some(acc) = &report.accuracy {
+        put("accuracy_timeline.png", &plot::accuracy(acc)?)?;
+        md += &accuracy_section(acc);
+    }
     put("report.md", md.as_bytes())?;
     Ok(dir.join("report.md"))
+}
+
+/// The accuracy section of `report.md`.
+fn accuracy_section(acc: &crate::Accuracy) -> String {
+    let p = &acc.world_error_mm;
+    let mut md = format!(
+        "\n## Accuracy against ground truth\n\nEach placed point (every verdict with a point, published or not) against \
+         the true surface point behind its pixel, in the world frame: {} points, p50 {:.2} mm, p99 {:.2} mm, max {:.2} mm.\n\n",
+        p.n, p.p50, p.p99, p.max
+    );
+    if acc.unscored > 0 {
+        md += &format!("{} points had no ground truth in the recording and are not scored.\n\n", acc.unscored);
+    }
+    md += "| extrinsic | n | p50 mm | p90 | p99 | max |\n|---|---|---|---|---|---|\n";
+    for (v, q) in &acc.by_extrinsic {
+        md += &format!("| v{v} | {} | {:.2} | {:.2} | {:.2} | {:.2} |\n", q.n, q.p50, q.p90, q.p99, q.max);
+    }
+    md + "\n![world error over the run](accuracy_timeline.png)\n"
 }

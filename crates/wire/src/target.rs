@@ -58,6 +58,21 @@ impl Verdict {
         Self::ALL.into_iter().find(|v| v.code() == code)
     }
 
+    /// What the verdict means, in a sentence (the failure labels of a run's evidence record).
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Verdict::Reachable => "reachable and fresh: published to the controllers",
+            Verdict::InvalidInput => "the point could not be checked (non-finite point, bad normal or time)",
+            Verdict::KeepOut => "inside a keep-out zone of the workspace",
+            Verdict::InCollision => "inside an obstacle or closer to one than the minimum clearance",
+            Verdict::OutsideEnvelope => "outside the arm's reach envelope",
+            Verdict::ApproachBlocked => "the gripper's approach path is blocked",
+            Verdict::InvalidDepth => "the detection's pixel had no valid depth",
+            Verdict::UnresolvedTransform => "the transform to base or world was missing or stale at capture time",
+            Verdict::Stale => "older than the latency budget when it reached the publish gate",
+        }
+    }
+
     /// The snake_case name (`reachable`, `outside_envelope`, ...).
     pub fn as_str(self) -> &'static str {
         match self {
