@@ -100,6 +100,9 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Record every stage's spans into DIR/trace.json (Chrome trace events: open it in ui.perfetto.dev).
+        #[arg(long)]
+        trace: bool,
     },
     /// Check pipeline files and every stage config they name, without starting anything.
     Validate {
@@ -164,6 +167,9 @@ enum Command {
         /// The run directory, for stages that write files (default: the current directory).
         #[arg(long)]
         out_dir: Option<PathBuf>,
+        /// Record the stage's tracing spans and write them here as a Chrome trace when it stops.
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
 }
 
@@ -293,8 +299,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Reach(args) => reach(args, &mut diag),
-        Command::Run { pipeline, frames, duration, out, instance, quiet } => {
-            commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet)
+        Command::Run { pipeline, frames, duration, out, instance, quiet, trace } => {
+            commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet, trace)
         }
         Command::Compare { a, b } => commands::report::compare(&a, &b, &mut io::stdout().lock()),
         Command::Report { run, out } => commands::report::run(&run, out, &mut io::stdout().lock()),
@@ -302,8 +308,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)
         }
         Command::Validate { pipelines } => commands::pipeline::validate(&pipelines, &mut io::stdout().lock()),
-        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir } => {
-            commands::pipeline::stage(&kind, &pipeline, name, instance, frames, report, out_dir)
+        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir, trace } => {
+            let args = commands::pipeline::StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace };
+            commands::pipeline::stage(args)
         }
     }
 }

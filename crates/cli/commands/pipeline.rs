@@ -40,6 +40,7 @@ pub fn run(
     out: Option<PathBuf>,
     instance: Option<String>,
     quiet: bool,
+    trace: bool,
 ) -> Result<ExitCode> {
     let p = reachline_launch::validate(pipeline)?;
     let duration = match duration {
@@ -53,7 +54,7 @@ pub fn run(
     let instance_name = instance.clone().unwrap_or_else(|| p.instance.clone());
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&instance_name));
     let exe = std::env::current_exe().context("cannot find the reachline binary to start the stages from")?;
-    let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet };
+    let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet, trace };
     // Read before the run, so the record holds the files the stages loaded.
     let meta = reachline_stages::record::run_metadata(pipeline)?;
     let started = unix_ns();
@@ -65,6 +66,11 @@ pub fn run(
         print!("{}", summary::table(&summary));
         println!("summary: {}", out.join("summary.json").display());
         println!("evidence: {}", evidence_path.display());
+        if let Some(file) = summary["trace"]["file"].as_str() {
+            println!("trace: {file} ({} spans; open it in ui.perfetto.dev)", summary["trace"]["spans"]);
+        } else if let Some(e) = summary["trace"]["error"].as_str() {
+            println!("trace: not merged: {e}");
+        }
     }
     Ok(if summary["ok"] == serde_json::Value::Bool(true) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
@@ -75,16 +81,33 @@ fn unix_ns() -> i64 {
         .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
+/// Spans one stage process keeps for `--trace` (about 48 bytes each, stored as they close).
+const MAX_SPANS: usize = 1 << 20;
+
+/// What `reachline stage` was given on its command line.
+pub struct StageArgs {
+    /// The stage kind.
+    pub kind: String,
+    /// The pipeline file.
+    pub pipeline: PathBuf,
+    /// The stage's name in it.
+    pub name: Option<String>,
+    /// The instance, instead of the pipeline's.
+    pub instance: Option<String>,
+    /// Frames to capture.
+    pub frames: Option<u64>,
+    /// Where to write the counters.
+    pub report: Option<PathBuf>,
+    /// The run directory.
+    pub out_dir: Option<PathBuf>,
+    /// Where to write the spans.
+    pub trace: Option<PathBuf>,
+}
+
 /// `reachline stage KIND`: one stage process, as the launcher starts it (or by hand, to debug).
-pub fn stage(
-    kind: &str,
-    pipeline: &Path,
-    name: Option<String>,
-    instance: Option<String>,
-    frames: Option<u64>,
-    report: Option<PathBuf>,
-    out_dir: Option<PathBuf>,
-) -> Result<ExitCode> {
+pub fn stage(args: StageArgs) -> Result<ExitCode> {
+    let StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace } = args;
+    let (kind, pipeline) = (kind.as_str(), pipeline.as_path());
     let kind = Kind::parse(kind).with_context(|| {
         format!("unknown stage kind {kind:?} (accepted: {})", Kind::ALL.map(Kind::as_str).join(", "))
     })?;
@@ -117,8 +140,20 @@ pub fn stage(
         println!("READY");
         let _ = std::io::stdout().flush();
     };
-    let stats = reachline_stages::run_stage(spec, &instance, &limits, &MonotonicClock, &mut ready)
-        .with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
+    let recorder = match &trace {
+        Some(_) => {
+            let r = reachline_trace::Recorder::new(reachline_wire::monotonic_ns, MAX_SPANS);
+            r.install()?;
+            Some(r)
+        }
+        None => None,
+    };
+    let result = reachline_stages::run_stage(spec, &instance, &limits, &MonotonicClock, &mut ready);
+    // The spans are written even when the stage failed: they show what it was doing.
+    if let (Some(r), Some(path)) = (&recorder, &trace) {
+        r.write_chrome(path, &spec.name, std::process::id())?;
+    }
+    let stats = result.with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
     if let Some(path) = report {
         let text = serde_json::to_string(&stats.to_json())?;
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;

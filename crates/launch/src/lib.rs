@@ -9,7 +9,9 @@
 //! in flight is lost. Stages that do not exit in time are sent SIGTERM, then SIGKILL. Once every
 //! child is reaped it removes the instance's remaining iceoryx2 files and checks that none is
 //! left in `/dev/shm` or the iceoryx2 root, then merges the stages' reports into
-//! `summary.json` ([`summary`]).
+//! `summary.json` ([`summary`]). With [`RunOptions::trace`] each stage also records its
+//! `tracing` spans (`reachline-trace`) into `trace/<stage>.json`, merged into one Chrome/Perfetto
+//! trace, `trace.json`, in the pipeline's stage order.
 
 mod process;
 pub mod summary;
@@ -103,6 +105,8 @@ pub struct RunOptions {
     pub instance: Option<String>,
     /// Print progress to stderr.
     pub verbose: bool,
+    /// Record every stage's `tracing` spans and merge them into `<out>/trace.json`.
+    pub trace: bool,
 }
 
 /// True for the stages that start last: the sources.

@@ -46,6 +46,11 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     }
     for spec in &pipeline.stages {
         let _ = std::fs::remove_file(report_path(options, spec));
+        let _ = std::fs::remove_file(trace_path(options, spec));
+    }
+    if options.trace {
+        let dir = options.out.join("trace");
+        std::fs::create_dir_all(&dir).map_err(io(format!("create {}", dir.display())))?;
     }
     let frames = if options.duration.is_some() { options.frames } else { options.frames.or(pipeline.frames) };
 
@@ -91,6 +96,9 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             .process_group(0);
         if let Some(n) = frames {
             command.arg("--frames").arg(n.to_string());
+        }
+        if options.trace {
+            command.arg("--trace").arg(trace_path(options, spec));
         }
         let mut child = command.spawn().map_err(io(format!("start stage {}", spec.name)))?;
         let stdout = child.stdout.take().expect("piped");
@@ -173,7 +181,10 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             report: report_path(options, &r.spec),
         })
         .collect();
-    let summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
+    let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
+    if options.trace {
+        summary["trace"] = merge_traces(pipeline, options);
+    }
     let path = options.out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&path, text + "\n").map_err(io(format!("write {}", path.display())))?;
@@ -185,6 +196,27 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
 
 fn report_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
     options.out.join("stages").join(format!("{}.json", spec.name))
+}
+
+fn trace_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
+    options.out.join("trace").join(format!("{}.json", spec.name))
+}
+
+/// Merges the stages' trace files (those that wrote one) into `trace.json`, for the summary.
+fn merge_traces(pipeline: &Pipeline, options: &RunOptions) -> Value {
+    let files: Vec<_> = pipeline.stages.iter().map(|s| trace_path(options, s)).filter(|p| p.is_file()).collect();
+    let missing: Vec<&str> =
+        pipeline.stages.iter().filter(|s| !trace_path(options, s).is_file()).map(|s| s.name.as_str()).collect();
+    let out = options.out.join("trace.json");
+    match reachline_trace::merge(&files, &out) {
+        Ok(m) => serde_json::json!({
+            "file": out,
+            "spans": m.spans,
+            "dropped_spans": m.dropped,
+            "stages_without_trace": missing,
+        }),
+        Err(e) => serde_json::json!({ "error": e.to_string(), "stages_without_trace": missing }),
+    }
 }
 
 /// Waits until every started stage has printed `READY`; fails at once when one exits first.

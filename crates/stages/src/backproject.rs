@@ -201,6 +201,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             }
         }
         while let Some(sample) = detections_in.receive()? {
+            let _span = tracing::info_span!("backproject", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
             let d = sample.payload();
             if let Err(e) = d.validate() {

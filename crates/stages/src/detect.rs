@@ -41,6 +41,7 @@ pub fn run(
     ready();
     run_until_end(&[&frames_in], || {
         while let Some(sample) = frames_in.receive()? {
+            let _span = tracing::info_span!("detect", seq = sample.user_header().header.seq).entered();
             let recv = clock.now_ns();
             let image = sample.user_header();
             if let Err(e) = image.validate(sample.payload().len()) {

@@ -1,5 +1,8 @@
 //! A stage's ports: typed publishers that wake their subscribers, subscribers with the listener
 //! that wakes them, and the end-of-stream handshake that lets a pipeline drain before it stops.
+//!
+//! Every receive that finds a sample, every send and every wake-up of the wait loop is a
+//! `tracing` span (`receive`/`send` with the `boundary`, `wake`; see `reachline-trace`).
 
 use core::cell::Cell;
 use core::fmt::Debug;
@@ -15,6 +18,7 @@ use iceoryx2::sample::Sample;
 use iceoryx2::waitset::WaitSetRunResult;
 use reachline_wire::service::{self, DATA_EVENT, END_OF_STREAM};
 use reachline_wire::{ImageHeader, WireError};
+use tracing::field::Empty;
 
 use crate::StageError;
 
@@ -116,6 +120,7 @@ pub struct Output<T: Debug + ZeroCopySend + 'static> {
 impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     /// Writes `value` once into shared memory, sends it and notifies.
     pub fn send(&self, value: T) -> Result<(), StageError> {
+        let _span = tracing::trace_span!("send", boundary = self.boundary.as_str()).entered();
         let sample =
             self.publisher.loan_uninit().map_err(|e| WireError::transport(format!("loan on {}", self.boundary), e))?;
         sample
@@ -210,7 +215,13 @@ pub struct Input<T: Debug + ZeroCopySend + 'static> {
 impl<T: Debug + ZeroCopySend + 'static> Input<T> {
     /// The next queued sample, oldest first; `None` when the queue is empty.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, StageError> {
-        Ok(self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?)
+        let span = tracing::trace_span!("receive", boundary = self.boundary.as_str(), empty = Empty).entered();
+        let sample =
+            self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
+        if sample.is_none() {
+            span.record("empty", true);
+        }
+        Ok(sample)
     }
 
     /// The boundary's name.
@@ -231,7 +242,13 @@ pub struct ImageInput {
 impl ImageInput {
     /// The next queued image, oldest first.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
-        Ok(self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?)
+        let span = tracing::trace_span!("receive", boundary = self.boundary.as_str(), empty = Empty).entered();
+        let sample =
+            self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
+        if sample.is_none() {
+            span.record("empty", true);
+        }
+        Ok(sample)
     }
 
     /// The boundary's name.
@@ -275,7 +292,7 @@ pub fn run_until_end(
         }
         // Drain after taking the events: a sample is queued before its producer's end of
         // stream is notified, so this step sees everything an ended input will ever send.
-        step()?;
+        tracing::trace_span!("wake").in_scope(&mut step)?;
         match result {
             WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(Stop::Signal),
             _ => {}

@@ -75,6 +75,7 @@ pub fn run(
     }
     run_until_end(&inputs, || {
         while let Some(sample) = verdicts_in.receive()? {
+            let _span = tracing::info_span!("publish", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
             let target = sample.payload();
             if let Err(e) = target.validate() {

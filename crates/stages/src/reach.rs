@@ -81,6 +81,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     ready();
     run_until_end(&[&points_in], || {
         while let Some(sample) = points_in.receive()? {
+            let _span = tracing::info_span!("reach", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
             let points = sample.payload();
             if let Err(e) = points.validate() {

@@ -234,6 +234,7 @@ pub fn run(
         }
         if pairs.len() >= config.min_pairs && since_solve >= config.solve_every.min(pairs.len()) {
             since_solve = 0;
+            let _span = tracing::info_span!("solve", pairs = pairs.len()).entered();
             let started = clock.now_ns();
             let t0 = config.initial.translation.vector;
             let options = Options {

@@ -174,8 +174,12 @@ impl CameraOutputs {
                 clock.now_ns().max(recv_ns),
             )?;
         }
-        depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
-        self.depth.sent()?;
+        {
+            let _span = tracing::trace_span!("send", boundary = self.depth.boundary()).entered();
+            depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
+            self.depth.sent()?;
+        }
+        let _span = tracing::trace_span!("send", boundary = self.rgb.boundary()).entered();
         rgb.send().map_err(|e| WireError::transport("send an RGB frame", e))?;
         self.rgb.sent()
     }

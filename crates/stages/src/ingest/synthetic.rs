@@ -206,9 +206,11 @@ pub(crate) fn run(
         let (mut rgb, mut depth) = camera.loan(header, scale)?;
         let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
             .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
+        let render = tracing::info_span!("render", seq = n).entered();
         let render_start = clock.now_ns();
         let valid = render_bands(&world, t, config.render_threads, rgb.payload_mut(), depth_px)?;
         last_render_ns = clock.now_ns() - render_start;
+        drop(render);
         stats.sample("render_ms", last_render_ns as f64 * 1e-6);
         stats.count("valid_depth_pixels", valid as u64);
 
@@ -227,7 +229,10 @@ pub(crate) fn run(
             next_state += 1;
         }
 
-        camera.send(rgb, depth, clock.now_ns(), clock)?;
+        {
+            let _span = tracing::info_span!("ingest", seq = n).entered();
+            camera.send(rgb, depth, clock.now_ns(), clock)?;
+        }
         last_send_ns = clock.now_ns();
         stats.count("frames", 1);
         awaiting.push_back(n);

@@ -210,6 +210,7 @@ pub(crate) fn run(
         let capture_ns = replay(pair.rgb.time_ns);
         let deliver_ns = capture_ns + common.camera_latency_ns;
         let (mut rgb, mut depth) = camera.loan(Header::new(n as u64, capture_ns, optical), DEPTH_UNITS_PER_M)?;
+        let decode = tracing::info_span!("decode", seq = n).entered();
         let decode_start = clock.now_ns();
         read_rgb(&seq.rgb_path(n), config.width, config.height, rgb.payload_mut())
             .map_err(|e| StageError::Other(e.to_string()))?;
@@ -218,6 +219,7 @@ pub(crate) fn run(
         read_depth(&seq.depth_path(n), config.width, config.height, depth_px)
             .map_err(|e| StageError::Other(e.to_string()))?;
         stats.sample("decode_ms", (clock.now_ns() - decode_start) as f64 * 1e-6);
+        drop(decode);
         stats.count("valid_depth_pixels", depth_px.iter().filter(|&&d| d != 0).count() as u64);
         if clock.now_ns() > deliver_ns {
             stats.count("late_frames", 1);
@@ -241,7 +243,10 @@ pub(crate) fn run(
                 stats.count("states", 1);
             }
         }
-        camera.send(rgb, depth, clock.now_ns(), clock)?;
+        {
+            let _span = tracing::info_span!("ingest", seq = n).entered();
+            camera.send(rgb, depth, clock.now_ns(), clock)?;
+        }
         last_send_ns = clock.now_ns();
         stats.count("frames", 1);
     }
