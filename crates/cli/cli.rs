@@ -121,6 +121,31 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Feed a recorded run back through the stages, on its recorded clock, and compare the verdicts.
+    ///
+    /// RUN is a run directory or its recording.mcap. The recorded pipeline and configs (from the
+    /// recording's metadata) are written under OUT/inputs and run with ingest reading the
+    /// recording; --pipeline replays through another pipeline instead (a changed stage). Writes the
+    /// replay's run directory (summary, evidence, its own recording) and replay_diff.json.
+    Replay {
+        /// A run directory or an MCAP recording.
+        run: PathBuf,
+        /// Replay through this pipeline instead of the recorded one (its ingest is replaced).
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+        /// The replay's run directory (default: runs/<instance>-replay).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replay pace: 1 = as recorded, 0.5 = half speed.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Replay at most this many recorded frames.
+        #[arg(long)]
+        frames: Option<u64>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Two runs side by side: latency per hop and end to end, accuracy, targets and rejections.
     ///
     /// A and B are run directories or their evidence.json files; says whether the two runs had
@@ -302,6 +327,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run { pipeline, frames, duration, out, instance, quiet, trace } => {
             commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet, trace)
         }
+        Command::Replay { run, pipeline, out, speed, frames, quiet } => {
+            let args = commands::replay::ReplayArgs { run, pipeline, out, speed, frames, quiet };
+            commands::replay::run(args, &mut io::stdout().lock())
+        }
         Command::Compare { a, b } => commands::report::compare(&a, &b, &mut io::stdout().lock()),
         Command::Report { run, out } => commands::report::run(&run, out, &mut io::stdout().lock()),
         Command::ExportTum { world, frames, out } => {
@@ -404,8 +433,21 @@ pub fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("reachline: error: {e:#}");
+            eprintln!("reachline: error: {}", message(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes, each cause only when the message does not already say it (many
+/// library errors spell out their source in their own text).
+fn message(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text = format!("{text}: {c}");
+        }
+    }
+    text
 }

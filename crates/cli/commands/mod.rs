@@ -5,6 +5,7 @@ pub mod export_tum;
 pub mod pipeline;
 pub mod project;
 pub mod reach;
+pub mod replay;
 pub mod report;
 pub mod tf;
 pub mod unproject;

@@ -42,7 +42,8 @@
 //!   50 crates (prost, prost-derive, prost-types, tracing, parking_lot, itertools, the SDK's
 //!   logging context and sinks) for five message types;
 //! - `prost` with hand-written message structs needs prost-derive and its itertools, and still
-//!   the descriptor bytes; it buys decoding, which the recorder never does;
+//!   the descriptor bytes; it buys decoding, which replay needs only for `RawImage` and
+//!   `FrameTransforms` (a field reader of forty lines in `proto.rs`);
 //! - JSON with Foxglove's JSON Schemas needs no new crate but base64-encodes every image
 //!   (+33 % bytes and a pass over 1.5 MB per RGB-D frame at 30 Hz) and compresses worse.
 //!
@@ -78,7 +79,7 @@ mod testutil;
 mod writer;
 
 pub use error::RecordError;
-pub use metadata::{RECORDING_METADATA, RunMetadata};
+pub use metadata::{FRAMES_METADATA, RECORDING_METADATA, RunMetadata};
 pub use reader::{ChannelInfo, Event, MetadataRecord, Reader, RecordedMessage, Recording, read, read_from};
 pub use schema::{Encode, Schema, SchemaEncoding};
 pub use writer::{ChannelId, Compression, RecordWriter, WriterOptions};

@@ -94,6 +94,11 @@ impl RunMetadata {
 /// analysis of the file does not mistake a thinned stream for dropped frames.
 pub const RECORDING_METADATA: &str = "reachline.recording";
 
+/// The name of the metadata record a recorder writes with the first frame it records: what a
+/// replay needs to rebuild the frames that `foxglove.RawImage` does not carry
+/// (`depth_units_per_metre`: the depth pixels' scale).
+pub const FRAMES_METADATA: &str = "reachline.frames";
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -134,9 +134,147 @@ impl<'a> Proto<'a> {
     }
 }
 
+/// One field of a message being decoded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Value<'a> {
+    /// A varint (`uint*`, `int*`, `bool`, `enum`).
+    Varint(u64),
+    /// 8 bytes (`double`, `fixed64`).
+    Fixed64(u64),
+    /// Length-delimited (`string`, `bytes`, a sub-message, a packed repeated field).
+    Len(&'a [u8]),
+    /// 4 bytes (`fixed32`, `float`).
+    Fixed32(u32),
+}
+
+impl<'a> Value<'a> {
+    pub(crate) fn double(self) -> Option<f64> {
+        match self {
+            Value::Fixed64(b) => Some(f64::from_bits(b)),
+            _ => None,
+        }
+    }
+}
+
+/// Reads a message's fields in order: the inverse of [`Proto`] for the wire types it writes.
+/// Decoding is for replay, which reads back what this crate wrote; a malformed field is an error
+/// naming its byte offset, never a panic.
+pub(crate) struct Fields<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Fields<'a> {
+    pub(crate) fn new(bytes: &'a [u8]) -> Self {
+        Fields { bytes, at: 0 }
+    }
+
+    fn varint(&mut self) -> Result<u64, String> {
+        let mut value = 0u64;
+        for shift in (0..64).step_by(7) {
+            let Some(&b) = self.bytes.get(self.at) else { return Err(format!("varint cut off at byte {}", self.at)) };
+            self.at += 1;
+            value |= u64::from(b & 0x7f) << shift;
+            if b < 0x80 {
+                return Ok(value);
+            }
+        }
+        Err(format!("varint longer than ten bytes at byte {}", self.at))
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
+        let Some(end) = end else {
+            return Err(format!("{n} bytes at byte {} run past the message's {} bytes", self.at, self.bytes.len()));
+        };
+        let out = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(out)
+    }
+
+    /// The next field number and value; `None` at the end of the message.
+    pub(crate) fn next_field(&mut self) -> Result<Option<(u32, Value<'a>)>, String> {
+        if self.at >= self.bytes.len() {
+            return Ok(None);
+        }
+        let tag = self.varint()?;
+        let field = u32::try_from(tag >> 3).map_err(|_| format!("field number too large at byte {}", self.at))?;
+        let value = match (tag & 7) as u32 {
+            VARINT => Value::Varint(self.varint()?),
+            FIXED64 => Value::Fixed64(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes"))),
+            LEN => {
+                let n = usize::try_from(self.varint()?).map_err(|_| "length too large".to_string())?;
+                Value::Len(self.take(n)?)
+            }
+            FIXED32 => Value::Fixed32(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes"))),
+            other => return Err(format!("wire type {other} at byte {}", self.at)),
+        };
+        Ok(Some((field, value)))
+    }
+}
+
+/// A `google.protobuf.Timestamp` sub-message as nanoseconds.
+pub(crate) fn decode_time(bytes: &[u8]) -> Result<u64, String> {
+    let (mut seconds, mut nanos) = (0u64, 0u64);
+    let mut f = Fields::new(bytes);
+    while let Some((field, value)) = f.next_field()? {
+        match (field, value) {
+            (1, Value::Varint(s)) => seconds = s,
+            (2, Value::Varint(n)) => nanos = n,
+            _ => {}
+        }
+    }
+    seconds.checked_mul(1_000_000_000).and_then(|s| s.checked_add(nanos)).ok_or_else(|| "timestamp overflows".into())
+}
+
+/// Up to `N` doubles of a `Vector3`/`Quaternion` sub-message, by field number 1..=N.
+pub(crate) fn decode_doubles<const N: usize>(bytes: &[u8]) -> Result<[f64; N], String> {
+    let mut out = [0.0; N];
+    let mut f = Fields::new(bytes);
+    while let Some((field, value)) = f.next_field()? {
+        let k = field as usize;
+        if let (true, Some(v)) = ((1..=N).contains(&k), value.double()) {
+            out[k - 1] = v;
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decoding_reads_back_what_encoding_wrote() {
+        let bytes = encode(|p| {
+            p.uint(1, 150);
+            p.double(2, -2.5);
+            p.fixed32(3, 640);
+            p.string(4, "rgb8");
+            p.time(5, 1_500_000_007);
+        });
+        let mut f = Fields::new(&bytes);
+        assert_eq!(f.next_field().unwrap(), Some((1, Value::Varint(150))));
+        assert_eq!(f.next_field().unwrap().unwrap().1.double(), Some(-2.5));
+        assert_eq!(f.next_field().unwrap(), Some((3, Value::Fixed32(640))));
+        assert_eq!(f.next_field().unwrap(), Some((4, Value::Len(b"rgb8"))));
+        let Some((5, Value::Len(t))) = f.next_field().unwrap() else { panic!("a timestamp") };
+        assert_eq!(decode_time(t).unwrap(), 1_500_000_007);
+        assert_eq!(f.next_field().unwrap(), None);
+        // Cut anywhere inside a field: an error, not a panic.
+        for cut in 1..bytes.len() {
+            let mut f = Fields::new(&bytes[..cut]);
+            let mut result = Ok(Some((0, Value::Varint(0))));
+            while let Ok(Some(_)) = result {
+                result = f.next_field();
+            }
+            if result.is_err() {
+                continue;
+            }
+            assert!(matches!(result, Ok(None)), "cut {cut}");
+        }
+        assert!(Fields::new(&[0x0a, 0x05, 1]).next_field().unwrap_err().contains("run past"));
+    }
 
     fn encode(f: impl FnOnce(&mut Proto<'_>)) -> Vec<u8> {
         let mut buf = Vec::new();

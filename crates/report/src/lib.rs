@@ -8,11 +8,12 @@
 //! *work* (receive to send), and the end-to-end capture-to-publish latency, each with exact
 //! percentiles over the raw records; and checks every target against the pipeline's latency
 //! budget (from the recording's `reachline.run` metadata), naming for each violation the part
-//! of the trail that took longest. [`write`] puts it in `report.md` and `report.json` with two
+//! of the trail that took longest. [`write()`] puts it in `report.md` and `report.json` with two
 //! plots. With ground truth in the recording, [`Accuracy`] scores every placed point against
 //! the true surface point behind its pixel, over the run and per extrinsic version. A recording cut off by a crash is reported up to its last whole chunk, and says so.
 //! [`evidence`] is the run's saved artifact (`evidence.json`: inputs, outputs, units, metrics
 //! with their definitions, failure labels), and [`compare`] puts two of them side by side.
+//! [`verdict_diff`] compares a recording's verdicts with its replay's, detection by detection.
 #![forbid(unsafe_code)]
 
 mod accuracy;
@@ -20,12 +21,14 @@ mod analyze;
 mod compare;
 pub mod evidence;
 mod plot;
+mod replay_diff;
 mod write;
 
 pub use accuracy::Accuracy;
 pub use analyze::{Component, Percentiles, Report, Violation, analyze};
 pub use compare::{compare, input_note};
 pub use evidence::{Evidence, read_evidence};
+pub use replay_diff::{Difference, VerdictDiff, verdict_diff};
 pub use write::{table, write};
 
 /// Why a report could not be made.

@@ -66,6 +66,7 @@ pub fn check_stage(spec: &StageSpec) -> Result<(), StageError> {
     match spec.kind {
         Kind::Ingest => match ingest::Config::load(path)?.source {
             ingest::Source::Tum(_) => ingest::tum::check_ports(spec),
+            ingest::Source::Mcap(m) => ingest::mcap::check_ports(spec, &m.plan),
             ingest::Source::Synthetic(_) => Ok(()),
         },
         Kind::Detect => detect::Config::load(path).map(|_| ()),

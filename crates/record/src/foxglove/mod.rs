@@ -13,7 +13,7 @@ mod raw_image;
 mod scene_update;
 
 pub use camera_calibration::CameraCalibration;
-pub use frame_transforms::{FrameTransform, FrameTransforms};
+pub use frame_transforms::{FrameTransform, FrameTransforms, decode_frame_transforms};
 pub use log::{Log, LogLevel};
 pub use raw_image::{ImageEncoding, RawImage};
 pub use scene_update::{DeletionKind, Primitive, SceneEntity, SceneEntityDeletion, SceneUpdate};

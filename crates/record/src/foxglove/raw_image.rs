@@ -1,7 +1,7 @@
 //! `foxglove.RawImage`: an uncompressed colour or depth image.
 
 use super::{foxglove_schema, schema};
-use crate::proto::Proto;
+use crate::proto::{Fields, Proto, Value, decode_time};
 use crate::{Encode, RecordError, Schema};
 
 /// The pixel layouts the pipeline produces, by their Foxglove (ROS `sensor_msgs`) names.
@@ -29,6 +29,19 @@ impl ImageEncoding {
             ImageEncoding::Depth16 => "16UC1",
             ImageEncoding::Depth32F => "32FC1",
         }
+    }
+
+    /// The encoding named by a Foxglove encoding string (`rgb8`, `16UC1`, ...).
+    pub fn parse(s: &str) -> Option<ImageEncoding> {
+        [
+            ImageEncoding::Rgb8,
+            ImageEncoding::Bgr8,
+            ImageEncoding::Mono8,
+            ImageEncoding::Depth16,
+            ImageEncoding::Depth32F,
+        ]
+        .into_iter()
+        .find(|e| e.as_str() == s)
     }
 
     /// Bytes per pixel.
@@ -85,6 +98,48 @@ impl RawImage<'_> {
     }
 }
 
+impl<'a> RawImage<'a> {
+    /// Decodes a recorded `foxglove.RawImage`, borrowing the pixels and frame id from `bytes`;
+    /// fails naming what is missing or malformed, and checks the result like [`Self::validate`].
+    pub fn decode(bytes: &'a [u8]) -> Result<RawImage<'a>, RecordError> {
+        let invalid = |reason: String| RecordError::InvalidMessage { schema: Self::SCHEMA_NAME, reason };
+        let mut image = RawImage {
+            timestamp_ns: 0,
+            frame_id: "",
+            width: 0,
+            height: 0,
+            encoding: ImageEncoding::Rgb8,
+            step: 0,
+            data: &[],
+        };
+        let mut encoding = None;
+        let mut f = Fields::new(bytes);
+        while let Some((field, value)) = f.next_field().map_err(invalid)? {
+            match (field, value) {
+                (1, Value::Len(t)) => image.timestamp_ns = decode_time(t).map_err(invalid)?,
+                (2, Value::Fixed32(w)) => image.width = w,
+                (3, Value::Fixed32(h)) => image.height = h,
+                (4, Value::Len(e)) => {
+                    let e = std::str::from_utf8(e).map_err(|_| invalid("encoding is not UTF-8".into()))?;
+                    encoding = Some(ImageEncoding::parse(e).ok_or_else(|| invalid(format!("unknown encoding `{e}`")))?);
+                }
+                (5, Value::Fixed32(s)) => image.step = s,
+                (6, Value::Len(d)) => image.data = d,
+                (7, Value::Len(id)) => {
+                    image.frame_id = std::str::from_utf8(id).map_err(|_| invalid("frame_id is not UTF-8".into()))?;
+                }
+                _ => {}
+            }
+        }
+        image.encoding = encoding.ok_or_else(|| invalid("no encoding".into()))?;
+        if image.width == 0 || image.height == 0 {
+            return Err(invalid(format!("{} x {} pixels", image.width, image.height)));
+        }
+        image.validate()?;
+        Ok(image)
+    }
+}
+
 impl Encode for RawImage<'_> {
     const SCHEMA_NAME: &'static str = RawImage::SCHEMA_NAME;
 
@@ -105,5 +160,33 @@ impl Encode for RawImage<'_> {
         m.bytes(6, &self.data[..len]);
         m.string(7, self.frame_id);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decoding_returns_what_was_encoded_with_the_pixels_borrowed() {
+        let pixels: Vec<u8> = (0..4 * 3 * 2).map(|i| i as u8).collect();
+        let image = RawImage {
+            timestamp_ns: 1_700_000_000_000_000_001,
+            frame_id: "camera_optical",
+            width: 4,
+            height: 3,
+            encoding: ImageEncoding::Depth16,
+            step: 8,
+            data: &pixels,
+        };
+        let mut bytes = Vec::new();
+        image.encode(&mut bytes).unwrap();
+        assert_eq!(RawImage::decode(&bytes).unwrap(), image);
+        assert!(RawImage::decode(&bytes[..bytes.len() - 20]).is_err(), "cut inside the pixels");
+        let mut renamed = bytes.clone();
+        let at = renamed.windows(5).position(|w| w == b"16UC1").expect("the encoding string");
+        renamed[at + 2] = b'X';
+        let err = RawImage::decode(&renamed).unwrap_err().to_string();
+        assert!(err.contains("16XC1"), "{err}");
     }
 }

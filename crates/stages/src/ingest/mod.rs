@@ -1,9 +1,11 @@
-//! The ingest stage: the camera and the robot state of a pipeline, from one of two sources.
+//! The ingest stage: the camera and the robot state of a pipeline, from one of three sources.
 //!
 //! - `synthetic` ([`synthetic`]): the ray-cast world of `config/worlds/`, with its robot state,
 //!   an optional calibration target and the ground truth every run is scored against.
 //! - `tum` ([`tum`]): a recorded RGB-D sequence in the TUM RGB-D folder layout, replayed at its
 //!   recorded rate, with the body's trajectory from the sequence's `groundtruth.txt`.
+//! - `mcap` ([`mcap`]): a run's own recording, played back on its recorded clock
+//!   (`reachline replay`).
 //!
 //! Either way frame `n` is published as an RGB frame on `frames` and a depth frame on `depth`
 //! (same `seq`, same capture time, loaned from shared memory and written once), and the robot
@@ -12,11 +14,12 @@
 //! Config (`config/stages/ingest.toml`; the source's own keys are in its module):
 //!
 //! ```toml
-//! source = "synthetic"               # or "tum"
+//! source = "synthetic"               # or "tum", "mcap"
 //! camera_latency_ms = 8.0            # capture to delivery, >= 0
 //! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
 //! ```
 
+pub mod mcap;
 pub mod synthetic;
 pub mod tum;
 
@@ -52,6 +55,8 @@ pub enum Source {
     Synthetic(synthetic::Config),
     /// A TUM RGB-D folder.
     Tum(tum::Config),
+    /// A run's MCAP recording (`reachline replay`).
+    Mcap(Box<mcap::Config>),
 }
 
 /// The keys every source takes (each source's reader parses them with its own, so a key of
@@ -91,8 +96,12 @@ impl Config {
                 let (c, t) = tum::Config::load(path, &text)?;
                 (Source::Tum(c), t, 0.0)
             }
+            Some("mcap") => {
+                let (c, t) = mcap::Config::load(path, &text)?;
+                (Source::Mcap(Box::new(c)), t, 0.0)
+            }
             other => {
-                let m = format!("{other:?}: expected \"synthetic\" or \"tum\"");
+                let m = format!("{other:?}: expected \"synthetic\", \"tum\" or \"mcap\"");
                 return Err(ConfigError::value(path, "ingest", "source", m).into());
             }
         };
@@ -118,6 +127,7 @@ pub fn run(
     match &config.source {
         Source::Synthetic(s) => synthetic::run(config, s, spec, limits, clock, ports, ready),
         Source::Tum(t) => tum::run(config, t, spec, limits, clock, ports, ready),
+        Source::Mcap(m) => mcap::run(config, m, spec, limits, clock, ports, ready),
     }
 }
 
@@ -226,7 +236,7 @@ mod tests {
     #[test]
     fn each_source_takes_only_its_own_keys_and_names_what_is_accepted() {
         let e = load("unknown_source", "source = \"kinect\"\n");
-        assert!(e.contains("key `source`") && e.contains("\"synthetic\" or \"tum\""), "{e}");
+        assert!(e.contains("key `source`") && e.contains("\"synthetic\", \"tum\" or \"mcap\""), "{e}");
         let e = load("no_source", "world = \"w.toml\"\n");
         assert!(e.contains("key `source`"), "{e}");
         let e =

@@ -1,5 +1,6 @@
-//! What a recording says about its run: the pipeline file and every config file it loaded,
-//! verbatim, so the run can be reproduced from the recording alone.
+//! What a recording says about its run: the pipeline file and every config file it loaded
+//! (and the text meshes they name), verbatim, so the run can be reproduced from the recording
+//! alone.
 
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
@@ -11,7 +12,7 @@ use crate::{Pipeline, StageError};
 /// Files a config names (worlds, cameras, workspaces, frame trees) are followed this deep.
 const MAX_DEPTH: usize = 4;
 
-/// The pipeline file at `path`, every stage's config and every TOML or YAML file they name
+/// The pipeline file at `path`, every stage's config and every TOML, YAML or text mesh file they name
 /// (found as string values that resolve to a file), and the first `seed` among them.
 pub fn run_metadata(path: &Path) -> Result<RunMetadata, StageError> {
     let pipeline = Pipeline::load(path)?;
@@ -63,7 +64,10 @@ fn walk(v: &toml::Value, dir: &Path, named: &mut Vec<PathBuf>, seed: &mut Option
     match v {
         toml::Value::String(s) => {
             let p = dir.join(s);
-            if p.is_file() && p.extension().is_some_and(|e| e == "toml" || e == "yaml" || e == "yml") {
+            // Config files, and the text meshes a workspace names (OBJ, ASCII STL): a binary STL
+            // is not text and is left out (a replay then names it as missing).
+            let kept = ["toml", "yaml", "yml", "obj", "stl"];
+            if p.is_file() && p.extension().is_some_and(|e| kept.iter().any(|k| e.eq_ignore_ascii_case(k))) {
                 named.push(p);
             }
         }

@@ -56,7 +56,7 @@ use reachline_record::foxglove::{
 use reachline_record::reachline::{
     DetectionsRecord, ExtrinsicUpdate, LatencyRecord, ObservationRecord, PointsRecord, TruthRecord, VerdictRecord,
 };
-use reachline_record::{ChannelId, Compression, Encode, RecordError, RecordWriter, WriterOptions};
+use reachline_record::{ChannelId, Compression, Encode, FRAMES_METADATA, RecordError, RecordWriter, WriterOptions};
 use reachline_wire::service::{
     DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS, service_name,
 };
@@ -317,6 +317,7 @@ pub fn run(
         (t(TARGETS), format!("{}/latency", t(TARGETS)), format!("{}/scene", t(TARGETS)));
     let (mut images_seen, mut kept) = (0u64, std::collections::VecDeque::<u64>::new());
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
+    let mut wrote_frames_metadata = false;
     run_until_end(&inputs, || {
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
@@ -358,6 +359,15 @@ pub fn run(
                     continue;
                 }
                 let capture = h.header.capture_ns;
+                if encoding == ImageEncoding::Depth16 && !wrote_frames_metadata {
+                    // What a replay needs that RawImage does not carry, written before the first frame.
+                    let mut m = BTreeMap::new();
+                    m.insert("depth_units_per_metre".to_string(), h.depth_units_per_metre.to_string());
+                    if let Err(e) = rec.writer.write_metadata(FRAMES_METADATA, &m) {
+                        eprintln!("record: {e}");
+                    }
+                    wrote_frames_metadata = true;
+                }
                 let data = &sample.payload()[..h.payload_len()];
                 let (width, height, step, data) = if config.downscale > 1 {
                     let bpp = encoding.bytes_per_pixel() as usize;

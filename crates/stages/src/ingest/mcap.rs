@@ -1,0 +1,412 @@
+//! The MCAP source of ingest: a run's recording played back through the pipeline, so a failure
+//! can be reproduced and a changed stage compared on the same input (`reachline replay`).
+//!
+//! It publishes what the recording holds of the source's boundaries, on the recorded clock
+//! shifted to now (and divided by `speed`): every robot state at its capture time, each recorded
+//! RGB-D frame (with the `seq` it had) `camera_latency_ms` after its capture, the calibration
+//! observations with their frames, and, when the pipeline asks for `truth`, the recorded ground
+//! truth in answer to each frame's detections, as the synthetic source does. The pixels, poses
+//! and depth units are the recorded ones, bit for bit, so a deterministic pipeline places the
+//! same targets. A recorder that kept one frame in N replays those frames only; one that
+//! downscaled them cannot be replayed (the camera files no longer match), and says so.
+//!
+//! The recording is read into memory when the config is loaded.
+//!
+//! Config (written by `reachline replay`, with the keys every source takes, in [`super`]):
+//!
+//! ```toml
+//! source = "mcap"
+//! file = "runs/default/recording.mcap"   # relative to this file
+//! speed = 1.0                            # 1 = as recorded, 0.5 = half speed
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use reachline_config::ConfigError;
+use reachline_record::foxglove::{ImageEncoding, RawImage, decode_frame_transforms};
+use reachline_record::reachline::{DetectionsRecord, ObservationRecord, TruthRecord};
+use reachline_record::{FRAMES_METADATA, RECORDING_METADATA, Recording};
+use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::{
+    Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TruthPoint, WireError,
+};
+use serde::Deserialize;
+use serde::de::DeserializeOwned;
+
+use super::{CameraOutputs, Timing};
+use crate::ports::{Input, Output, Wake};
+use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+
+/// The MCAP source's config: the recording, read and checked.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The file.
+    pub file: PathBuf,
+    /// Replay pace relative to the recording.
+    pub speed: f64,
+    /// What it holds, in delivery order.
+    pub plan: Plan,
+}
+
+/// One thing to publish, at a recorded time (monotonic ns of the recorded run).
+#[derive(Debug, Clone)]
+enum Item {
+    /// A robot state sample.
+    State(Pose),
+    /// An RGB-D frame: the indexes of its two messages in the recording.
+    Frame { seq: u64, rgb: usize, depth: usize },
+    /// A calibration target observation (boxed: it carries a latency trail).
+    Observation(Box<Observation>),
+}
+
+/// The recording's source boundaries, ready to play.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    recording: Recording,
+    /// `(capture, item)`, in capture order.
+    items: Vec<(i64, Item)>,
+    /// Each frame's ground truth, by `seq`.
+    truth: BTreeMap<u64, TruthRecord>,
+    /// Frame size.
+    width: u32,
+    height: u32,
+    depth_units_per_metre: f64,
+    /// Frames whose `seq` had to be numbered in order (no detections or truth recorded for them).
+    pub unnumbered_frames: usize,
+}
+
+impl Plan {
+    /// Recorded RGB-D frames.
+    pub fn frames(&self) -> usize {
+        self.items.iter().filter(|(_, i)| matches!(i, Item::Frame { .. })).count()
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    #[serde(rename = "source")]
+    _source: String, // "mcap", checked by `ingest::Config::load`
+    camera_latency_ms: Option<f64>,
+    start_delay_ms: Option<f64>,
+    file: PathBuf,
+    speed: Option<f64>,
+}
+
+fn topic_ending<'a>(rec: &'a Recording, tail: &str) -> Option<&'a str> {
+    rec.channels.values().map(|c| c.topic.as_str()).find(|t| t.ends_with(tail))
+}
+
+fn json_on<T: DeserializeOwned>(
+    rec: &Recording,
+    tail: &str,
+    bad: &dyn Fn(String) -> StageError,
+) -> Result<Vec<T>, StageError> {
+    let Some(topic) = topic_ending(rec, tail) else { return Ok(Vec::new()) };
+    rec.messages_on(topic)
+        .enumerate()
+        .map(|(k, m)| serde_json::from_slice(&m.data).map_err(|e| bad(format!("{topic} message {k}: {e}"))))
+        .collect()
+}
+
+impl Config {
+    /// Reads and checks the config (`text`, read from `path`) and the whole recording it names.
+    pub(crate) fn load(path: &Path, text: &str) -> Result<(Config, Timing), StageError> {
+        let doc: Doc = reachline_config::from_toml(text, path)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let bad_key = |key: &'static str, m: String| StageError::from(ConfigError::value(path, "ingest", key, m));
+        let file = dir.join(&doc.file);
+        let speed = doc.speed.unwrap_or(1.0);
+        if !(speed.is_finite() && (0.01..=100.0).contains(&speed)) {
+            return Err(bad_key("speed", format!("{speed}: expected 0.01 to 100 (1 = as recorded)")));
+        }
+        let recording = reachline_record::read(&file).map_err(|e| bad_key("file", e.to_string()))?;
+        let plan = plan(recording).map_err(|m| bad_key("file", format!("{}: {m}", file.display())))?;
+        let timing = Timing { camera_latency_ms: doc.camera_latency_ms, start_delay_ms: doc.start_delay_ms };
+        Ok((Config { file, speed, plan }, timing))
+    }
+}
+
+/// Everything the recording holds for the source, checked, in capture order.
+fn plan(recording: Recording) -> Result<Plan, String> {
+    let meta = recording
+        .metadata_named(RECORDING_METADATA)
+        .ok_or("no `reachline.recording` metadata: not a recording of `reachline run`")?;
+    if let Some(d) = meta.get("frames.downscale").filter(|d| d.as_str() != "1") {
+        return Err(format!(
+            "its frames were recorded at 1/{d} size, which no camera file of the run matches: record with `downscale = 1` to replay"
+        ));
+    }
+    let offset: i64 = meta
+        .get("monotonic_to_unix_ns")
+        .and_then(|v| v.parse().ok())
+        .ok_or("no `monotonic_to_unix_ns` in `reachline.recording`")?;
+    let bad = |m: String| StageError::Other(m);
+    let to_string = |e: StageError| e.to_string();
+    let detections: Vec<DetectionsRecord> = json_on(&recording, "/detections", &bad).map_err(to_string)?;
+    let truths: Vec<TruthRecord> = json_on(&recording, "/truth", &bad).map_err(to_string)?;
+    let observations: Vec<ObservationRecord> = json_on(&recording, "/observations", &bad).map_err(to_string)?;
+    let seq_at: BTreeMap<i64, u64> =
+        detections.iter().map(|d| (d.capture_ns, d.seq)).chain(truths.iter().map(|t| (t.capture_ns, t.seq))).collect();
+
+    let mut items: Vec<(i64, Item)> = Vec::new();
+    if let Some(topic) = topic_ending(&recording, "/state") {
+        for m in recording.messages_on(topic) {
+            for t in decode_frame_transforms(&m.data).map_err(|e| format!("{topic}: {e}"))? {
+                let capture = i64::try_from(t.timestamp_ns).map_err(|_| "a state time beyond i64")? - offset;
+                items.push((capture, Item::State(Pose { p: t.translation, q: t.rotation })));
+            }
+        }
+    }
+    // RGB and depth of one frame share a capture time; a frame needs both.
+    let (rgb_topic, depth_topic) = (topic_ending(&recording, "/frames"), topic_ending(&recording, "/depth"));
+    let (Some(rgb_topic), Some(depth_topic)) = (rgb_topic, depth_topic) else {
+        return Err("no `…/frames` and `…/depth` channels: the run recorded no frames".into());
+    };
+    let mut depth_at: BTreeMap<u64, usize> = BTreeMap::new();
+    let (mut width, mut height) = (0, 0);
+    for (k, m) in recording.messages.iter().enumerate() {
+        let topic = m.topic();
+        if topic != rgb_topic && topic != depth_topic {
+            continue;
+        }
+        let image = RawImage::decode(&m.data).map_err(|e| format!("{topic} message {}: {e}", m.sequence))?;
+        let want = if topic == rgb_topic { ImageEncoding::Rgb8 } else { ImageEncoding::Depth16 };
+        if image.encoding != want {
+            return Err(format!("{topic}: encoding {}, expected {}", image.encoding.as_str(), want.as_str()));
+        }
+        if (width, height) == (0, 0) {
+            (width, height) = (image.width, image.height);
+        } else if (width, height) != (image.width, image.height) {
+            return Err(format!("{topic}: a {}x{} frame among {width}x{height} ones", image.width, image.height));
+        }
+        if topic == depth_topic {
+            depth_at.insert(image.timestamp_ns, k);
+        }
+    }
+    let mut unnumbered_frames = 0;
+    let mut next_seq = 0u64;
+    for (k, m) in recording.messages.iter().enumerate().filter(|(_, m)| m.topic() == rgb_topic) {
+        let stamp = RawImage::decode(&m.data).map_err(|e| e.to_string())?.timestamp_ns;
+        let Some(&depth) = depth_at.get(&stamp) else { continue };
+        let capture = i64::try_from(stamp).map_err(|_| "a frame time beyond i64")? - offset;
+        let seq = match seq_at.get(&capture) {
+            Some(&s) => s,
+            None => {
+                unnumbered_frames += 1;
+                next_seq
+            }
+        };
+        next_seq = seq + 1;
+        items.push((capture, Item::Frame { seq, rgb: k, depth }));
+    }
+    for o in &observations {
+        let header = Header::new(o.seq, o.capture_ns, FrameName::new(&o.frame).map_err(|e| e.to_string())?);
+        let target = FrameName::new(&o.target).map_err(|e| e.to_string())?;
+        items.push((
+            o.capture_ns,
+            Item::Observation(Box::new(Observation { header, target, X_CT: Pose { p: o.X_CT.p, q: o.X_CT.q } })),
+        ));
+    }
+    items.sort_by_key(|(t, _)| *t);
+    if !items.iter().any(|(_, i)| matches!(i, Item::Frame { .. })) {
+        return Err("no frame with both its RGB and depth image".into());
+    }
+    let depth_units_per_metre = recording
+        .metadata_named(FRAMES_METADATA)
+        .and_then(|m| m.get("depth_units_per_metre"))
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .ok_or("no `reachline.frames` metadata with `depth_units_per_metre`: recorded by an older reachline, whose depth frames cannot be placed")?;
+    let truth = truths.into_iter().map(|t| (t.seq, t)).collect();
+    Ok(Plan { recording, items, truth, width, height, depth_units_per_metre, unnumbered_frames })
+}
+
+/// Refuses ports the recording cannot serve.
+pub(crate) fn check_ports(spec: &StageSpec, plan: &Plan) -> Result<(), StageError> {
+    let refuse = |port: &str, why: &str| {
+        Err(StageError::Other(format!("stage {:?}: the recording {why}, so it cannot serve `{port}`", spec.name)))
+    };
+    if spec.has_output(TRUTH) && plan.truth.is_empty() {
+        return refuse(TRUTH, "has no ground truth");
+    }
+    if spec.has_output(TRUTH) != spec.has_input(DETECTIONS) {
+        return refuse(TRUTH, "answers detections with truth only with both a `detections` input and a `truth` output");
+    }
+    if spec.has_output(OBSERVATIONS) && !plan.items.iter().any(|(_, i)| matches!(i, Item::Observation(_))) {
+        return refuse(OBSERVATIONS, "has no calibration observations");
+    }
+    Ok(())
+}
+
+/// Plays the recording: every recorded frame (or `limits.frames`), or until SIGINT/SIGTERM.
+pub(crate) fn run(
+    common: &super::Config,
+    config: &Config,
+    spec: &StageSpec,
+    limits: &RunLimits,
+    clock: &dyn Clock,
+    ports: &Ports,
+    ready: &mut dyn FnMut(),
+) -> Result<Stats, StageError> {
+    let plan = &config.plan;
+    check_ports(spec, plan)?;
+    let camera = CameraOutputs::open(ports, plan.width, plan.height)?;
+    let state_out = ports.output::<RobotState>(STATE)?;
+    let observations_out =
+        spec.has_output(OBSERVATIONS).then(|| ports.output::<Observation>(OBSERVATIONS)).transpose()?;
+    let truth_out = spec.has_output(TRUTH).then(|| ports.output::<GroundTruth>(TRUTH)).transpose()?;
+    let detections_in = spec.has_input(DETECTIONS).then(|| ports.input::<Detections>(DETECTIONS)).transpose()?;
+    let (world, base) = (FrameName::new("world")?, FrameName::new("base_link")?);
+    let mut stats = Stats::default();
+    stats.count("unnumbered_frames", plan.unnumbered_frames as u64);
+    let frames = limits.frames.map_or(usize::MAX, |f| f as usize);
+    ready();
+
+    let t0 = plan.items[0].0;
+    let anchor = clock.now_ns() + common.start_delay_ns;
+    let replay = |t: i64| anchor + ((t - t0) as f64 / config.speed).round() as i64;
+    // Delivery order: a state when it is captured, a frame (and its observation) a camera
+    // latency after, so the states up to a frame's delivery precede it, as from the camera.
+    let mut order: Vec<(i64, u8, usize)> = plan
+        .items
+        .iter()
+        .enumerate()
+        .map(|(k, (capture, item))| match item {
+            Item::State(_) => (replay(*capture), 0, k),
+            Item::Frame { .. } => (replay(*capture) + common.camera_latency_ns, 1, k),
+            Item::Observation(_) => (replay(*capture) + common.camera_latency_ns, 2, k),
+        })
+        .collect();
+    order.sort_unstable();
+    let mut answered = 0u64;
+    let mut sent_frames = 0usize;
+    let mut state_seq = 0u64;
+    for (deliver_ns, _, k) in order {
+        if sent_frames >= frames || iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+            break;
+        }
+        let (capture, item) = &plan.items[k];
+        let capture_ns = replay(*capture);
+        match item {
+            Item::State(X_WB) => {
+                clock.sleep_until(deliver_ns);
+                let mut state =
+                    RobotState { header: Header::new(state_seq, capture_ns, world), child: base, X_PC: *X_WB };
+                let now = clock.now_ns().max(capture_ns);
+                state.header.trail.push_hop(StageId::INGEST, now, now)?;
+                if let Err(e) = state.validate() {
+                    stats.label("rejected_states", e.label());
+                    continue;
+                }
+                state_out.send(state)?;
+                state_seq += 1;
+                stats.count("states", 1);
+            }
+            Item::Frame { seq, rgb, depth } => {
+                let optical = FrameName::new("camera_optical")?;
+                let (mut rgb_out, mut depth_out) =
+                    camera.loan(Header::new(*seq, capture_ns, optical), plan.depth_units_per_metre)?;
+                copy_image(&plan.recording.messages[*rgb].data, rgb_out.payload_mut())?;
+                copy_image(&plan.recording.messages[*depth].data, depth_out.payload_mut())?;
+                if clock.now_ns() > deliver_ns {
+                    stats.count("late_frames", 1);
+                }
+                clock.sleep_until(deliver_ns);
+                {
+                    let _span = tracing::info_span!("ingest", seq = *seq).entered();
+                    camera.send(rgb_out, depth_out, clock.now_ns(), clock)?;
+                }
+                sent_frames += 1;
+                stats.count("frames", 1);
+            }
+            Item::Observation(o) => {
+                let Some(out) = &observations_out else { continue };
+                clock.sleep_until(deliver_ns);
+                let mut obs = **o;
+                obs.header.capture_ns = capture_ns;
+                let now = clock.now_ns();
+                obs.header.trail.push_hop(StageId::INGEST, now, now)?;
+                out.send(obs)?;
+                stats.count("observations", 1);
+            }
+        }
+        if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
+            answered += answer(plan, input, out, clock, &mut stats)?;
+        }
+    }
+    // The last frames' detections are still on their way: answer them before ending.
+    if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
+        let give_up = clock.now_ns() + 2_000_000_000;
+        while answered < sent_frames as u64 && clock.now_ns() < give_up && !input.ended() {
+            input
+                .listener()
+                .timed_wait(|_| {}, core::time::Duration::from_millis(50))
+                .map_err(|e| WireError::transport("wait for detections", e))?;
+            answered += answer(plan, input, out, clock, &mut stats)?;
+        }
+        stats.count("truth_unanswered", (sent_frames as u64).saturating_sub(answered));
+    }
+    camera.end()?;
+    state_out.end()?;
+    if let Some(out) = &truth_out {
+        out.end()?;
+    }
+    if let Some(out) = &observations_out {
+        out.end()?;
+    }
+    Ok(stats)
+}
+
+/// The recorded pixels into a loaned frame of the same size (checked when planning).
+fn copy_image(message: &[u8], into: &mut [u8]) -> Result<(), StageError> {
+    let image = RawImage::decode(message).map_err(|e| StageError::Other(e.to_string()))?;
+    let row = (image.width * image.encoding.bytes_per_pixel()) as usize;
+    if into.len() != row * image.height as usize {
+        return Err(StageError::Other(format!(
+            "a {} B frame into a {} B loan",
+            row * image.height as usize,
+            into.len()
+        )));
+    }
+    for (y, out) in into.chunks_exact_mut(row).enumerate() {
+        let at = y * image.step as usize;
+        out.copy_from_slice(&image.data[at..at + row]);
+    }
+    Ok(())
+}
+
+/// Answers every queued detections message with its frame's recorded truth; returns how many.
+fn answer(
+    plan: &Plan,
+    input: &Input<Detections>,
+    out: &Output<GroundTruth>,
+    clock: &dyn Clock,
+    stats: &mut Stats,
+) -> Result<u64, StageError> {
+    input.take_events()?;
+    let mut n = 0;
+    while let Some(sample) = input.receive()? {
+        let d = sample.payload();
+        if let Err(e) = d.validate() {
+            stats.label("rejected_detections", e.label());
+            continue;
+        }
+        n += 1;
+        let Some(t) = plan.truth.get(&d.header.seq) else {
+            stats.count("truth_unknown_frame", 1);
+            continue;
+        };
+        let header = Header::new(d.header.seq, d.header.capture_ns, FrameName::new("world")?);
+        let mut truth = GroundTruth::new(header, Pose { p: t.X_WB.p, q: t.X_WB.q }, Pose { p: t.X_WC.p, q: t.X_WC.q });
+        for p in t.points.iter().filter(|p| p.detection_index < d.count) {
+            truth.push(TruthPoint { p_W: p.p_W, detection_index: p.detection_index, surface: p.surface })?;
+        }
+        let now = clock.now_ns();
+        truth.header.trail.push_hop(StageId::INGEST, now, now)?;
+        out.send(truth)?;
+        stats.count("truth", 1);
+    }
+    Ok(n)
+}
