@@ -150,6 +150,7 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         ("missing_file", "publish.toml", "publsh.toml", "publsh.toml does not exist"),
         ("negative_budget", "latency_budget_ms = 20.0", "latency_budget_ms = -1.0", "latency_budget_ms"),
         ("bad_stage_config", "colour_blobs.toml", "../stages/reach.toml", "stage \"detect\""),
+        ("zero_stage_budget", "budget_ms = 1.0", "budget_ms = 0.0", "key `budget_ms`"),
     ] {
         assert!(good.contains(from), "{name}: {from}");
         let path = dir.join(format!("{name}.toml"));

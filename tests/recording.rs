@@ -128,6 +128,17 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     let over = e2e.iter().filter(|&&x| x > budget_us).count();
     assert_eq!(report["violations"].as_array().unwrap().len(), over);
     assert_eq!(report["budget_ms"], 20.0);
+    // Stage budgets from the pipeline file: detect's, recounted from the raw hops.
+    let detect_budget =
+        report["stage_budgets"].as_array().unwrap().iter().find(|b| b["stage"] == "detect").expect("detect's budget");
+    assert_eq!(detect_budget["budget_us"], 1000.0);
+    let detect_work: Vec<f64> = records
+        .iter()
+        .flat_map(|r| r["hops"].as_array().unwrap().iter().filter(|h| h["stage_name"] == "detect"))
+        .map(|h| (i64_of(&h["send_ns"]) - i64_of(&h["recv_ns"])) as f64 * 1e-3)
+        .collect();
+    assert_eq!(n(&detect_budget["of"]) as usize, detect_work.len());
+    assert_eq!(n(&detect_budget["over"]) as usize, detect_work.iter().filter(|&&w| w > 1000.0).count());
 
     // The evidence record carries the same numbers as the summary, and the inputs.
     let (_, evidence) = reachline_report::read_evidence(&out).expect("evidence.json reads");
@@ -139,13 +150,15 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     let labelled: u64 = evidence.failure_labels.values().map(|l| l.count).sum();
     assert_eq!(labelled, n(&s["detections"]), "every verdict has exactly one label");
 
-    // Accuracy over the run, recomputed by the report from the recorded verdicts and truth,
-    // equals what the publish stage scored live.
+    // Accuracy over the run, recomputed by the report from the recorded verdicts and truth
+    // (exact), equals what the publish stage scored live (its HDR histogram: three significant
+    // digits, the maximum exact).
     let acc = &report["accuracy"]["world_error_mm"];
     assert_eq!(n(&acc["n"]), n(&s["accuracy"]["world_error_m"]["n"]), "{acc:#}");
-    for q in ["p50", "p99", "max"] {
+    for (q, tolerance) in [("p50", 1e-3), ("p99", 1e-3), ("max", 1e-12)] {
         let live = s["accuracy"]["world_error_m"][q].as_f64().unwrap() * 1e3;
-        assert!((acc[q].as_f64().unwrap() - live).abs() < 1e-9, "{q}: report {} vs live {live}", acc[q]);
+        let exact = acc[q].as_f64().unwrap();
+        assert!((exact - live).abs() <= exact * tolerance, "{q}: report {exact} vs live {live}");
     }
     assert!(out.join("accuracy_timeline.png").is_file());
 

@@ -33,6 +33,9 @@ pub fn run(run: &Path, out: Option<PathBuf>, stdout: &mut impl Write) -> Result<
     if let Some(b) = report.budget_ms {
         writeln!(stdout, "{} of {} targets over the {b} ms budget", report.violations.len(), report.targets)?;
     }
+    for b in &report.stage_budgets {
+        writeln!(stdout, "{}: {} of {} targets' hops over its {:.0} µs budget", b.stage, b.over, b.of, b.budget_us)?;
+    }
     if let Some(acc) = &report.accuracy {
         let p = &acc.world_error_mm;
         writeln!(

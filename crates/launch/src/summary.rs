@@ -9,8 +9,9 @@
 //! | `detections` | detections the detector published |
 //! | `targets_published` | reachable, fresh targets sent to controllers |
 //! | `rejected` | verdicts not published, per failure label |
-//! | `accuracy.world_error_m` | distance from each placed point (every verdict with a point) to the true surface point behind its pixel: n, p50, p90, p95, p99, max; `by_extrinsic` the same per extrinsic version |
+//! | `accuracy.world_error_m` | distance from each placed point (every verdict with a point) to the true surface point behind its pixel: n, p50, p90, p95, p99, p999, max; `by_extrinsic` the same per extrinsic version |
 //! | `latency_us.e2e` | capture to publish of each published target, µs |
+//! | | every percentile set is the publish stage's HDR histogram (three significant digits; `max` exact; `rejected` counts values it could not hold) |
 //! | `latency_us.pipeline` | ingest's send to publish's send (without the camera's latency), µs |
 //! | `latency_us.stages.<stage>` | the stage's own work (receive to send), µs |
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
@@ -52,11 +53,9 @@ fn counter(report: Option<&Value>, name: &str) -> u64 {
     report.and_then(|r| r["counters"][name].as_u64()).unwrap_or(0)
 }
 
-fn values(report: Option<&Value>, name: &str) -> Vec<f64> {
-    report
-        .and_then(|r| r["samples"][name]["values"].as_array())
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
+/// A series' percentiles as the stage reported them (empty when it has none).
+fn series(report: Option<&Value>, name: &str) -> Value {
+    report.map(|r| r["samples"][name]["summary"].clone()).filter(Value::is_object).unwrap_or_else(|| summarize(&[]))
 }
 
 /// Builds the summary from the stages' reports.
@@ -138,12 +137,12 @@ pub fn build(
         "targets_published": counter(publish, "published"),
         "rejected": publish.map_or(json!({}), |p| p["labelled"]["rejected"].clone()),
         "accuracy": {
-            "world_error_m": summarize(&values(publish, "world_error_m")),
+            "world_error_m": series(publish, "world_error_m"),
             "by_extrinsic": by_extrinsic,
         },
         "latency_us": {
-            "e2e": summarize(&values(publish, "e2e_us")),
-            "pipeline": summarize(&values(publish, "pipeline_us")),
+            "e2e": series(publish, "e2e_us"),
+            "pipeline": series(publish, "pipeline_us"),
             "stages": stages,
             "hops": hops,
         },

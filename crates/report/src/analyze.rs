@@ -65,6 +65,21 @@ pub struct Violation {
     pub worst_us: f64,
 }
 
+/// A stage's work budget from the pipeline file and the targets whose hop through it was over.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageBudget {
+    /// The stage kind, as the trail names it (`detect`).
+    pub stage: String,
+    /// Its budget for one message, receive to send, µs.
+    pub budget_us: f64,
+    /// Targets whose hop through it was over.
+    pub over: usize,
+    /// Of how many targets that passed it.
+    pub of: usize,
+    /// Each one: the frame and the stage's work, µs, in capture order.
+    pub violations: Vec<(u64, f64)>,
+}
+
 /// The report of one recording.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
@@ -86,6 +101,8 @@ pub struct Report {
     pub components: Vec<Component>,
     /// Every target over budget, in capture order.
     pub violations: Vec<Violation>,
+    /// Each stage that has a `budget_ms` in the pipeline file, in pipeline order.
+    pub stage_budgets: Vec<StageBudget>,
     /// With ground truth in the recording: each placed point's world error, over the run.
     pub accuracy: Option<Accuracy>,
     /// Seconds since the first capture and capture-to-publish ms of every target (the timeline).
@@ -127,9 +144,20 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         return Err(ReportError::NoLatency { file });
     }
     records.sort_by_key(|r| (r.capture_ns, r.seq));
-    let budget_ms = rec.run().ok().flatten().and_then(|run| run.pipeline.parse::<toml::Table>().ok()).and_then(|t| {
-        t.get("latency_budget_ms").and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-    });
+    let pipeline = rec.run().ok().flatten().and_then(|run| run.pipeline.parse::<toml::Table>().ok());
+    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    let budget_ms = pipeline.as_ref().and_then(|t| t.get("latency_budget_ms").and_then(number));
+    let mut stage_budgets: Vec<StageBudget> = pipeline
+        .as_ref()
+        .and_then(|t| t.get("stage")?.as_array().cloned())
+        .unwrap_or_default()
+        .iter()
+        .filter_map(|s| {
+            let ms = s.get("budget_ms").and_then(number)?;
+            let stage = s.get("kind")?.as_str()?.to_string();
+            Some(StageBudget { stage, budget_us: ms * 1e3, over: 0, of: 0, violations: Vec::new() })
+        })
+        .collect();
 
     // The trail's parts, named by the stages in order of their first appearance.
     let mut names: Vec<String> = Vec::new();
@@ -143,6 +171,16 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
             parts.push((format!("into {}", h.stage_name), (h.recv_ns - prev_send) as f64 * 1e-3));
             parts.push((format!("work {}", h.stage_name), (h.send_ns - h.recv_ns) as f64 * 1e-3));
             prev_send = h.send_ns;
+        }
+        for b in &mut stage_budgets {
+            for h in r.hops.iter().filter(|h| h.stage_name == b.stage) {
+                let work_us = (h.send_ns - h.recv_ns) as f64 * 1e-3;
+                b.of += 1;
+                if work_us > b.budget_us {
+                    b.over += 1;
+                    b.violations.push((r.seq, work_us));
+                }
+            }
         }
         let last = r.hops[r.hops.len() - 1].send_ns;
         let total_us = (last - r.capture_ns) as f64 * 1e-3;
@@ -188,6 +226,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         pipeline_us: Percentiles::of(&pipeline),
         components,
         violations,
+        stage_budgets,
         accuracy,
         timeline,
         raw: names.into_iter().zip(raw).collect(),

@@ -100,6 +100,8 @@ pub struct Metric {
     pub p95: Option<f64>,
     /// 99th percentile.
     pub p99: Option<f64>,
+    /// 99.9th percentile (`None` in records of runs whose stages did not report it).
+    pub p999: Option<f64>,
     /// Largest.
     pub max: Option<f64>,
 }
@@ -147,6 +149,7 @@ fn metric(definition: &str, unit: &str, s: &Value) -> Metric {
         p90: s["p90"].as_f64(),
         p95: s["p95"].as_f64(),
         p99: s["p99"].as_f64(),
+        p999: s["p999"].as_f64(),
         max: s["max"].as_f64(),
     }
 }

@@ -90,6 +90,18 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
         None => md += "## Budget\n\nThe recording does not name its pipeline's budget.\n\n",
     }
     md += "![capture to publish over the run](e2e_timeline.png)\n";
+    if !report.stage_budgets.is_empty() {
+        md += "\n## Stage budgets\n\nEach stage's work (receive to send) on the trail of each published target, against its `budget_ms` in the pipeline file.\n\n| stage | budget µs | targets over | of | worst µs (frame) |\n|---|---|---|---|---|\n";
+        for b in &report.stage_budgets {
+            let worst = b.violations.iter().fold(None, |w: Option<(u64, f64)>, v| match w {
+                Some(w) if w.1 >= v.1 => Some(w),
+                _ => Some(*v),
+            });
+            let worst = worst.map_or("-".to_string(), |(seq, us)| format!("{us:.1} ({seq})"));
+            md += &format!("| {} | {:.1} | {} | {} | {worst} |\n", b.stage, b.budget_us, b.over, b.of);
+        }
+        md += "\nEvery violation is in `report.json`.\n";
+    }
     if let Some(acc) = &report.accuracy {
         put("accuracy_timeline.png", &plot::accuracy(acc)?)?;
         md += &accuracy_section(acc);

@@ -14,6 +14,8 @@
 //! outputs = ["detections"]      # the boundaries it publishes
 //! restart = "never"             # never (default), on-failure or always
 //! max_restarts = 3              # with on-failure / always
+//! budget_ms = 1.0               # optional: the stage's own work (receive to send) per message;
+//!                               # `reachline report` counts and lists the messages over it
 //! ```
 //!
 //! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
@@ -133,6 +135,8 @@ pub struct StageSpec {
     pub restart: Restart,
     /// The most restarts allowed.
     pub max_restarts: u32,
+    /// The stage's work budget per message (receive to send), ns, when the file sets one.
+    pub budget_ns: Option<i64>,
 }
 
 impl StageSpec {
@@ -188,6 +192,7 @@ struct StageDoc {
     outputs: Vec<String>,
     restart: Option<String>,
     max_restarts: Option<u32>,
+    budget_ms: Option<f64>,
 }
 
 impl Pipeline {
@@ -280,6 +285,13 @@ impl Pipeline {
                     );
                 }
             };
+            let budget_ns = match s.budget_ms {
+                Some(ms) if ms.is_finite() && ms > 0.0 && ms < 60_000.0 => Some((ms * 1e6).round() as i64),
+                Some(ms) => {
+                    return Err(bad(entry, "budget_ms", format!("{ms}: expected milliseconds, > 0 and < 60000")).into());
+                }
+                None => None,
+            };
             stages.push(StageSpec {
                 name: s.name,
                 kind,
@@ -288,6 +300,7 @@ impl Pipeline {
                 outputs: s.outputs,
                 restart,
                 max_restarts: s.max_restarts.unwrap_or(3),
+                budget_ns,
             });
         }
         for (i, s) in stages.iter().enumerate() {

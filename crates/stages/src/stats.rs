@@ -1,8 +1,82 @@
 //! The counters and samples a stage returns when it stops, as JSON for the run summary.
+//!
+//! Samples (latencies, errors) go into an HDR histogram per series, not a list: a stage on a
+//! robot runs for days, and a histogram holds a fixed few hundred kilobytes however many
+//! values it has seen, with every percentile to three significant digits (the exact per-target
+//! values are in the recording, where `reachline report` computes exact percentiles).
 
 use std::collections::BTreeMap;
 
+use hdrhistogram::Histogram;
 use serde_json::{Map, Value, json};
+
+/// Values are stored as integers in millionths of their unit (ps for µs, µm for m).
+const SCALE: f64 = 1e6;
+
+/// One series of samples: an HDR histogram (3 significant digits) and the exact extremes.
+#[derive(Debug, Clone)]
+pub struct Series {
+    histogram: Histogram<u64>,
+    /// Exact smallest and largest value.
+    min: f64,
+    max: f64,
+    /// Values left out: NaN, infinite, negative or beyond the histogram's range.
+    rejected: u64,
+}
+
+impl Default for Series {
+    fn default() -> Self {
+        let histogram = Histogram::new(3).expect("3 significant digits is within 0..=5");
+        Series { histogram, min: f64::INFINITY, max: f64::NEG_INFINITY, rejected: 0 }
+    }
+}
+
+impl Series {
+    /// Records one value (>= 0; anything else is counted as rejected).
+    pub fn record(&mut self, value: f64) {
+        let scaled = value * SCALE;
+        if !(0.0..1e18).contains(&scaled) || self.histogram.record(scaled.round() as u64).is_err() {
+            self.rejected += 1;
+            return;
+        }
+        self.min = self.min.min(value);
+        self.max = self.max.max(value);
+    }
+
+    /// How many values were recorded.
+    pub fn len(&self) -> u64 {
+        self.histogram.len()
+    }
+
+    /// True when no value was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.histogram.is_empty()
+    }
+
+    /// The value below which `q` of the values lie (nearest rank, to the histogram's precision:
+    /// the top of the value's bucket, capped at the exact maximum).
+    pub fn quantile(&self, q: f64) -> f64 {
+        (self.histogram.value_at_quantile(q) as f64 / SCALE).min(self.max)
+    }
+
+    /// Count, p50, p90, p95, p99, p99.9 and max (exact), and how many values were rejected;
+    /// `null` fields when empty.
+    pub fn summary(&self) -> Value {
+        if self.is_empty() {
+            return json!({ "n": 0, "p50": null, "p90": null, "p95": null, "p99": null, "p999": null, "max": null, "rejected": self.rejected });
+        }
+        json!({
+            "n": self.len(),
+            "p50": self.quantile(0.50),
+            "p90": self.quantile(0.90),
+            "p95": self.quantile(0.95),
+            "p99": self.quantile(0.99),
+            "p999": self.quantile(0.999),
+            "max": self.max,
+            "rejected": self.rejected,
+        })
+    }
+}
 
 /// A stage's report: named counters, per-label counts and latency or error samples.
 #[derive(Debug, Default, Clone)]
@@ -11,8 +85,8 @@ pub struct Stats {
     pub counters: BTreeMap<String, u64>,
     /// Counts per label (`rejected.stale`, ...), grouped by the map's key.
     pub labelled: BTreeMap<String, BTreeMap<String, u64>>,
-    /// Samples to summarise as percentiles (`e2e_us`, `world_error_m`, ...).
-    pub samples: BTreeMap<String, Vec<f64>>,
+    /// Samples summarised as percentiles (`e2e_us`, `world_error_m`, ...).
+    pub samples: BTreeMap<String, Series>,
     /// Anything else, verbatim.
     pub extra: Map<String, Value>,
 }
@@ -30,14 +104,17 @@ impl Stats {
 
     /// Records one sample of `name`.
     pub fn sample(&mut self, name: &str, value: f64) {
-        self.samples.entry(name.to_string()).or_default().push(value);
+        match self.samples.get_mut(name) {
+            Some(series) => series.record(value),
+            None => self.samples.entry(name.to_string()).or_default().record(value),
+        }
     }
 
-    /// The JSON a stage writes when it stops: counters, labelled counts, and for each sample set
-    /// its count, p50, p90, p95, p99 and max (the raw values too, so the launcher can merge).
+    /// The JSON a stage writes when it stops: counters, labelled counts, and for each sample
+    /// series its [`Series::summary`].
     pub fn to_json(&self) -> Value {
         let samples: Map<String, Value> =
-            self.samples.iter().map(|(k, v)| (k.clone(), json!({ "summary": summarize(v), "values": v }))).collect();
+            self.samples.iter().map(|(k, v)| (k.clone(), json!({ "summary": v.summary() }))).collect();
         json!({
             "counters": self.counters,
             "labelled": self.labelled,
@@ -88,5 +165,23 @@ mod tests {
         assert_eq!(s["n"], 2);
         assert_eq!(s["max"], 2.0);
         assert!(summarize(&[])["p50"].is_null());
+    }
+
+    #[test]
+    fn series_percentiles_hold_three_significant_digits() {
+        let mut s = Series::default();
+        for v in 1..=10_000 {
+            s.record(f64::from(v) * 0.1); // 0.1 .. 1000.0
+        }
+        s.record(f64::NAN);
+        s.record(-1.0);
+        let exact: Vec<f64> = (1..=10_000).map(|v| f64::from(v) * 0.1).collect();
+        for q in [0.5, 0.9, 0.99, 0.999] {
+            let (hdr, want) = (s.quantile(q), percentile(&exact, q));
+            assert!((hdr - want).abs() <= want * 1e-3, "q {q}: {hdr} vs {want}");
+        }
+        let j = s.summary();
+        assert_eq!((j["n"].as_u64(), j["max"].as_f64(), j["rejected"].as_u64()), (Some(10_000), Some(1000.0), Some(2)));
+        assert!(Series::default().summary()["p999"].is_null());
     }
 }
