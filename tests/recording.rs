@@ -284,7 +284,8 @@ fn the_pypi_mcap_reader_decodes_every_message_with_foxglove_schemas() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("inputs"), "{}", show(&o));
     let rec = reachline_record::read(&file).unwrap();
     for (topic, count) in &rec.message_counts {
-        assert_eq!(report["channels"][topic], *count, "{topic}: the two readers agree");
+        // check_mcap.py lists the channels that have messages (the log channel may have none).
+        assert_eq!(report["channels"][topic].as_u64().unwrap_or(0), *count, "{topic}: the two readers agree");
     }
     // Cut in half, as a crash would: both readers keep the same whole chunks.
     let bytes = std::fs::read(&file).unwrap();

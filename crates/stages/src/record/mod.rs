@@ -23,6 +23,7 @@
 //! | `reachline/<instance>/targets/latency` | `reachline.LatencyRecord` | each target's latency trail |
 //! | `reachline/<instance>/targets/scene` | `foxglove.SceneUpdate` | each target as a sphere in `world` |
 //! | `reachline/<instance>/truth`, `…/observations` | `reachline.GroundTruth`, `reachline.Observation` | synthetic runs |
+//! | `reachline/<instance>/log` | `foxglove.Log` | each line of every stage's log (`logs/<stage>.log` in the run directory), named after the stage |
 //!
 //! Times: the MCAP log time is when the recorder received a message and the publish time its
 //! capture, both as Unix ns (so Foxglove shows dates); the JSON fields keep the wire's
@@ -38,10 +39,12 @@
 //! batch_ms = 50.0            # wake at most this often (the queues hold the rest meanwhile)
 //! compression = "lz4"        # or "none"
 //! camera = "../cameras/realsense_d435i_ir_left.yaml"   # optional: a camera_info channel
+//! logs = true                # record the stages' log lines (what a stage writes after the recorder ends is not)
 //! ```
 
 mod convert;
 mod downscale;
+mod logs;
 mod metadata;
 
 use std::collections::BTreeMap;
@@ -51,7 +54,8 @@ use std::time::Duration;
 use reachline_camera::Camera;
 use reachline_config::ConfigError;
 use reachline_record::foxglove::{
-    CameraCalibration, FrameTransform, FrameTransforms, ImageEncoding, Primitive, RawImage, SceneEntity, SceneUpdate,
+    CameraCalibration, FrameTransform, FrameTransforms, ImageEncoding, Log, Primitive, RawImage, SceneEntity,
+    SceneUpdate,
 };
 use reachline_record::reachline::{
     DetectionsRecord, ExtrinsicUpdate, LatencyRecord, ObservationRecord, PointsRecord, TruthRecord, VerdictRecord,
@@ -87,6 +91,8 @@ pub struct Config {
     pub batch: Duration,
     /// The camera, for the `camera_info` channel.
     pub camera: Option<Camera>,
+    /// Record the stages' log lines.
+    pub logs: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -99,6 +105,7 @@ struct Doc {
     batch_ms: Option<f64>,
     compression: Option<String>,
     camera: Option<PathBuf>,
+    logs: Option<bool>,
 }
 
 impl Config {
@@ -148,6 +155,7 @@ impl Config {
             compression,
             batch: Duration::from_secs_f64(batch_ms * 1e-3),
             camera,
+            logs: doc.logs.unwrap_or(true),
         })
     }
 }
@@ -292,6 +300,28 @@ pub fn run(
     if observations_in.is_some() {
         rec.channel::<ObservationRecord>(topic(OBSERVATIONS)?)?;
     }
+    let log_t = topic("log")?;
+    let mut logs = config.logs.then(|| logs::LogTail::new(&limits.out_dir.join("logs")));
+    if logs.is_some() {
+        rec.channel::<Log<'_>>(log_t.clone())?;
+    }
+    let mut lines: Vec<(String, String)> = Vec::new();
+    let mut record_logs = |rec: &mut Recorder, logs: &mut Option<logs::LogTail>, stats: &mut Stats| {
+        let Some(tail) = logs else { return };
+        tail.poll(&mut lines);
+        let now = clock.now_ns();
+        for (stage, line) in lines.drain(..) {
+            let log = Log {
+                timestamp_ns: rec.unix(now),
+                level: logs::level(&line),
+                message: &line,
+                name: &stage,
+                file: "",
+                line: 0,
+            };
+            rec.write(&log_t, now, now, &log, stats);
+        }
+    };
     let mut stats = Stats::default();
     stats.extra.insert("file".into(), serde_json::Value::String(path.display().to_string()));
     ready();
@@ -485,6 +515,7 @@ pub fn run(
                 rec.write(&scene_t, recv, capture, &SceneUpdate { deletions: &[], entities: &[entity] }, &mut stats);
             }
         }
+        record_logs(&mut rec, &mut logs, &mut stats);
         if rec.failed.is_none()
             && let Err(e) = rec.writer.flush_if_due()
         {
@@ -494,6 +525,7 @@ pub fn run(
         clock.sleep_until(clock.now_ns() + config.batch.as_nanos() as i64);
         Ok(())
     })?;
+    record_logs(&mut rec, &mut logs, &mut stats);
     stats.count("chunks", rec.writer.chunks_written());
     if let Some(e) = rec.failed {
         return Err(record_error(e));
