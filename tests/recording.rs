@@ -76,6 +76,13 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
         assert_eq!(count(channel), n(recorded), "{channel}");
     }
     assert!(s["recording"]["not_recorded"].is_null(), "{:#}", s["recording"]);
+    // Nothing was missed, and the summary says so per channel. (Refine's first extrinsic goes
+    // out before the recorder subscribes; it re-sends every 100 ms.)
+    let lost = s["recording"]["lost"].as_object().expect("lost per channel");
+    for b in ["frames", "depth", "state", "truth", "detections", "points", "verdicts", "targets"] {
+        assert_eq!(lost.get(b).and_then(Value::as_u64), Some(0), "{b}: {:#}", s["recording"]);
+    }
+    assert!(lost["extrinsic"].as_u64().unwrap() <= 1, "{:#}", s["recording"]);
 
     // The run can be reproduced from the file: the pipeline and every config it loaded.
     let run = rec.run().unwrap().expect("reachline.run metadata");

@@ -16,7 +16,7 @@
 //! | `latency_us.stages.<stage>` | the stage's own work (receive to send), µs |
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
 //! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
-//! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` per channel, `chunks` |
+//! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` (a write failed) per channel, `lost` per channel (sent by its producer but never received: the recorder fell behind), `chunks` |
 //! | `stage_exits.<stage>` | exit code or signal, log and report files |
 //! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
 
@@ -77,6 +77,7 @@ pub fn build(
             "recorded": r["labelled"]["recorded"],
             "subsampled": r["labelled"]["subsampled"],
             "not_recorded": r["labelled"]["not_recorded"],
+            "lost": lost(r, &|kind, name| counter(of_kind(kind), name)),
             "chunks": r["counters"]["chunks"],
         })
     });
@@ -153,6 +154,35 @@ pub fn build(
         "shm_leftovers": left,
         "stale_files_removed_at_start": stale_files_removed,
     })
+}
+
+/// What the recorder missed per channel: what the producer says it sent, less what was
+/// recorded, subsampled or failed to write (messages the recorder's queue dropped while it fell
+/// behind; iceoryx2 does not count them for the subscriber). Channels whose producer does not
+/// count its sends (or a derived channel) are left out.
+fn lost(record: &Value, sent: &dyn Fn(Kind, &str) -> u64) -> Value {
+    let producers: [(&str, Kind, &str); 9] = [
+        ("frames", Kind::Ingest, "frames"),
+        ("depth", Kind::Ingest, "frames"),
+        ("state", Kind::Ingest, "states"),
+        ("truth", Kind::Ingest, "truth"),
+        ("observations", Kind::Ingest, "observations"),
+        ("detections", Kind::Detect, "frames"),
+        ("points", Kind::Backproject, "frames"),
+        ("verdicts", Kind::Reach, "verdicts"),
+        ("targets", Kind::Publish, "published"),
+    ];
+    let extrinsic = ("extrinsic", Kind::Refine, "extrinsic_sent");
+    let get = |group: &str, channel: &str| record["labelled"][group][channel].as_u64().unwrap_or(0);
+    let mut out = Map::new();
+    for (channel, kind, name) in producers.into_iter().chain([extrinsic]) {
+        let seen = get("recorded", channel) + get("subsampled", channel) + get("not_recorded", channel);
+        if seen == 0 && record["labelled"]["recorded"].get(channel).is_none() {
+            continue; // not a recorded channel
+        }
+        out.insert(channel.to_string(), json!(sent(kind, name).saturating_sub(seen)));
+    }
+    Value::Object(out)
 }
 
 /// Each extrinsic version refine published, with its error against the true mounting.
@@ -248,12 +278,14 @@ pub fn table(summary: &Value) -> String {
     }
     if let Some(r) = summary["recording"].as_object() {
         let total: u64 = r["recorded"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum();
-        let lost: u64 = r["not_recorded"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum();
+        let sum = |key: &str| -> u64 { r[key].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum() };
+        let (failed, lost) = (sum("not_recorded"), sum("lost"));
         out += &format!(
-            "recording: {} ({total} messages in {} chunks{})\n",
+            "recording: {} ({total} messages in {} chunks{}{})\n",
             r["file"].as_str().unwrap_or("?"),
             r["chunks"],
-            if lost > 0 { format!(", {lost} NOT recorded") } else { String::new() }
+            if failed > 0 { format!(", {failed} NOT written") } else { String::new() },
+            if lost > 0 { format!(", {lost} missed by the recorder") } else { String::new() }
         );
     }
     for (name, e) in summary["stage_exits"].as_object().into_iter().flatten() {

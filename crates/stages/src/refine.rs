@@ -145,7 +145,9 @@ pub fn run(
     let (body, optical) = (FrameName::new("base_link")?, FrameName::new("camera_optical")?);
     let mut stats = Stats::default();
     let mut version = 1u32;
+    let sent = std::cell::Cell::new(0u64); // every send, re-sends included (the recorder's denominator)
     let publish = |X_BC: &Isometry3<f64>, version: u32, source: ExtrinsicSource, quality: [f64; 4], pairs: usize| {
+        sent.set(sent.get() + 1);
         let now = clock.now_ns();
         let mut e = Extrinsic {
             header: Header::new(u64::from(version), now, body),
@@ -287,6 +289,7 @@ pub fn run(
         Ok(())
     })?;
     extrinsic_out.end()?;
+    stats.count("extrinsic_sent", sent.get());
     stats.extra.insert("extrinsics".into(), serde_json::Value::Array(published));
     Ok(stats)
 }
