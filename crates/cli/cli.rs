@@ -195,6 +195,9 @@ enum Command {
         /// Record the stage's tracing spans and write them here as a Chrome trace when it stops.
         #[arg(long)]
         trace: Option<PathBuf>,
+        /// Which restart of the stage this is (the launcher passes it; 0 or absent: the first start).
+        #[arg(long)]
+        incarnation: Option<u32>,
     },
 }
 
@@ -337,8 +340,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)
         }
         Command::Validate { pipelines } => commands::pipeline::validate(&pipelines, &mut io::stdout().lock()),
-        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir, trace } => {
-            let args = commands::pipeline::StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace };
+        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir, trace, incarnation } => {
+            let args = commands::pipeline::StageArgs {
+                kind,
+                pipeline,
+                name,
+                instance,
+                frames,
+                report,
+                out_dir,
+                trace,
+                incarnation,
+            };
             commands::pipeline::stage(args)
         }
     }

@@ -102,11 +102,13 @@ pub struct StageArgs {
     pub out_dir: Option<PathBuf>,
     /// Where to write the spans.
     pub trace: Option<PathBuf>,
+    /// Which restart of the stage this is (the launcher passes it).
+    pub incarnation: Option<u32>,
 }
 
 /// `reachline stage KIND`: one stage process, as the launcher starts it (or by hand, to debug).
 pub fn stage(args: StageArgs) -> Result<ExitCode> {
-    let StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace } = args;
+    let StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace, incarnation } = args;
     let (kind, pipeline) = (kind.as_str(), pipeline.as_path());
     let kind = Kind::parse(kind).with_context(|| {
         format!("unknown stage kind {kind:?} (accepted: {})", Kind::ALL.map(Kind::as_str).join(", "))
@@ -135,6 +137,7 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
         latency_budget_ns: p.latency_budget_ns,
         pipeline: pipeline.to_path_buf(),
         out_dir: out_dir.unwrap_or_else(|| PathBuf::from(".")),
+        incarnation: incarnation.unwrap_or(0),
     };
     let mut ready = || {
         println!("READY");

@@ -1,8 +1,9 @@
 //! Starting, watching, stopping and reaping the stage processes of one run.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -11,6 +12,7 @@ use iceoryx2::node::{Node, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
+use reachline_stages::pipeline::Restart;
 use reachline_stages::{Pipeline, StageSpec};
 use reachline_wire::service;
 use serde_json::Value;
@@ -25,9 +27,107 @@ const TICK: Duration = Duration::from_millis(50);
 
 struct Running {
     spec: StageSpec,
+    /// Its place in the start order (what its READY line reports).
+    index: usize,
     child: Child,
     exit: Option<ExitStatus>,
     log: std::path::PathBuf,
+    /// How each earlier incarnation ended, oldest first.
+    restarts: Vec<ExitStatus>,
+    /// When the next incarnation starts (its backoff), once the launcher has decided to restart it.
+    restart_at: Option<Instant>,
+}
+
+/// What every stage process is started with.
+struct Launch<'a> {
+    pipeline: &'a Pipeline,
+    options: &'a RunOptions,
+    instance: &'a str,
+    frames: Option<u64>,
+    tx: mpsc::Sender<usize>,
+}
+
+/// The first restart waits this long, each next one twice as long, up to [`MAX_BACKOFF`].
+const FIRST_BACKOFF: Duration = Duration::from_millis(100);
+const MAX_BACKOFF: Duration = Duration::from_secs(5);
+
+fn backoff(restarts: usize) -> Duration {
+    FIRST_BACKOFF.saturating_mul(1u32 << restarts.min(16)).min(MAX_BACKOFF)
+}
+
+/// Whether the stage's policy restarts it after `status`, with `restarts` restarts behind it.
+/// A source is never restarted: its sequence numbers and clock anchor would start over.
+fn wants_restart(spec: &StageSpec, status: ExitStatus, restarts: usize) -> bool {
+    !is_source(spec.kind)
+        && restarts < spec.max_restarts as usize
+        && match spec.restart {
+            Restart::Never => false,
+            Restart::OnFailure => !status.success(),
+            Restart::Always => true,
+        }
+}
+
+/// Starts incarnation `restarts` (0: the first) of `spec`; its stderr goes to `log` (appended to
+/// on a restart, after a line saying why).
+fn spawn(
+    l: &Launch<'_>,
+    spec: &StageSpec,
+    index: usize,
+    log: &Path,
+    restarts: &[ExitStatus],
+) -> Result<Child, LaunchError> {
+    let io = |what: String| move |source| LaunchError::Io { what, source };
+    let stderr = if restarts.is_empty() {
+        File::create(log).map_err(io(format!("create {}", log.display())))?
+    } else {
+        let mut f = OpenOptions::new().append(true).open(log).map_err(io(format!("open {}", log.display())))?;
+        let last = restarts.last().map_or_else(String::new, |s| s.to_string());
+        let _ =
+            writeln!(f, "--- reachline run: restart {} of {} after it exited ({last}) ---", restarts.len(), spec.name);
+        f
+    };
+    let options = l.options;
+    let mut command = Command::new(&options.exe);
+    command
+        .arg("stage")
+        .arg(spec.kind.as_str())
+        .arg("--pipeline")
+        .arg(&l.pipeline.path)
+        .arg("--name")
+        .arg(&spec.name)
+        .arg("--instance")
+        .arg(l.instance)
+        .arg("--report")
+        .arg(report_path(options, spec))
+        .arg("--out-dir")
+        .arg(&options.out)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(stderr)
+        .process_group(0);
+    if let Some(n) = l.frames {
+        command.arg("--frames").arg(n.to_string());
+    }
+    if options.trace {
+        command.arg("--trace").arg(trace_path(options, spec));
+    }
+    if !restarts.is_empty() {
+        command.arg("--incarnation").arg(restarts.len().to_string());
+    }
+    let mut child = command.spawn().map_err(io(format!("start stage {}", spec.name)))?;
+    let stdout = child.stdout.take().expect("piped");
+    let tx = l.tx.clone();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            if line.trim() == "READY" {
+                let _ = tx.send(index);
+            }
+        }
+    });
+    if options.verbose {
+        eprintln!("reachline run: started {} (pid {})", spec.name, child.id());
+    }
+    Ok(child)
 }
 
 /// Runs `pipeline` to completion (or Ctrl-C) and returns the summary written to
@@ -55,6 +155,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     let frames = if options.duration.is_some() { options.frames } else { options.frames.or(pipeline.frames) };
 
     let (tx, rx) = mpsc::channel::<usize>();
+    let launch = Launch { pipeline, options, instance: &instance, frames, tx };
     let mut running: Vec<Running> = Vec::new();
     let order: Vec<&StageSpec> = pipeline
         .stages
@@ -75,45 +176,16 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             break;
         }
         let log = options.out.join("logs").join(format!("{}.log", spec.name));
-        let stderr = File::create(&log).map_err(io(format!("create {}", log.display())))?;
-        let mut command = Command::new(&options.exe);
-        command
-            .arg("stage")
-            .arg(spec.kind.as_str())
-            .arg("--pipeline")
-            .arg(&pipeline.path)
-            .arg("--name")
-            .arg(&spec.name)
-            .arg("--instance")
-            .arg(&instance)
-            .arg("--report")
-            .arg(report_path(options, spec))
-            .arg("--out-dir")
-            .arg(&options.out)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(stderr)
-            .process_group(0);
-        if let Some(n) = frames {
-            command.arg("--frames").arg(n.to_string());
-        }
-        if options.trace {
-            command.arg("--trace").arg(trace_path(options, spec));
-        }
-        let mut child = command.spawn().map_err(io(format!("start stage {}", spec.name)))?;
-        let stdout = child.stdout.take().expect("piped");
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                if line.trim() == "READY" {
-                    let _ = tx.send(i);
-                }
-            }
+        let child = spawn(&launch, spec, i, &log, &[])?;
+        running.push(Running {
+            spec: (*spec).clone(),
+            index: i,
+            child,
+            exit: None,
+            log,
+            restarts: Vec::new(),
+            restart_at: None,
         });
-        if options.verbose {
-            eprintln!("reachline run: started {} (pid {})", spec.name, child.id());
-        }
-        running.push(Running { spec: (*spec).clone(), child, exit: None, log });
         ready.push(false);
     }
     if failure.is_none()
@@ -133,10 +205,15 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     }
     loop {
         reap(&mut running);
+        if !stop_sent {
+            restart_due(&launch, &mut running)?;
+        }
         if running.iter().filter(|r| is_source(r.spec.kind)).all(|r| r.exit.is_some()) {
             break;
         }
-        let failed = running.iter().any(|r| r.exit.is_some_and(|s| !s.success()));
+        let failed = running
+            .iter()
+            .any(|r| r.exit.is_some_and(|s| !s.success() && !wants_restart(&r.spec, s, r.restarts.len())));
         let interrupted = SignalHandler::termination_requested();
         let timed_out = options.duration.is_some_and(|d| ran_from.elapsed() >= d);
         if !stop_sent && (failed || interrupted || timed_out) {
@@ -179,6 +256,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             signal: r.exit.and_then(|s| s.signal()),
             log: r.log.clone(),
             report: report_path(options, &r.spec),
+            restarts: r.restarts.iter().map(|s| s.to_string()).collect(),
         })
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
@@ -192,6 +270,40 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
         Some(e) => Err(e),
         None => Ok(summary),
     }
+}
+
+/// Restarts each exited stage whose policy says so, once its backoff has passed.
+fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), LaunchError> {
+    let now = Instant::now();
+    for r in running.iter_mut() {
+        let Some(status) = r.exit else { continue };
+        if !wants_restart(&r.spec, status, r.restarts.len()) {
+            continue;
+        }
+        match r.restart_at {
+            None => {
+                let wait = backoff(r.restarts.len());
+                r.restart_at = Some(now + wait);
+                if launch.options.verbose {
+                    eprintln!(
+                        "reachline run: {} exited ({status}); restart {} of at most {} in {} ms",
+                        r.spec.name,
+                        r.restarts.len() + 1,
+                        r.spec.max_restarts,
+                        wait.as_millis()
+                    );
+                }
+            }
+            Some(at) if now >= at => {
+                r.restarts.push(status);
+                r.child = spawn(launch, &r.spec, r.index, &r.log, &r.restarts)?;
+                r.exit = None;
+                r.restart_at = None;
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
 }
 
 fn report_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {

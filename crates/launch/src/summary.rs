@@ -17,7 +17,7 @@
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
 //! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
 //! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` (a write failed) per channel, `lost` per channel (sent by its producer but never received: the recorder fell behind), `chunks` |
-//! | `stage_exits.<stage>` | exit code or signal, log and report files |
+//! | `stage_exits.<stage>` | exit code or signal of its last process, log and report files, `restarts`: how each earlier process ended (the counters of a killed process are lost with it) |
 //! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
 
 use std::collections::BTreeMap;
@@ -43,6 +43,8 @@ pub struct StageExit {
     pub log: PathBuf,
     /// Its report.
     pub report: PathBuf,
+    /// How each earlier incarnation ended, when the launcher restarted it (oldest first).
+    pub restarts: Vec<String>,
 }
 
 fn read(path: &Path) -> Option<Value> {
@@ -116,6 +118,7 @@ pub fn build(
                     "signal": e.signal,
                     "log": e.log,
                     "report": e.report,
+                    "restarts": e.restarts,
                 }),
             )
         })
@@ -289,6 +292,10 @@ pub fn table(summary: &Value) -> String {
         );
     }
     for (name, e) in summary["stage_exits"].as_object().into_iter().flatten() {
+        if let Some(list) = e["restarts"].as_array().filter(|l| !l.is_empty()) {
+            let why: Vec<&str> = list.iter().filter_map(Value::as_str).collect();
+            out += &format!("stage {name} restarted {} times (after: {})\n", list.len(), why.join("; "));
+        }
         if e["code"] != json!(0) {
             out += &format!(
                 "stage {name} failed: code {} signal {} (log {})\n",

@@ -57,6 +57,9 @@ pub struct RunLimits {
     pub pipeline: PathBuf,
     /// The run directory, where a stage that writes files (the recorder) writes them.
     pub out_dir: PathBuf,
+    /// 0 for the first process of the stage, N for its N-th restart (a restarted recorder writes
+    /// a file of its own rather than over the one its predecessor left).
+    pub incarnation: u32,
 }
 
 /// Checks a stage's config file the way the stage would load it, and that its source can serve

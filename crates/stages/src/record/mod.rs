@@ -224,7 +224,13 @@ pub fn run(
 ) -> Result<Stats, StageError> {
     let instance = ports.instance().to_string();
     let topic = |b: &str| -> Result<String, StageError> { Ok(service_name(&instance, b)?.as_str().to_string()) };
-    let path = limits.out_dir.join(&config.file);
+    // A restarted recorder starts a file of its own (`recording.1.mcap`, ...): the one its
+    // predecessor left is readable up to its last whole chunk and must not be written over.
+    let file = match limits.incarnation {
+        0 => config.file.clone(),
+        n => config.file.with_extension(format!("{n}.mcap")),
+    };
+    let path = limits.out_dir.join(&file);
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| StageError::Other(format!("create {}: {e}", dir.display())))?;
     }

@@ -1,0 +1,144 @@
+//! Crash recovery: each stage of the default pipeline, in turn, is killed with SIGKILL during a
+//! run whose pipeline restarts it (`restart = "on-failure"`). The launcher reaps and restarts
+//! it, the pipeline publishes targets of frames captured after the kill, nothing is published
+//! twice or from invalid data, the recording survives (a killed recorder leaves a readable file
+//! and its successor starts another), and no shared memory is left. The recovery time of each
+//! is printed (the README's fault table quotes them); it is not asserted.
+
+use std::collections::BTreeSet;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The default pipeline with every stage but ingest restarted on failure.
+fn restarting_pipeline(dir: &Path) -> PathBuf {
+    let mut text = std::fs::read_to_string(root().join("pipelines/default.toml"))
+        .unwrap()
+        .replace("\"../config", &format!("\"{}", root().join("config").display()));
+    for stage in ["detect", "backproject", "refine", "reach", "publish", "record"] {
+        let at = format!("name = \"{stage}\"\nkind = \"{stage}\"\n");
+        assert!(text.contains(&at), "{stage}");
+        text = text.replace(&at, &format!("{at}restart = \"on-failure\"\nmax_restarts = 2\n"));
+    }
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("restarting.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The published targets of a recording: `(seq, detection_index, verdict, p_WT, capture, publish send)`.
+fn targets(file: &Path) -> Vec<(u64, u64, String, Vec<f64>, i64, i64)> {
+    let rec = reachline_record::read(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let topic = |tail: &str| rec.channels.values().map(|c| c.topic.clone()).find(|t| t.ends_with(tail));
+    let (Some(targets), Some(latency)) = (topic("/targets"), topic("/targets/latency")) else { return Vec::new() };
+    let sends: Vec<i64> = rec
+        .messages_on(&latency)
+        .map(|m| {
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            v["hops"].as_array().unwrap().last().unwrap()["send_ns"].as_i64().unwrap()
+        })
+        .collect();
+    rec.messages_on(&targets)
+        .zip(sends)
+        .map(|(m, send)| {
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            let p = v["p_WT"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
+            (
+                v["seq"].as_u64().unwrap(),
+                v["detection_index"].as_u64().unwrap(),
+                v["verdict"].as_str().unwrap().to_string(),
+                p,
+                v["capture_ns"].as_i64().unwrap(),
+                send,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("faults-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let pipeline = restarting_pipeline(&dir);
+    let mut table = Vec::new();
+    for victim in ["detect", "backproject", "refine", "reach", "publish", "record"] {
+        let out = dir.join(victim);
+        let instance = format!("t-fault-{}-{victim}", std::process::id() % 10_000);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .args(["run", "--duration", "6", "--instance", &instance, "--out"])
+            .arg(&out)
+            .arg(&pipeline)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+        let mut pid = None;
+        for line in lines.by_ref() {
+            let line = line.unwrap();
+            if let Some(rest) = line.strip_prefix(&format!("reachline run: started {victim} (pid ")) {
+                pid = rest.trim_end_matches(')').parse::<u32>().ok();
+            }
+            if line.contains("stages ready") {
+                break;
+            }
+        }
+        let pid = pid.unwrap_or_else(|| panic!("the launcher names {victim}'s pid"));
+        std::thread::sleep(Duration::from_millis(2500));
+        let killed_ns = reachline_wire::monotonic_ns();
+        assert!(Command::new("kill").args(["-KILL", &pid.to_string()]).status().unwrap().success());
+        let rest: Vec<String> = lines.map_while(Result::ok).collect();
+        let status = child.wait().unwrap();
+        let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+        let s: Value = serde_json::from_str(&text).unwrap();
+        assert!(status.success(), "{victim}: the run recovers and ends well: {status}\n{}\n{text}", rest.join("\n"));
+        assert_eq!(
+            s["stage_exits"][victim]["restarts"],
+            serde_json::json!(["signal: 9 (SIGKILL)"]),
+            "{victim}: {:#}",
+            s["stage_exits"]
+        );
+        assert!(rest.iter().any(|l| l.contains(&format!("{victim} exited"))), "{}", rest.join("\n"));
+        assert_eq!(s["shm_leftovers"], Value::Array(vec![]), "{victim}: the dead process's files are cleaned");
+
+        // What was published, from the recording (a killed recorder's file and its successor's).
+        let mut published = targets(&out.join("recording.mcap"));
+        if victim == "record" {
+            assert!(reachline_record::read(out.join("recording.mcap")).unwrap().truncated, "cut off by the kill");
+            published.extend(targets(&out.join("recording.1.mcap")));
+        }
+        let budget_ns = 20_000_000;
+        let mut seen = BTreeSet::new();
+        for (seq, index, verdict, p, capture, send) in &published {
+            assert!(seen.insert((*seq, *index)), "{victim}: target {seq}/{index} published twice");
+            assert_eq!(verdict, "reachable", "{victim}: only reachable targets are published");
+            assert!(p.iter().all(|x| x.is_finite()), "{victim}: {p:?}");
+            assert!(send - capture <= budget_ns, "{victim}: a stale target was published");
+        }
+        // Recovery: the first target of a frame captured after the kill.
+        let first = published.iter().filter(|t| t.4 > killed_ns).map(|t| t.5).min();
+        let Some(first) = first else { panic!("{victim}: no target of a frame captured after the kill was published") };
+        let recovery_ms = (first - killed_ns) as f64 * 1e-6;
+        let captured = s["frames_captured"].as_u64().unwrap();
+        let processed = s["frames_processed"].as_u64().unwrap();
+        table.push(format!(
+            "| {victim} | {recovery_ms:.0} ms | {captured} | {processed} | {} |",
+            s["targets_published"]
+        ));
+    }
+    println!(
+        "\n| stage killed | first target after the kill | frames captured | frames processed (last backproject process) | targets published (last publish process) |"
+    );
+    println!("|---|---|---|---|---|");
+    for row in table {
+        println!("{row}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
