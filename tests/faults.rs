@@ -1,5 +1,6 @@
 //! Crash recovery: each stage of the default pipeline, in turn, is killed with SIGKILL during a
-//! run whose pipeline restarts it (`restart = "on-failure"`). The launcher reaps and restarts
+//! run whose pipeline restarts it (`restart = "on-failure"`), and one is frozen with SIGSTOP
+//! (a hang: no heartbeat within the pipeline's `heartbeat_timeout_ms`, so the launcher kills it). The launcher reaps and restarts
 //! it, the pipeline publishes targets of frames captured after the kill, nothing is published
 //! twice or from invalid data, the recording survives (a killed recorder leaves a readable file
 //! and its successor starts another), and no shared memory is left. The recovery time of each
@@ -27,27 +28,31 @@ fn restarting_pipeline(dir: &Path) -> PathBuf {
         assert!(text.contains(&at), "{stage}");
         text = text.replace(&at, &format!("{at}restart = \"on-failure\"\nmax_restarts = 2\n"));
     }
+    text = text.replace("frames = 300", "frames = 300\nheartbeat_timeout_ms = 1000");
     std::fs::create_dir_all(dir).unwrap();
     let path = dir.join("restarting.toml");
     std::fs::write(&path, text).unwrap();
     path
 }
 
-/// The published targets of a recording: `(seq, detection_index, verdict, p_WT, capture, publish send)`.
-fn targets(file: &Path) -> Vec<(u64, u64, String, Vec<f64>, i64, i64)> {
+/// The published targets of a recording: `(seq, detection_index, verdict, p_WT, capture, publish
+/// receive, publish send)`.
+#[allow(clippy::type_complexity)]
+fn targets(file: &Path) -> Vec<(u64, u64, String, Vec<f64>, i64, i64, i64)> {
     let rec = reachline_record::read(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
     let topic = |tail: &str| rec.channels.values().map(|c| c.topic.clone()).find(|t| t.ends_with(tail));
     let (Some(targets), Some(latency)) = (topic("/targets"), topic("/targets/latency")) else { return Vec::new() };
-    let sends: Vec<i64> = rec
+    let publish_hops: Vec<(i64, i64)> = rec
         .messages_on(&latency)
         .map(|m| {
             let v: Value = serde_json::from_slice(&m.data).unwrap();
-            v["hops"].as_array().unwrap().last().unwrap()["send_ns"].as_i64().unwrap()
+            let h = v["hops"].as_array().unwrap().last().unwrap().clone();
+            (h["recv_ns"].as_i64().unwrap(), h["send_ns"].as_i64().unwrap())
         })
         .collect();
     rec.messages_on(&targets)
-        .zip(sends)
-        .map(|(m, send)| {
+        .zip(publish_hops)
+        .map(|(m, (recv, send))| {
             let v: Value = serde_json::from_slice(&m.data).unwrap();
             let p = v["p_WT"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
             (
@@ -56,6 +61,7 @@ fn targets(file: &Path) -> Vec<(u64, u64, String, Vec<f64>, i64, i64)> {
                 v["verdict"].as_str().unwrap().to_string(),
                 p,
                 v["capture_ns"].as_i64().unwrap(),
+                recv,
                 send,
             )
         })
@@ -68,9 +74,18 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
     let _ = std::fs::remove_dir_all(&dir);
     let pipeline = restarting_pipeline(&dir);
     let mut table = Vec::new();
-    for victim in ["detect", "backproject", "refine", "reach", "publish", "record"] {
-        let out = dir.join(victim);
-        let instance = format!("t-fault-{}-{victim}", std::process::id() % 10_000);
+    let faults = [
+        ("detect", "KILL"),
+        ("backproject", "KILL"),
+        ("refine", "KILL"),
+        ("reach", "KILL"),
+        ("publish", "KILL"),
+        ("record", "KILL"),
+        ("backproject", "STOP"),
+    ];
+    for (victim, signal) in faults {
+        let out = dir.join(format!("{victim}-{signal}"));
+        let instance = format!("t-fault-{}-{victim}-{}", std::process::id() % 10_000, signal.to_lowercase());
         let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
             .args(["run", "--duration", "6", "--instance", &instance, "--out"])
             .arg(&out)
@@ -93,18 +108,17 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
         let pid = pid.unwrap_or_else(|| panic!("the launcher names {victim}'s pid"));
         std::thread::sleep(Duration::from_millis(2500));
         let killed_ns = reachline_wire::monotonic_ns();
-        assert!(Command::new("kill").args(["-KILL", &pid.to_string()]).status().unwrap().success());
+        assert!(Command::new("kill").args([&format!("-{signal}"), &pid.to_string()]).status().unwrap().success());
         let rest: Vec<String> = lines.map_while(Result::ok).collect();
         let status = child.wait().unwrap();
         let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
         let s: Value = serde_json::from_str(&text).unwrap();
         assert!(status.success(), "{victim}: the run recovers and ends well: {status}\n{}\n{text}", rest.join("\n"));
-        assert_eq!(
-            s["stage_exits"][victim]["restarts"],
-            serde_json::json!(["signal: 9 (SIGKILL)"]),
-            "{victim}: {:#}",
-            s["stage_exits"]
-        );
+        let why = match signal {
+            "KILL" => "signal: 9 (SIGKILL)",
+            _ => "hung: no heartbeat, killed (signal: 9 (SIGKILL))",
+        };
+        assert_eq!(s["stage_exits"][victim]["restarts"], serde_json::json!([why]), "{victim}: {:#}", s["stage_exits"]);
         assert!(rest.iter().any(|l| l.contains(&format!("{victim} exited"))), "{}", rest.join("\n"));
         assert_eq!(s["shm_leftovers"], Value::Array(vec![]), "{victim}: the dead process's files are cleaned");
 
@@ -116,20 +130,20 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
         }
         let budget_ns = 20_000_000;
         let mut seen = BTreeSet::new();
-        for (seq, index, verdict, p, capture, send) in &published {
+        for (seq, index, verdict, p, capture, recv, _) in &published {
             assert!(seen.insert((*seq, *index)), "{victim}: target {seq}/{index} published twice");
             assert_eq!(verdict, "reachable", "{victim}: only reachable targets are published");
             assert!(p.iter().all(|x| x.is_finite()), "{victim}: {p:?}");
-            assert!(send - capture <= budget_ns, "{victim}: a stale target was published");
+            assert!(recv - capture <= budget_ns, "{victim}: a target stale at the gate was published");
         }
         // Recovery: the first target of a frame captured after the kill.
-        let first = published.iter().filter(|t| t.4 > killed_ns).map(|t| t.5).min();
+        let first = published.iter().filter(|t| t.4 > killed_ns).map(|t| t.6).min();
         let Some(first) = first else { panic!("{victim}: no target of a frame captured after the kill was published") };
         let recovery_ms = (first - killed_ns) as f64 * 1e-6;
         let captured = s["frames_captured"].as_u64().unwrap();
         let processed = s["frames_processed"].as_u64().unwrap();
         table.push(format!(
-            "| {victim} | {recovery_ms:.0} ms | {captured} | {processed} | {} |",
+            "| {victim} (SIG{signal}) | {recovery_ms:.0} ms | {captured} | {processed} | {} |",
             s["targets_published"]
         ));
     }

@@ -198,6 +198,9 @@ enum Command {
         /// Which restart of the stage this is (the launcher passes it; 0 or absent: the first start).
         #[arg(long)]
         incarnation: Option<u32>,
+        /// Print ALIVE on stdout from the stage's main loop (the launcher watches for hung stages).
+        #[arg(long)]
+        heartbeat: bool,
     },
 }
 
@@ -340,7 +343,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             commands::export_tum::run(&world, frames, &out, &mut io::stdout().lock()).map(|()| ExitCode::SUCCESS)
         }
         Command::Validate { pipelines } => commands::pipeline::validate(&pipelines, &mut io::stdout().lock()),
-        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir, trace, incarnation } => {
+        Command::Stage { kind, pipeline, name, instance, frames, report, out_dir, trace, incarnation, heartbeat } => {
             let args = commands::pipeline::StageArgs {
                 kind,
                 pipeline,
@@ -351,6 +354,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 out_dir,
                 trace,
                 incarnation,
+                heartbeat,
             };
             commands::pipeline::stage(args)
         }

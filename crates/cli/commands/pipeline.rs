@@ -104,11 +104,16 @@ pub struct StageArgs {
     pub trace: Option<PathBuf>,
     /// Which restart of the stage this is (the launcher passes it).
     pub incarnation: Option<u32>,
+    /// Print heartbeats for the launcher.
+    pub heartbeat: bool,
 }
 
 /// `reachline stage KIND`: one stage process, as the launcher starts it (or by hand, to debug).
 pub fn stage(args: StageArgs) -> Result<ExitCode> {
-    let StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace, incarnation } = args;
+    let StageArgs { kind, pipeline, name, instance, frames, report, out_dir, trace, incarnation, heartbeat } = args;
+    if heartbeat {
+        reachline_stages::heartbeat::enable();
+    }
     let (kind, pipeline) = (kind.as_str(), pipeline.as_path());
     let kind = Kind::parse(kind).with_context(|| {
         format!("unknown stage kind {kind:?} (accepted: {})", Kind::ALL.map(Kind::as_str).join(", "))

@@ -33,9 +33,24 @@ struct Running {
     exit: Option<ExitStatus>,
     log: std::path::PathBuf,
     /// How each earlier incarnation ended, oldest first.
-    restarts: Vec<ExitStatus>,
+    restarts: Vec<String>,
     /// When the next incarnation starts (its backoff), once the launcher has decided to restart it.
     restart_at: Option<Instant>,
+    /// The current process said READY.
+    ready: bool,
+    /// Its last heartbeat (or when it became ready).
+    last_beat: Instant,
+    /// The launcher killed the current process for want of heartbeats.
+    hung: bool,
+}
+
+/// A line a stage process printed on stdout, by its place in the start order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Line {
+    /// `READY`: every port is open.
+    Ready(usize),
+    /// `ALIVE`: a heartbeat.
+    Alive(usize),
 }
 
 /// What every stage process is started with.
@@ -44,7 +59,7 @@ struct Launch<'a> {
     options: &'a RunOptions,
     instance: &'a str,
     frames: Option<u64>,
-    tx: mpsc::Sender<usize>,
+    tx: mpsc::Sender<Line>,
 }
 
 /// The first restart waits this long, each next one twice as long, up to [`MAX_BACKOFF`].
@@ -74,14 +89,14 @@ fn spawn(
     spec: &StageSpec,
     index: usize,
     log: &Path,
-    restarts: &[ExitStatus],
+    restarts: &[String],
 ) -> Result<Child, LaunchError> {
     let io = |what: String| move |source| LaunchError::Io { what, source };
     let stderr = if restarts.is_empty() {
         File::create(log).map_err(io(format!("create {}", log.display())))?
     } else {
         let mut f = OpenOptions::new().append(true).open(log).map_err(io(format!("open {}", log.display())))?;
-        let last = restarts.last().map_or_else(String::new, |s| s.to_string());
+        let last = restarts.last().map_or("", String::as_str);
         let _ =
             writeln!(f, "--- reachline run: restart {} of {} after it exited ({last}) ---", restarts.len(), spec.name);
         f
@@ -114,13 +129,21 @@ fn spawn(
     if !restarts.is_empty() {
         command.arg("--incarnation").arg(restarts.len().to_string());
     }
+    if l.pipeline.heartbeat_timeout_ns.is_some() {
+        command.arg("--heartbeat");
+    }
     let mut child = command.spawn().map_err(io(format!("start stage {}", spec.name)))?;
     let stdout = child.stdout.take().expect("piped");
     let tx = l.tx.clone();
     std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            if line.trim() == "READY" {
-                let _ = tx.send(index);
+            let event = match line.trim() {
+                "READY" => Line::Ready(index),
+                "ALIVE" => Line::Alive(index),
+                _ => continue,
+            };
+            if tx.send(event).is_err() {
+                return;
             }
         }
     });
@@ -154,7 +177,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     }
     let frames = if options.duration.is_some() { options.frames } else { options.frames.or(pipeline.frames) };
 
-    let (tx, rx) = mpsc::channel::<usize>();
+    let (tx, rx) = mpsc::channel::<Line>();
     let launch = Launch { pipeline, options, instance: &instance, frames, tx };
     let mut running: Vec<Running> = Vec::new();
     let order: Vec<&StageSpec> = pipeline
@@ -185,6 +208,9 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             log,
             restarts: Vec::new(),
             restart_at: None,
+            ready: false,
+            last_beat: Instant::now(),
+            hung: false,
         });
         ready.push(false);
     }
@@ -205,7 +231,9 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     }
     loop {
         reap(&mut running);
+        heard(&rx, &mut running);
         if !stop_sent {
+            kill_hung(pipeline, options, &mut running);
             restart_due(&launch, &mut running)?;
         }
         if running.iter().filter(|r| is_source(r.spec.kind)).all(|r| r.exit.is_some()) {
@@ -256,7 +284,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             signal: r.exit.and_then(|s| s.signal()),
             log: r.log.clone(),
             report: report_path(options, &r.spec),
-            restarts: r.restarts.iter().map(|s| s.to_string()).collect(),
+            restarts: r.restarts.clone(),
         })
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
@@ -269,6 +297,54 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     match failure {
         Some(e) => Err(e),
         None => Ok(summary),
+    }
+}
+
+/// How an earlier process of a stage ended, as the summary and the log say it.
+enum Ended {
+    Exited(ExitStatus),
+    Hung(ExitStatus),
+}
+use Ended::{Exited, Hung};
+
+impl From<Ended> for String {
+    fn from(e: Ended) -> String {
+        match e {
+            Exited(s) => s.to_string(),
+            Hung(s) => format!("hung: no heartbeat, killed ({s})"),
+        }
+    }
+}
+
+/// Takes every line the stages printed since the last look.
+fn heard(rx: &mpsc::Receiver<Line>, running: &mut [Running]) {
+    while let Ok(line) = rx.try_recv() {
+        let (Line::Ready(i) | Line::Alive(i)) = line;
+        if let Some(r) = running.iter_mut().find(|r| r.index == i && r.exit.is_none()) {
+            r.ready |= line == Line::Ready(i);
+            r.last_beat = Instant::now();
+        }
+    }
+}
+
+/// Kills each ready stage whose last heartbeat is older than the pipeline's timeout: from here
+/// on it is a crashed stage, and its restart policy applies.
+fn kill_hung(pipeline: &Pipeline, options: &RunOptions, running: &mut [Running]) {
+    let Some(timeout) = pipeline.heartbeat_timeout_ns else { return };
+    let timeout = Duration::from_nanos(timeout as u64);
+    for r in running.iter_mut().filter(|r| r.exit.is_none() && r.ready && !r.hung) {
+        let silent = r.last_beat.elapsed();
+        if silent > timeout {
+            if options.verbose {
+                eprintln!(
+                    "reachline run: {} sent no heartbeat for {} ms: killing it as hung",
+                    r.spec.name,
+                    silent.as_millis()
+                );
+            }
+            r.hung = true;
+            let _ = Process::from_pid(ProcessId::new(r.child.id() as i32)).send_signal(Signal::Kill);
+        }
     }
 }
 
@@ -295,10 +371,11 @@ fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), Launc
                 }
             }
             Some(at) if now >= at => {
-                r.restarts.push(status);
+                r.restarts.push(if r.hung { Hung(status) } else { Exited(status) }.into());
                 r.child = spawn(launch, &r.spec, r.index, &r.log, &r.restarts)?;
                 r.exit = None;
                 r.restart_at = None;
+                (r.ready, r.hung) = (false, false);
             }
             Some(_) => {}
         }
@@ -332,12 +409,17 @@ fn merge_traces(pipeline: &Pipeline, options: &RunOptions) -> Value {
 }
 
 /// Waits until every started stage has printed `READY`; fails at once when one exits first.
-fn wait_ready(rx: &mpsc::Receiver<usize>, ready: &mut Vec<bool>, running: &mut [Running]) -> Result<(), LaunchError> {
+fn wait_ready(rx: &mpsc::Receiver<Line>, ready: &mut Vec<bool>, running: &mut [Running]) -> Result<(), LaunchError> {
     ready.resize(running.len(), false);
     let deadline = Instant::now() + READY_TIMEOUT;
     while ready.iter().any(|r| !r) {
         match rx.recv_timeout(TICK) {
-            Ok(i) => ready[i] = true,
+            Ok(Line::Ready(i)) => {
+                ready[i] = true;
+                running[i].ready = true;
+                running[i].last_beat = Instant::now();
+            }
+            Ok(Line::Alive(i)) => running[i].last_beat = Instant::now(),
             Err(_) if SignalHandler::termination_requested() => {
                 return Err(LaunchError::Io {
                     what: "wait for the stages to become ready".into(),

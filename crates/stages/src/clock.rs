@@ -17,10 +17,15 @@ impl Clock for MonotonicClock {
         reachline_wire::monotonic_ns()
     }
 
+    /// Sleeps in slices of at most a heartbeat period, beating between them.
     fn sleep_until(&self, deadline_ns: i64) {
-        let wait = deadline_ns - self.now_ns();
-        if wait > 0 {
-            std::thread::sleep(std::time::Duration::from_nanos(wait as u64));
+        loop {
+            let wait = deadline_ns - self.now_ns();
+            if wait <= 0 {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_nanos(wait.min(crate::heartbeat::PERIOD_NS) as u64));
+            crate::heartbeat::beat();
         }
     }
 }

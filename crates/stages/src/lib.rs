@@ -27,6 +27,7 @@ pub mod backproject;
 mod clock;
 pub mod detect;
 mod error;
+pub mod heartbeat;
 pub mod ingest;
 mod math;
 mod mount;

@@ -5,6 +5,7 @@
 //! instance = "default"          # service prefix reachline/<instance>/...; [a-z0-9_-]{1,32}
 //! latency_budget_ms = 20.0      # capture to publish; older targets are rejected as stale
 //! frames = 300                  # run length when `reachline run` is given neither --frames nor --duration
+//! heartbeat_timeout_ms = 3000   # a ready stage silent this long is hung: killed, then restarted per its policy (0: off)
 //!
 //! [[stage]]
 //! name = "detect"               # the process's name, [a-z0-9_-]{1,32}, unique
@@ -166,6 +167,9 @@ pub struct Pipeline {
     pub external_inputs: Vec<String>,
     /// The stages, in file order.
     pub stages: Vec<StageSpec>,
+    /// A ready stage that prints no heartbeat for this long is treated as crashed (killed, then
+    /// its restart policy applies); `None`: not watched.
+    pub heartbeat_timeout_ns: Option<i64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -178,6 +182,7 @@ struct Doc {
     external_inputs: Vec<String>,
     #[serde(default)]
     stage: Vec<StageDoc>,
+    heartbeat_timeout_ms: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -318,7 +323,16 @@ impl Pipeline {
         if !stages.iter().any(|s| s.kind == Kind::Ingest) {
             return Err(bad("pipeline".into(), "stage", "no ingest stage: nothing would produce frames".into()).into());
         }
+        let heartbeat_timeout_ns = match doc.heartbeat_timeout_ms.unwrap_or(3000.0) {
+            0.0 => None,
+            ms if ms.is_finite() && (500.0..=600_000.0).contains(&ms) => Some((ms * 1e6).round() as i64),
+            ms => {
+                let m = format!("{ms}: expected 500 to 600000 ms, or 0 to not watch the stages");
+                return Err(bad("pipeline".into(), "heartbeat_timeout_ms", m).into());
+            }
+        };
         Ok(Pipeline {
+            heartbeat_timeout_ns,
             path: path.to_owned(),
             instance: doc.instance,
             latency_budget_ns: (doc.latency_budget_ms * 1e6).round() as i64,

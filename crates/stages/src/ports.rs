@@ -283,6 +283,7 @@ pub fn run_until_end(
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| WireError::transport("attach listener to wait set", format!("{e:?}")))?;
     loop {
+        crate::heartbeat::beat();
         // A timeout only as a safety net against a lost wake-up; an idle stage sleeps.
         let result = waitset
             .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(500))
