@@ -3,7 +3,8 @@
 
 A controller written in Python (or any language with iceoryx2 bindings) subscribes to
 `reachline/<instance>/targets` the same way: set the instance's iceoryx2 file prefix
-(`iox2_rl_<instance>_`) in the node's config, open the publish-subscribe service with a payload
+(`iox2_rl_u<uid>_<instance>_`) and the user's iceoryx2 root (`/tmp/reachline_iox2_u<uid>/`) in the
+node's config, open the publish-subscribe service with a payload
 type of the same name, size and alignment as the Rust `reachline_wire::Target`
 (`reachline.Target.v1`, 504 bytes, align 8) and no user header, wait on the event service of the
 same name (id 1 after each send, id 2 at end of stream), and validate every sample before trusting
@@ -21,6 +22,7 @@ import argparse
 import ctypes
 import json
 import math
+import os
 import re
 import signal
 import sys
@@ -247,7 +249,10 @@ def main():
     iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
     service = f"reachline/{args.instance}/targets"
     config = iox2.config.global_config()  # a copy
-    config.global_cfg.prefix = iox2.FileName.new(f"iox2_rl_{args.instance}_")
+    # As crates/wire/src/service.rs: a prefix and a root directory of this user's own.
+    prefix = f"iox2_rl_u{os.getuid()}_{args.instance}_"
+    config.global_cfg.prefix = iox2.FileName.new(prefix)
+    config.global_cfg.root_path = iox2.Path.new(f"/tmp/reachline_iox2_u{os.getuid()}/")
     name = iox2.ServiceName.new(service)
     start = time.monotonic()
     deadline = None if args.timeout is None else start + args.timeout
@@ -257,7 +262,7 @@ def main():
     waiting_said = False
     while not iox2.Service.does_exist(name, config, iox2.MessagingPattern.PublishSubscribe, iox2.ServiceType.Ipc):
         if deadline is not None and time.monotonic() >= deadline:
-            print(f"print_targets: no service {service} (prefix iox2_rl_{args.instance}_) after "
+            print(f"print_targets: no service {service} (prefix {prefix}) after "
                   f"{args.timeout:g} s: is the pipeline running with --instance {args.instance}?", file=sys.stderr)
             return 1
         if not waiting_said:

@@ -1,12 +1,19 @@
 //! Service names, the per-instance iceoryx2 configuration and the node every stage creates.
 //!
 //! A pipeline instance (`[a-z0-9_-]{1,32}`, e.g. `default` or a test's unique id) isolates
-//! one pipeline from every other on the machine twice over:
+//! one pipeline from every other on the machine three times over:
 //!
 //! - every service it uses is named `reachline/<instance>/<boundary>`, so two pipelines never
-//!   open each other's services by name, and
+//!   open each other's services by name;
 //! - every node is created with [`instance_config`], whose iceoryx2 file prefix is
-//!   `iox2_rl_<instance>_` instead of the default `iox2_`. iceoryx2 names its files after
+//!   `iox2_rl_u<uid>_<instance>_` instead of the default `iox2_`; and
+//! - whose iceoryx2 root directory is the user's own, `/tmp/reachline_iox2_u<uid>/`
+//!   ([`root_dir`]), not the shared `/tmp/iceoryx2/`: iceoryx2 creates its files for their
+//!   owner only (0600, directories 0750), so in a shared root the first user's directory would
+//!   lock every other user out, and in `/dev/shm` two users' runs of one instance would collide.
+//!   Users cannot open each other's services.
+//!
+//! iceoryx2 names its files after
 //!   hashes and ids (seen with iceoryx2 0.10: `/tmp/iceoryx2/services/<prefix><service hash>.service`,
 //!   `/dev/shm/<prefix><hash>_<service id>.dynamic`, `/dev/shm/<prefix><hash>_<port id>.data`,
 //!   `/tmp/iceoryx2/nodes/<prefix><node id>.node_monitor*`, `/tmp/iceoryx2/nodes/<node id>/<prefix>...`),
@@ -116,10 +123,23 @@ pub fn service_name(instance: &str, boundary: &str) -> Result<ServiceName, WireE
     ServiceName::new(&name).map_err(|e| WireError::transport(format!("name service {name}"), format!("{e:?}")))
 }
 
-/// The file prefix of every iceoryx2 file of `instance`: `iox2_rl_<instance>_`.
+/// The user this process runs as (the owner of `/proc/self`).
+pub fn user_id() -> Result<u32, WireError> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata("/proc/self")
+        .map(|m| m.uid())
+        .map_err(|e| WireError::transport("find the current user from /proc/self", e))
+}
+
+/// The file prefix of every iceoryx2 file of `instance`: `iox2_rl_u<uid>_<instance>_`.
 pub fn instance_prefix(instance: &str) -> Result<String, WireError> {
     validate_name("instance", instance)?;
-    Ok(format!("iox2_rl_{instance}_"))
+    Ok(format!("iox2_rl_u{}_{instance}_", user_id()?))
+}
+
+/// The iceoryx2 root directory of this user's pipelines: `/tmp/reachline_iox2_u<uid>/`.
+pub fn root_dir() -> Result<String, WireError> {
+    Ok(format!("/tmp/reachline_iox2_u{}/", user_id()?))
 }
 
 /// iceoryx2's global configuration with the file prefix of `instance` ([`instance_prefix`]).
@@ -128,6 +148,10 @@ pub fn instance_config(instance: &str) -> Result<Config, WireError> {
     let mut config = Config::global_config().clone();
     config.global.prefix = FileName::new(prefix.as_bytes())
         .map_err(|e| WireError::transport(format!("use file prefix {prefix}"), format!("{e:?}")))?;
+    let root = root_dir()?;
+    let path = iceoryx2::prelude::Path::new(root.as_bytes())
+        .map_err(|e| WireError::transport(format!("use iceoryx2 root {root}"), format!("{e:?}")))?;
+    config.global.set_root_path(&path);
     Ok(config)
 }
 
@@ -206,8 +230,8 @@ pub fn open_event_service(
         .map_err(|e| WireError::transport(format!("open event service {name}"), e))
 }
 
-/// Every file iceoryx2 keeps for `instance`, under `/dev/shm` and the iceoryx2 root
-/// (`/tmp/iceoryx2` by default): after a clean shutdown of every node this is empty.
+/// Every file iceoryx2 keeps for `instance`, under `/dev/shm` and the user's iceoryx2 root
+/// ([`root_dir`]): after a clean shutdown of every node this is empty.
 pub fn instance_files(instance: &str) -> Result<Vec<PathBuf>, WireError> {
     let config = instance_config(instance)?;
     let prefix = config.global.prefix.to_string();
@@ -277,8 +301,11 @@ mod tests {
     #[test]
     fn names_a_service_after_instance_and_boundary() {
         assert_eq!(service_name("default", FRAMES).unwrap().as_str(), "reachline/default/frames");
-        assert_eq!(instance_prefix("run-7_a").unwrap(), "iox2_rl_run-7_a_");
-        assert_eq!(instance_config("abc").unwrap().global.prefix.to_string(), "iox2_rl_abc_");
+        let uid = user_id().unwrap();
+        assert_eq!(instance_prefix("run-7_a").unwrap(), format!("iox2_rl_u{uid}_run-7_a_"));
+        let config = instance_config("abc").unwrap();
+        assert_eq!(config.global.prefix.to_string(), format!("iox2_rl_u{uid}_abc_"));
+        assert_eq!(config.global.root_path().to_string(), format!("/tmp/reachline_iox2_u{uid}/"));
     }
 
     #[test]
