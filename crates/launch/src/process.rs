@@ -42,7 +42,36 @@ struct Running {
     last_beat: Instant,
     /// The launcher killed the current process for want of heartbeats.
     hung: bool,
+    /// Resident memory of its processes, KiB, sampled about once a second once ready.
+    rss: Rss,
 }
+
+/// Resident memory samples of one stage: the first and last once ready, and the largest.
+#[derive(Debug, Clone, Copy, Default)]
+struct Rss {
+    first_kib: Option<u64>,
+    last_kib: Option<u64>,
+    max_kib: u64,
+    samples: u64,
+}
+
+impl Rss {
+    fn record(&mut self, kib: u64) {
+        self.first_kib.get_or_insert(kib);
+        self.last_kib = Some(kib);
+        self.max_kib = self.max_kib.max(kib);
+        self.samples += 1;
+    }
+}
+
+/// `VmRSS` of a process, KiB, from `/proc/<pid>/status` (`None` once it is gone).
+fn resident_kib(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status.lines().find_map(|l| l.strip_prefix("VmRSS:")?.trim().strip_suffix("kB")?.trim().parse().ok())
+}
+
+/// How often memory is sampled.
+const RSS_EVERY: Duration = Duration::from_secs(1);
 
 /// A line a stage process printed on stdout, by its place in the start order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -211,6 +240,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             ready: false,
             last_beat: Instant::now(),
             hung: false,
+            rss: Rss::default(),
         });
         ready.push(false);
     }
@@ -229,9 +259,18 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     if stop_sent {
         signal_all(&running, Signal::Terminate, |_| true);
     }
+    let mut rss_at = Instant::now();
     loop {
         reap(&mut running);
         heard(&rx, &mut running);
+        if rss_at.elapsed() >= RSS_EVERY {
+            rss_at = Instant::now();
+            for r in running.iter_mut().filter(|r| r.exit.is_none() && r.ready) {
+                if let Some(kib) = resident_kib(r.child.id()) {
+                    r.rss.record(kib);
+                }
+            }
+        }
         if !stop_sent {
             kill_hung(pipeline, options, &mut running);
             restart_due(&launch, &mut running)?;
@@ -285,6 +324,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             log: r.log.clone(),
             report: report_path(options, &r.spec),
             restarts: r.restarts.clone(),
+            rss_kib: (r.rss.samples > 0)
+                .then(|| [r.rss.first_kib.unwrap_or(0), r.rss.last_kib.unwrap_or(0), r.rss.max_kib]),
         })
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());

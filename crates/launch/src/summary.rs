@@ -17,7 +17,7 @@
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
 //! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
 //! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` (a write failed) per channel, `lost` per channel (sent by its producer but never received: the recorder fell behind), `chunks` |
-//! | `stage_exits.<stage>` | exit code or signal of its last process, log and report files, `restarts`: how each earlier process ended (the counters of a killed process are lost with it) |
+//! | `stage_exits.<stage>` | exit code or signal of its last process, log and report files, `restarts`: how each earlier process ended (the counters of a killed process are lost with it), `rss_kib`: resident memory sampled once a second once ready (`first`, `last`, `max`) |
 //! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
 
 use std::collections::BTreeMap;
@@ -45,6 +45,8 @@ pub struct StageExit {
     pub report: PathBuf,
     /// How each earlier incarnation ended, when the launcher restarted it (oldest first).
     pub restarts: Vec<String>,
+    /// Resident memory, KiB: the first and the last sample once ready, and the largest.
+    pub rss_kib: Option<[u64; 3]>,
 }
 
 fn read(path: &Path) -> Option<Value> {
@@ -119,6 +121,7 @@ pub fn build(
                     "log": e.log,
                     "report": e.report,
                     "restarts": e.restarts,
+                    "rss_kib": e.rss_kib.map(|[first, last, max]| json!({ "first": first, "last": last, "max": max })),
                 }),
             )
         })
