@@ -183,7 +183,7 @@ enum Command {
         /// Instance name instead of the pipeline's.
         #[arg(long)]
         instance: Option<String>,
-        /// Frames to capture (ingest).
+        /// Frames to capture (ingest); 0: until a signal (default: the pipeline's `frames`).
         #[arg(long)]
         frames: Option<u64>,
         /// Write the stage's counters as JSON here when it stops.

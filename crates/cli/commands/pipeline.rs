@@ -138,7 +138,12 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
     }
     let instance = instance.unwrap_or_else(|| p.instance.clone());
     let limits = RunLimits {
-        frames: frames.or(p.frames),
+        // 0: until a signal (the launcher's --duration runs), absent: the pipeline's `frames`.
+        frames: match frames {
+            Some(0) => None,
+            Some(n) => Some(n),
+            None => p.frames,
+        },
         latency_budget_ns: p.latency_budget_ns,
         pipeline: pipeline.to_path_buf(),
         out_dir: out_dir.unwrap_or_else(|| PathBuf::from(".")),

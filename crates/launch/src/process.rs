@@ -149,9 +149,8 @@ fn spawn(
         .stdout(Stdio::piped())
         .stderr(stderr)
         .process_group(0);
-    if let Some(n) = l.frames {
-        command.arg("--frames").arg(n.to_string());
-    }
+    // 0 tells the stage to run until a signal rather than fall back to the pipeline's `frames`.
+    command.arg("--frames").arg(l.frames.unwrap_or(0).to_string());
     if options.trace {
         command.arg("--trace").arg(trace_path(options, spec));
     }

@@ -65,6 +65,15 @@ pub struct Violation {
     pub worst_us: f64,
 }
 
+/// Capture to publish over one minute of the run (a soak's stability, minute by minute).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Window {
+    /// Minutes since the first capture at the window's start.
+    pub minute: u64,
+    /// Capture to publish of the targets captured in it, µs.
+    pub e2e_us: Percentiles,
+}
+
 /// A stage's work budget from the pipeline file and the targets whose hop through it was over.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StageBudget {
@@ -103,6 +112,8 @@ pub struct Report {
     pub violations: Vec<Violation>,
     /// Each stage that has a `budget_ms` in the pipeline file, in pipeline order.
     pub stage_budgets: Vec<StageBudget>,
+    /// Capture to publish minute by minute (empty for a run shorter than two minutes).
+    pub minutes: Vec<Window>,
     /// With ground truth in the recording: each placed point's world error, over the run.
     pub accuracy: Option<Accuracy>,
     /// Seconds since the first capture and capture-to-publish ms of every target (the timeline).
@@ -216,6 +227,19 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         .map(|((name, v), m)| Component { name: name.clone(), latency_us: Percentiles::of(v), share_of_p50: m / sum })
         .collect();
     let accuracy = accuracy(rec, t0)?;
+    let mut by_minute: Vec<Vec<f64>> = Vec::new();
+    for (&(t, _), &us) in timeline.iter().zip(&e2e) {
+        let m = (t / 60.0) as usize;
+        if by_minute.len() <= m {
+            by_minute.resize(m + 1, Vec::new());
+        }
+        by_minute[m].push(us);
+    }
+    let minutes = if by_minute.len() < 2 {
+        Vec::new()
+    } else {
+        by_minute.iter().enumerate().map(|(m, v)| Window { minute: m as u64, e2e_us: Percentiles::of(v) }).collect()
+    };
     Ok(Report {
         file,
         truncated: rec.truncated,
@@ -227,6 +251,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         components,
         violations,
         stage_budgets,
+        minutes,
         accuracy,
         timeline,
         raw: names.into_iter().zip(raw).collect(),
@@ -236,6 +261,28 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A recording of one target every second for 130 s, each 1 ms plus its minute in µs.
+    #[test]
+    fn a_long_run_is_reported_minute_by_minute() {
+        use reachline_record::reachline::HopRecord;
+        use reachline_record::{RecordWriter, WriterOptions};
+        let path = std::env::temp_dir().join(format!("report-minutes-{}.mcap", std::process::id()));
+        let mut w = RecordWriter::create(&path, WriterOptions::default()).unwrap();
+        let ch = w.add_typed_channel::<LatencyRecord>("reachline/x/targets/latency").unwrap();
+        for s in 0..130u64 {
+            let capture = s as i64 * 1_000_000_000;
+            let send = capture + 1_000_000 + (s / 60) as i64 * 1000;
+            let hop = HopRecord { stage: 6, stage_name: "publish".into(), recv_ns: send, send_ns: send };
+            let r = LatencyRecord { boundary: "targets".into(), seq: s, capture_ns: capture, hops: vec![hop] };
+            w.write_message(ch, s + 1, &r).unwrap();
+        }
+        w.finish().unwrap();
+        let report = analyze(&reachline_record::read(&path).unwrap()).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let got: Vec<(u64, usize, f64)> = report.minutes.iter().map(|w| (w.minute, w.e2e_us.n, w.e2e_us.p50)).collect();
+        assert_eq!(got, [(0, 60, 1000.0), (1, 60, 1001.0), (2, 10, 1002.0)]);
+    }
 
     #[test]
     fn nearest_rank_percentiles() {

@@ -90,6 +90,13 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
         None => md += "## Budget\n\nThe recording does not name its pipeline's budget.\n\n",
     }
     md += "![capture to publish over the run](e2e_timeline.png)\n";
+    if !report.minutes.is_empty() {
+        md += "\n## Minute by minute\n\nCapture to publish of the targets captured in each minute of the run.\n\n| minute | targets | p50 µs | p99 | max |\n|---|---|---|---|---|\n";
+        for w in &report.minutes {
+            let p = &w.e2e_us;
+            md += &format!("| {} | {} | {:.1} | {:.1} | {:.1} |\n", w.minute, p.n, p.p50, p.p99, p.max);
+        }
+    }
     if !report.stage_budgets.is_empty() {
         md += "\n## Stage budgets\n\nEach stage's work (receive to send) on the trail of each published target, against its `budget_ms` in the pipeline file.\n\n| stage | budget µs | targets over | of | worst µs (frame) |\n|---|---|---|---|---|\n";
         for b in &report.stage_budgets {

@@ -98,15 +98,12 @@ fn topic_ending<'a>(rec: &'a Recording, tail: &str) -> Option<&'a str> {
     rec.channels.values().map(|c| c.topic.as_str()).find(|t| t.ends_with(tail))
 }
 
-fn json_on<T: DeserializeOwned>(
-    rec: &Recording,
-    tail: &str,
-    bad: &dyn Fn(String) -> StageError,
-) -> Result<Vec<T>, StageError> {
+/// Every JSON message on the channel ending in `tail` (none without such a channel).
+fn json_on<T: DeserializeOwned>(rec: &Recording, tail: &str) -> Result<Vec<T>, String> {
     let Some(topic) = topic_ending(rec, tail) else { return Ok(Vec::new()) };
     rec.messages_on(topic)
         .enumerate()
-        .map(|(k, m)| serde_json::from_slice(&m.data).map_err(|e| bad(format!("{topic} message {k}: {e}"))))
+        .map(|(k, m)| serde_json::from_slice(&m.data).map_err(|e| format!("{topic} message {k}: {e}")))
         .collect()
 }
 
@@ -142,11 +139,9 @@ fn plan(recording: Recording) -> Result<Plan, String> {
         .get("monotonic_to_unix_ns")
         .and_then(|v| v.parse().ok())
         .ok_or("no `monotonic_to_unix_ns` in `reachline.recording`")?;
-    let bad = |m: String| StageError::Other(m);
-    let to_string = |e: StageError| e.to_string();
-    let detections: Vec<DetectionsRecord> = json_on(&recording, "/detections", &bad).map_err(to_string)?;
-    let truths: Vec<TruthRecord> = json_on(&recording, "/truth", &bad).map_err(to_string)?;
-    let observations: Vec<ObservationRecord> = json_on(&recording, "/observations", &bad).map_err(to_string)?;
+    let detections: Vec<DetectionsRecord> = json_on(&recording, "/detections")?;
+    let truths: Vec<TruthRecord> = json_on(&recording, "/truth")?;
+    let observations: Vec<ObservationRecord> = json_on(&recording, "/observations")?;
     let seq_at: BTreeMap<i64, u64> =
         detections.iter().map(|d| (d.capture_ns, d.seq)).chain(truths.iter().map(|t| (t.capture_ns, t.seq))).collect();
 
@@ -165,6 +160,7 @@ fn plan(recording: Recording) -> Result<Plan, String> {
         return Err("no `…/frames` and `…/depth` channels: the run recorded no frames".into());
     };
     let mut depth_at: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut rgb_at: Vec<(u64, usize)> = Vec::new();
     let (mut width, mut height) = (0, 0);
     for (k, m) in recording.messages.iter().enumerate() {
         let topic = m.topic();
@@ -183,12 +179,13 @@ fn plan(recording: Recording) -> Result<Plan, String> {
         }
         if topic == depth_topic {
             depth_at.insert(image.timestamp_ns, k);
+        } else {
+            rgb_at.push((image.timestamp_ns, k));
         }
     }
     let mut unnumbered_frames = 0;
     let mut next_seq = 0u64;
-    for (k, m) in recording.messages.iter().enumerate().filter(|(_, m)| m.topic() == rgb_topic) {
-        let stamp = RawImage::decode(&m.data).map_err(|e| e.to_string())?.timestamp_ns;
+    for (stamp, k) in rgb_at {
         let Some(&depth) = depth_at.get(&stamp) else { continue };
         let capture = i64::try_from(stamp).map_err(|_| "a frame time beyond i64")? - offset;
         let seq = match seq_at.get(&capture) {
