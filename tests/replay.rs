@@ -85,23 +85,20 @@ fn a_replayed_run_places_the_same_targets() {
     let frames: std::collections::BTreeSet<u64> = replayed.iter().map(|t| t.0).collect();
     let recorded: Vec<_> = targets(run.join("recording.mcap")).into_iter().filter(|t| frames.contains(&t.0)).collect();
     assert!(!replayed.is_empty());
+    // The publish gate's freshness check is the one timing-dependent verdict: a target one run
+    // published and the other did not was stale in the other.
+    let stale = |summary: &Value| summary["rejected"]["stale"].as_u64().unwrap_or(0) as usize;
+    let mut matched = 0;
     for b in &replayed {
-        let a = recorded
-            .iter()
-            .find(|a| (a.0, a.1) == (b.0, b.1))
-            .unwrap_or_else(|| panic!("{b:?} was not published in the run"));
+        let Some(a) = recorded.iter().find(|a| (a.0, a.1) == (b.0, b.1)) else { continue };
         let d = ((a.2[0] - b.2[0]).powi(2) + (a.2[1] - b.2[1]).powi(2) + (a.2[2] - b.2[2]).powi(2)).sqrt();
         assert!(d <= 1e-9, "frame {} detection {}: moved {d} m", a.0, a.1);
+        matched += 1;
     }
-    // The publish gate's freshness check is the one timing-dependent verdict: a target missing
-    // from the replay was stale there.
-    let stale = s["rejected"]["stale"].as_u64().unwrap_or(0) as usize;
-    assert!(
-        recorded.len() <= replayed.len() + stale,
-        "{} recorded, {} replayed, {stale} stale",
-        recorded.len(),
-        replayed.len()
-    );
+    let original = json(run.join("summary.json"));
+    assert!(replayed.len() - matched <= stale(&original), "replayed targets the run published neither fresh nor stale");
+    assert!(recorded.len() - matched <= stale(&s), "{} recorded, {matched} replayed", recorded.len());
+    assert!(matched * 2 >= recorded.len(), "most targets are reproduced: {matched} of {}", recorded.len());
 
     // A changed stage on the same input: the recorded inputs with the configured camera mount
     // 5 cm further forward. Every placed point moves by those 5 cm, and the diff says so.
