@@ -341,6 +341,7 @@ pub(crate) fn run(
                 .listener()
                 .timed_wait(|_| {}, core::time::Duration::from_millis(50))
                 .map_err(|e| WireError::transport("wait for detections", e))?;
+            crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
             answered += answer(plan, input, out, clock, &mut stats)?;
         }
         stats.count("truth_unanswered", (sent_frames as u64).saturating_sub(answered));

@@ -270,6 +270,7 @@ pub(crate) fn run(
                 .listener()
                 .timed_wait(|_| {}, core::time::Duration::from_millis(50))
                 .map_err(|e| WireError::transport("wait for detections", e))?;
+            crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
             answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
         }
         stats.count("truth_unanswered", awaiting.len() as u64);
