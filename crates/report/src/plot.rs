@@ -1,6 +1,7 @@
 //! The report's pictures: a latency CDF per part of the trail, the end-to-end timeline with the
 //! budget and its violations marked, and (with ground truth) the world error over the run.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::{Report, ReportError};
@@ -31,6 +32,34 @@ fn png(
         root.present().map_err(reachline_plot::draw_error)?;
     }
     Ok(reachline_plot::encode_png(WIDTH, HEIGHT, &rgb)?)
+}
+
+/// A chart of some quantity over the run: seconds since the first capture across, 0 to `y_max`
+/// in `y_unit` up, with its mesh drawn.
+type TimeChart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn time_chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    caption: String,
+    t_max: f64,
+    y_max: f64,
+    y_unit: &str,
+) -> Result<TimeChart<'a, 'b>, ReportError> {
+    let mut chart = ChartBuilder::on(root)
+        .margin(14)
+        .caption(caption, ("sans-serif", 18))
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0f64..t_max * 1.02, 0f64..y_max)
+        .map_err(reachline_plot::draw_error)?;
+    chart
+        .configure_mesh()
+        .x_desc("s since the first capture")
+        .y_desc(y_unit)
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(reachline_plot::draw_error)?;
+    Ok(chart)
 }
 
 /// The CDF of every transit ("into …") and of capture to publish, on a log time axis.
@@ -95,20 +124,7 @@ pub fn timeline(report: &Report) -> Result<Vec<u8>, ReportError> {
             Some(b) => format!("capture to publish per target; red: over the {b} ms budget"),
             None => "capture to publish per target".to_string(),
         };
-        let mut chart = ChartBuilder::on(root)
-            .margin(14)
-            .caption(caption, ("sans-serif", 18))
-            .x_label_area_size(40)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0f64..t_max * 1.02, 0f64..y_max)
-            .map_err(reachline_plot::draw_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("s since the first capture")
-            .y_desc("ms")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(reachline_plot::draw_error)?;
+        let mut chart = time_chart(root, caption, t_max, y_max, "ms")?;
         let over = |ms: f64| budget.is_some_and(|b| ms > b);
         chart
             .draw_series(report.timeline.iter().map(|&(t, ms)| {
@@ -133,27 +149,12 @@ pub fn accuracy(acc: &crate::Accuracy) -> Result<Vec<u8>, ReportError> {
     let t_max = acc.timeline.iter().map(|p| p.0).fold(1e-3, f64::max);
     let y_max = acc.world_error_mm.p99.max(acc.world_error_mm.p50 * 2.0).max(1e-3) * 1.3;
     png(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .margin(14)
-            .caption(
-                format!(
-                    "world error of each placed point vs ground truth (p99 {:.2} mm; {} points above the plot)",
-                    acc.world_error_mm.p99,
-                    acc.timeline.iter().filter(|p| p.1 > y_max).count()
-                ),
-                ("sans-serif", 18),
-            )
-            .x_label_area_size(40)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0f64..t_max * 1.02, 0f64..y_max)
-            .map_err(reachline_plot::draw_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("s since the first capture")
-            .y_desc("mm")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(reachline_plot::draw_error)?;
+        let caption = format!(
+            "world error of each placed point vs ground truth (p99 {:.2} mm; {} points above the plot)",
+            acc.world_error_mm.p99,
+            acc.timeline.iter().filter(|p| p.1 > y_max).count()
+        );
+        let mut chart = time_chart(root, caption, t_max, y_max, "mm")?;
         for (k, (version, p)) in acc.by_extrinsic.iter().enumerate() {
             let colour = COLOURS[k % COLOURS.len()];
             chart
