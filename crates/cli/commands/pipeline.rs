@@ -57,9 +57,9 @@ pub fn run(
     let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet, trace };
     // Read before the run, so the record holds the files the stages loaded.
     let meta = reachline_stages::record::run_metadata(pipeline)?;
-    let started = unix_ns();
+    let started = reachline_wire::unix_ns();
     let summary = reachline_launch::run(&p, &options)?;
-    let evidence = reachline_report::Evidence::new(&meta, &summary, started, unix_ns());
+    let evidence = reachline_report::Evidence::new(&meta, &summary, started, reachline_wire::unix_ns());
     let evidence_path = out.join(reachline_report::evidence::FILE);
     evidence.write(&evidence_path)?;
     if !quiet {
@@ -73,12 +73,6 @@ pub fn run(
         }
     }
     Ok(if summary["ok"] == serde_json::Value::Bool(true) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
-}
-
-fn unix_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
 /// Spans one stage process keeps for `--trace` (about 48 bytes each, stored as they close).

@@ -20,6 +20,14 @@ pub fn monotonic_ns() -> i64 {
     now.seconds() as i64 * 1_000_000_000 + i64::from(now.nanoseconds())
 }
 
+/// Now on the wall clock, ns since the Unix epoch (0 if the clock is before 1970): for dating
+/// files and records, never for latencies.
+pub fn unix_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -209,7 +209,7 @@ mod target;
 mod trail;
 mod truth;
 
-pub use clock::monotonic_ns;
+pub use clock::{monotonic_ns, unix_ns};
 pub use detection::{Detection, Detections};
 pub use error::WireError;
 pub use extrinsic::{Extrinsic, ExtrinsicSource};

@@ -237,9 +237,7 @@ pub fn run(
     let options =
         WriterOptions { compression: config.compression, max_chunk_duration: config.chunk, ..WriterOptions::default() };
     let writer = RecordWriter::create(&path, options).map_err(record_error)?;
-    let unix_now = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
+    let unix_now = reachline_wire::unix_ns();
     let mut rec = Recorder {
         writer,
         channels: BTreeMap::new(),
