@@ -17,6 +17,7 @@
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
 //! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
 //! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` (a write failed) per channel, `lost` per channel (sent by its producer but never received: the recorder fell behind), `chunks` |
+//! | `boundaries.<boundary>` | `sent` by its producers, and per consuming stage: `received`, `lost` (sent but never received: its queue overwrote them, keeping the newest) and `superseded` (received, then skipped for a newer one); `exact` is false when a stage on it restarted (a killed process's counts die with it) |
 //! | `stage_exits.<stage>` | exit code or signal of its last process, log and report files, `restarts`: how each earlier process ended (the counters of a killed process are lost with it), `rss_kib`: resident memory sampled once a second once ready (`first`, `last`, `max`) |
 //! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
 
@@ -155,11 +156,72 @@ pub fn build(
         },
         "calibration": calibration(ingest, refine),
         "recording": recording,
+        "boundaries": boundaries(pipeline, exits, &reports),
         "stage_exits": stage_exits,
         "stages": stage_counters,
         "shm_leftovers": left,
         "stale_files_removed_at_start": stale_files_removed,
     })
+}
+
+/// Every boundary's traffic from the ports' counts: what its producers sent, and what each
+/// consumer received, lost and superseded.
+fn boundaries(pipeline: &Pipeline, exits: &[StageExit], reports: &BTreeMap<&str, Value>) -> Value {
+    let traffic = |stage: &str, group: &str, boundary: &str| {
+        reports.get(stage).and_then(|r| r["labelled"][group][boundary].as_u64()).unwrap_or(0)
+    };
+    let restarted = |stage: &str| exits.iter().any(|e| e.name == stage && !e.restarts.is_empty());
+    let mut names: Vec<&String> = pipeline.stages.iter().flat_map(|s| s.outputs.iter().chain(&s.inputs)).collect();
+    names.sort();
+    names.dedup();
+    let mut out = Map::new();
+    for boundary in names {
+        let producers: Vec<&str> =
+            pipeline.stages.iter().filter(|s| s.has_output(boundary)).map(|s| s.name.as_str()).collect();
+        let consumers: Vec<&str> =
+            pipeline.stages.iter().filter(|s| s.has_input(boundary)).map(|s| s.name.as_str()).collect();
+        let sent: u64 = producers.iter().map(|p| traffic(p, "sent", boundary)).sum();
+        let by_consumer: Map<String, Value> = consumers
+            .iter()
+            .map(|c| {
+                let received = traffic(c, "received", boundary);
+                let entry = json!({
+                    "received": received,
+                    // An external producer (a rogue or a Python detector) can make it negative.
+                    "lost": sent.saturating_sub(received),
+                    "superseded": traffic(c, "superseded", boundary),
+                });
+                ((*c).to_string(), entry)
+            })
+            .collect();
+        let exact = !producers.iter().chain(&consumers).any(|s| restarted(s));
+        out.insert(
+            boundary.clone(),
+            json!({ "producers": producers, "sent": sent, "consumers": by_consumer, "exact": exact }),
+        );
+    }
+    Value::Object(out)
+}
+
+/// The boundaries where a consumer lost or superseded messages, as one line (`None`: nowhere).
+fn drops(boundaries: &Value) -> Option<String> {
+    let mut list = Vec::new();
+    for (boundary, b) in boundaries.as_object()? {
+        for (consumer, c) in b["consumers"].as_object().into_iter().flatten() {
+            let (lost, superseded) = (c["lost"].as_u64().unwrap_or(0), c["superseded"].as_u64().unwrap_or(0));
+            let mut parts = Vec::new();
+            if lost > 0 {
+                parts.push(format!("{lost} lost"));
+            }
+            if superseded > 0 {
+                parts.push(format!("{superseded} superseded"));
+            }
+            if !parts.is_empty() {
+                list.push(format!("{boundary}->{consumer} {} of {}", parts.join(" + "), b["sent"]));
+            }
+        }
+    }
+    (!list.is_empty()).then(|| list.join(", "))
 }
 
 /// What the recorder missed per channel: what the producer says it sent, less what was
@@ -235,6 +297,9 @@ pub fn table(summary: &Value) -> String {
     if let Some(r) = summary["rejected"].as_object().filter(|r| !r.is_empty()) {
         let list: Vec<String> = r.iter().map(|(k, v)| format!("{k} {v}")).collect();
         out += &format!("rejected: {}\n", list.join(", "));
+    }
+    if let Some(drops) = drops(&summary["boundaries"]) {
+        out += &format!("dropped (newest kept): {drops}\n");
     }
     let acc = &summary["accuracy"]["world_error_m"];
     if acc["n"].as_u64().unwrap_or(0) > 0 {

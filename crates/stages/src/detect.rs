@@ -2,6 +2,10 @@
 //! memory. The detections boundary is open: an external detector (a Python model) may publish
 //! the same [`Detections`] message instead, with its own stage id on the trail.
 //!
+//! Behind a camera faster than it, detect takes the newest frame queued and releases the older
+//! ones unread (counted as superseded on the frames boundary): the freshest frame is the one a
+//! controller can still act on.
+//!
 //! Config: a `reachline-detect` colour-blob file (`config/detectors/colour_blobs.toml`).
 
 use std::path::Path;
@@ -40,7 +44,8 @@ pub fn run(
     let mut stats = Stats::default();
     ready();
     run_until_end(&[&frames_in], || {
-        while let Some(sample) = frames_in.receive()? {
+        // Newest first: behind a faster camera, older frames are released unread.
+        while let Some(sample) = frames_in.receive_newest()? {
             let _span = tracing::info_span!("detect", seq = sample.user_header().header.seq).entered();
             let recv = clock.now_ns();
             let image = sample.user_header();

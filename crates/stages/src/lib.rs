@@ -92,7 +92,7 @@ pub fn run_stage(
     ready: &mut dyn FnMut(),
 ) -> Result<Stats, StageError> {
     let ports = Ports::new(instance, &spec.name)?;
-    match spec.kind {
+    let mut stats = match spec.kind {
         Kind::Ingest => ingest::run(&ingest::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
         Kind::Detect => detect::run(&mut detect::Config::load(&spec.config)?, clock, &ports, ready),
         Kind::Backproject => backproject::run(&backproject::Config::load(&spec.config)?, clock, &ports, ready),
@@ -100,5 +100,7 @@ pub fn run_stage(
         Kind::Reach => reach::run(&reach::Config::load(&spec.config)?, clock, &ports, ready),
         Kind::Publish => publish::run(&publish::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
         Kind::Record => record::run(&record::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
-    }
+    }?;
+    ports.count_traffic(&mut stats);
+    Ok(stats)
 }

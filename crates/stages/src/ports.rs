@@ -3,10 +3,17 @@
 //!
 //! Every receive that finds a sample, every send and every wake-up of the wait loop is a
 //! `tracing` span (`receive`/`send` with the `boundary`, `wake`; see `reachline-trace`).
+//!
+//! Every port counts its traffic per boundary ([`Ports::count_traffic`]): what a producer sent
+//! less what a consumer received is what that consumer's queue overwrote (iceoryx2 keeps the
+//! newest and does not count the oldest it drops), which is how the launcher reports drops per
+//! boundary.
 
-use core::cell::Cell;
+use core::cell::{Cell, RefCell};
 use core::fmt::Debug;
 use core::time::Duration;
+use std::collections::BTreeMap;
+use std::rc::Rc;
 
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
@@ -20,18 +27,52 @@ use reachline_wire::service::{self, DATA_EVENT, END_OF_STREAM};
 use reachline_wire::{ImageHeader, WireError};
 use tracing::field::Empty;
 
-use crate::StageError;
+use crate::{StageError, Stats};
+
+/// One boundary's traffic through this process's ports.
+#[derive(Debug, Default)]
+struct Traffic {
+    sent: Cell<u64>,
+    received: Cell<u64>,
+    superseded: Cell<u64>,
+}
+
+fn bump(cell: &Cell<u64>, n: u64) {
+    cell.set(cell.get() + n);
+}
 
 /// The iceoryx2 node of one stage process, and the instance its services belong to.
 pub struct Ports {
     node: Node<ipc::Service>,
     instance: String,
+    traffic: RefCell<BTreeMap<String, Rc<Traffic>>>,
 }
 
 impl Ports {
     /// Creates the node `<instance>/<stage>` (cleaning up after dead nodes of the instance).
     pub fn new(instance: &str, stage: &str) -> Result<Ports, StageError> {
-        Ok(Ports { node: reachline_wire::create_node(instance, stage)?, instance: instance.to_string() })
+        Ok(Ports {
+            node: reachline_wire::create_node(instance, stage)?,
+            instance: instance.to_string(),
+            traffic: RefCell::default(),
+        })
+    }
+
+    fn traffic(&self, boundary: &str) -> Rc<Traffic> {
+        self.traffic.borrow_mut().entry(boundary.to_string()).or_default().clone()
+    }
+
+    /// Adds this process's traffic to `stats`, per boundary: `sent` (published), `received`
+    /// (taken from the queue) and `superseded` (received, then skipped for a newer sample).
+    pub fn count_traffic(&self, stats: &mut Stats) {
+        for (boundary, t) in self.traffic.borrow().iter() {
+            for (group, n) in [("sent", &t.sent), ("received", &t.received), ("superseded", &t.superseded)] {
+                if n.get() > 0 {
+                    *stats.labelled.entry(group.to_string()).or_default().entry(boundary.clone()).or_default() +=
+                        n.get();
+                }
+            }
+        }
     }
 
     /// The instance name.
@@ -63,7 +104,12 @@ impl Ports {
             .publisher_builder()
             .create()
             .map_err(|e| WireError::transport(format!("create publisher on {boundary}"), e))?;
-        Ok(Output { publisher, notifier: self.notifier(boundary)?, boundary: boundary.to_string() })
+        Ok(Output {
+            publisher,
+            notifier: self.notifier(boundary)?,
+            boundary: boundary.to_string(),
+            traffic: self.traffic(boundary),
+        })
     }
 
     /// A subscriber of fixed-size messages `T` at `boundary`.
@@ -79,6 +125,7 @@ impl Ports {
             listener: self.listener(boundary)?,
             ended: Cell::new(false),
             boundary: boundary.to_string(),
+            traffic: self.traffic(boundary),
         })
     }
 
@@ -90,7 +137,12 @@ impl Ports {
             .initial_max_slice_len(max_len)
             .create()
             .map_err(|e| WireError::transport(format!("create image publisher on {boundary}"), e))?;
-        Ok(ImageOutput { publisher, notifier: self.notifier(boundary)?, boundary: boundary.to_string() })
+        Ok(ImageOutput {
+            publisher,
+            notifier: self.notifier(boundary)?,
+            boundary: boundary.to_string(),
+            traffic: self.traffic(boundary),
+        })
     }
 
     /// A subscriber of images at `boundary`.
@@ -106,6 +158,7 @@ impl Ports {
             listener: self.listener(boundary)?,
             ended: Cell::new(false),
             boundary: boundary.to_string(),
+            traffic: self.traffic(boundary),
         })
     }
 }
@@ -115,6 +168,7 @@ pub struct Output<T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
     boundary: String,
+    traffic: Rc<Traffic>,
 }
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
@@ -127,6 +181,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
             .write_payload(value)
             .send()
             .map_err(|e| WireError::transport(format!("send on {}", self.boundary), e))?;
+        bump(&self.traffic.sent, 1);
         self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
@@ -150,11 +205,13 @@ pub struct ImageOutput {
     pub publisher: Publisher<ipc::Service, [u8], ImageHeader>,
     notifier: Notifier<ipc::Service>,
     boundary: String,
+    traffic: Rc<Traffic>,
 }
 
 impl ImageOutput {
     /// Wakes the subscribers after a send.
     pub fn sent(&self) -> Result<(), StageError> {
+        bump(&self.traffic.sent, 1);
         self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
@@ -210,6 +267,7 @@ pub struct Input<T: Debug + ZeroCopySend + 'static> {
     listener: Listener<ipc::Service>,
     ended: Cell<bool>,
     boundary: String,
+    traffic: Rc<Traffic>,
 }
 
 impl<T: Debug + ZeroCopySend + 'static> Input<T> {
@@ -218,8 +276,11 @@ impl<T: Debug + ZeroCopySend + 'static> Input<T> {
         let span = tracing::trace_span!("receive", boundary = self.boundary.as_str(), empty = Empty).entered();
         let sample =
             self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
-        if sample.is_none() {
-            span.record("empty", true);
+        match sample {
+            Some(_) => bump(&self.traffic.received, 1),
+            None => {
+                span.record("empty", true);
+            }
         }
         Ok(sample)
     }
@@ -237,16 +298,34 @@ pub struct ImageInput {
     listener: Listener<ipc::Service>,
     ended: Cell<bool>,
     boundary: String,
+    traffic: Rc<Traffic>,
 }
 
 impl ImageInput {
+    /// The newest queued image, releasing the older ones unread (counted as `superseded`):
+    /// for a stage slower than its camera, the frame closest to now is the only one worth its
+    /// work, and its latency stays one work time however far behind the camera is.
+    pub fn receive_newest(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
+        let mut newest = self.receive()?;
+        if newest.is_some() {
+            while let Some(next) = self.receive()? {
+                bump(&self.traffic.superseded, 1);
+                newest = Some(next);
+            }
+        }
+        Ok(newest)
+    }
+
     /// The next queued image, oldest first.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
         let span = tracing::trace_span!("receive", boundary = self.boundary.as_str(), empty = Empty).entered();
         let sample =
             self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
-        if sample.is_none() {
-            span.record("empty", true);
+        match sample {
+            Some(_) => bump(&self.traffic.received, 1),
+            None => {
+                span.record("empty", true);
+            }
         }
         Ok(sample)
     }
@@ -301,5 +380,42 @@ pub fn run_until_end(
         if inputs.iter().all(|i| i.ended()) {
             return Ok(Stop::EndOfStream);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use reachline_wire::service::FRAMES;
+    use reachline_wire::{Encoding, FrameName, Header};
+
+    use super::*;
+
+    /// Over real shared memory: three frames queued behind a busy consumer; it gets the
+    /// newest, the two older ones are counted as superseded, and every port's count adds up.
+    #[test]
+    fn receive_newest_takes_the_last_frame_queued_and_counts_the_rest() {
+        let instance = format!("t-newest-{}", std::process::id());
+        let ports = Ports::new(&instance, "stage").unwrap();
+        let input = ports.image_input(FRAMES).unwrap();
+        let output = ports.image_output(FRAMES, 12).unwrap();
+        let optical = FrameName::new("camera_optical").unwrap();
+        for seq in 1..=3u64 {
+            let mut frame = output.publisher.loan_slice_uninit(12).unwrap().write_from_fn(|i| (seq as usize + i) as u8);
+            *frame.user_header_mut() = ImageHeader::packed(Header::new(seq, 0, optical), 2, 2, Encoding::Rgb8, 0.0);
+            frame.send().unwrap();
+            output.sent().unwrap();
+        }
+        let newest = input.receive_newest().unwrap().expect("a frame");
+        assert_eq!(newest.user_header().header.seq, 3);
+        assert_eq!(newest.payload()[0], 3);
+        drop(newest);
+        assert!(input.receive_newest().unwrap().is_none(), "the older frames were released, not kept");
+        let mut stats = Stats::default();
+        ports.count_traffic(&mut stats);
+        assert_eq!(stats.labelled["sent"][FRAMES], 3);
+        assert_eq!(stats.labelled["received"][FRAMES], 3);
+        assert_eq!(stats.labelled["superseded"][FRAMES], 2);
+        drop((input, output, ports));
+        reachline_wire::service::remove_instance_leftovers(&instance).unwrap();
     }
 }
