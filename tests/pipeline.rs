@@ -162,6 +162,93 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
     }
 }
 
+/// Copies `config/` to `dir`, applies `change` (file under config/, from, to) and validates the
+/// default pipeline against the copy.
+fn validate_with(dir: &Path, change: (&str, &str, &str)) -> (bool, String) {
+    let _ = std::fs::remove_dir_all(dir);
+    copy_dir(&root().join("config"), &dir.join("config"));
+    let (file, from, to) = change;
+    let path = dir.join("config").join(file);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "{file}: {from}");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    let pipeline = std::fs::read_to_string(root().join("pipelines/default.toml"))
+        .unwrap()
+        .replace("\"../config", &format!("\"{}", dir.join("config").display()));
+    std::fs::write(dir.join("pipeline.toml"), pipeline).unwrap();
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_reachline")).arg("validate").arg(dir.join("pipeline.toml")).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).to_string())
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &to.join(e.file_name()));
+        } else {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn validate_names_the_file_and_key_of_each_bad_config_before_anything_starts() {
+    let frames = "workspaces/mobile_manipulator_frames.toml";
+    let arm_base = "child = \"arm_base\"\ntranslation_m = [0.1, 0.0, 0.45]\nrpy_deg = [0.0, 0.0, 0.0]";
+    let cycle = "[[static]]\nparent = \"arm_base\"\nchild = \"base_link\"\ntranslation_m = [0.0, 0.0, 0.0]\nrpy_deg = [0.0, 0.0, 0.0]\n\n[[dynamic]]";
+    let sheared = "child = \"arm_base\"\ntranslation_m = [0.1, 0.0, 0.45]\nrotation_matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.1, 1.0]]";
+    let cases: [(&str, (&str, &str, &str), &[&str]); 6] = [
+        (
+            "a camera file whose resolution disagrees with the frames",
+            ("stages/backproject.toml", "realsense_d435i_ir_left.yaml", "rational_polynomial_example.yaml"),
+            &[
+                "stage \"backproject\": camera file",
+                "rational_polynomial_example.yaml is 1280x720 but the frames are 640x480",
+                "worlds/default.toml",
+            ],
+        ),
+        (
+            "a rotation that is not orthonormal",
+            (frames, arm_base, sheared),
+            &[
+                "mobile_manipulator_frames.toml: static[0] (base_link -> arm_base) key `rotation_matrix`: rotation matrix is not orthonormal",
+            ],
+        ),
+        (
+            "a cycle in the frame tree",
+            (frames, "[[dynamic]]", cycle),
+            &["static[1] (arm_base -> base_link)", "would create a cycle"],
+        ),
+        (
+            "a missing link in the frame tree",
+            (frames, "child = \"arm_base\"", "child = \"arm_mount\""),
+            &["reach.toml: reach key `frames`", "no base_link -> arm_base transform: unknown frame 'arm_base'"],
+        ),
+        (
+            "a workspace mesh that is not closed",
+            ("workspaces/meshes/mobile_base_chassis.obj", "f ", "# f "),
+            &["obstacle[0] \"chassis\" key `file`", "mobile_base_chassis.obj: the mesh is open"],
+        ),
+        (
+            "a mount angle that is not a number",
+            ("worlds/default.toml", "link_rpy_deg = [0.0, 25.0, 0.0]", "link_rpy_deg = [0.0, 25.0, \"x\"]"),
+            &["worlds/default.toml", "line 24", "invalid type: string \"x\", expected f64"],
+        ),
+    ];
+    for (k, (what, change, expect)) in cases.into_iter().enumerate() {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("bad-config-{k}"));
+        let (ok, text) = validate_with(&dir, change);
+        assert!(!ok, "{what}: accepted\n{text}");
+        for e in expect {
+            assert!(text.contains(e), "{what}: expected {e:?} in\n{text}");
+        }
+        println!("{what}:\n  {}", text.trim());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
 #[test]
 fn ctrl_c_stops_the_run_cleanly_and_drains_what_was_captured() {
     let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());

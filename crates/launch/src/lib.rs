@@ -40,6 +40,23 @@ pub enum LaunchError {
         /// What is wrong.
         source: Box<StageError>,
     },
+    /// A stage's camera file does not describe the frames the source delivers.
+    #[error(
+        "stage {stage:?}: camera file {} is {}x{} but the frames are {}x{} ({frames_from}): name a camera file of the frames' size",
+        camera.display(), camera_size.0, camera_size.1, frames.0, frames.1
+    )]
+    CameraMismatch {
+        /// The stage reading the frames through the camera file.
+        stage: String,
+        /// The camera file.
+        camera: PathBuf,
+        /// Its width and height.
+        camera_size: (u32, u32),
+        /// The frames' width and height.
+        frames: (u32, u32),
+        /// Where the frames' size comes from.
+        frames_from: String,
+    },
     /// Another run of the same instance is alive.
     #[error("instance {instance:?} is already running (live iceoryx2 node {node}); stop it or use another --instance")]
     Busy {
@@ -80,12 +97,32 @@ impl From<StageError> for LaunchError {
 /// Checks a pipeline file and every stage's config file, as `reachline validate` does.
 pub fn validate(path: &Path) -> Result<Pipeline, LaunchError> {
     let pipeline = Pipeline::load(path)?;
+    let mut checked = Vec::new();
     for stage in &pipeline.stages {
-        check_stage(stage).map_err(|source| LaunchError::StageConfig {
+        let c = check_stage(stage).map_err(|source| LaunchError::StageConfig {
             stage: stage.name.clone(),
             kind: stage.kind.as_str(),
             source: Box::new(source),
         })?;
+        checked.push((stage, c));
+    }
+    // Across stages: every camera file must describe the frames the source delivers (a
+    // different size would reject every frame at run time, or mis-scale every pixel).
+    let source = checked.iter().find_map(|(_, c)| c.frames.clone());
+    if let Some((frames, frames_from)) = source {
+        for (stage, c) in &checked {
+            if let Some((camera_size, camera)) = &c.camera
+                && *camera_size != frames
+            {
+                return Err(LaunchError::CameraMismatch {
+                    stage: stage.name.clone(),
+                    camera: camera.clone(),
+                    camera_size: *camera_size,
+                    frames,
+                    frames_from: frames_from.clone(),
+                });
+            }
+        }
     }
     Ok(pipeline)
 }

@@ -63,22 +63,42 @@ pub struct RunLimits {
     pub incarnation: u32,
 }
 
+/// What a checked stage config says about image sizes, for the checks across stages.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Checked {
+    /// A source: the size of every frame it delivers, and where that size comes from.
+    pub frames: Option<((u32, u32), String)>,
+    /// A stage that reads frames through a camera file: the file's image size, and the file.
+    pub camera: Option<((u32, u32), PathBuf)>,
+}
+
 /// Checks a stage's config file the way the stage would load it, and that its source can serve
 /// the ports the pipeline gives it, without starting anything.
-pub fn check_stage(spec: &StageSpec) -> Result<(), StageError> {
+pub fn check_stage(spec: &StageSpec) -> Result<Checked, StageError> {
     let path = spec.config.as_path();
+    let camera =
+        |c: &reachline_camera::Camera, file: &std::path::Path| Some(((c.width(), c.height()), file.to_path_buf()));
     match spec.kind {
-        Kind::Ingest => match ingest::Config::load(path)?.source {
-            ingest::Source::Tum(_) => ingest::tum::check_ports(spec),
-            ingest::Source::Mcap(m) => ingest::mcap::check_ports(spec, &m.plan),
-            ingest::Source::Synthetic(_) => Ok(()),
-        },
-        Kind::Detect => detect::Config::load(path).map(|_| ()),
-        Kind::Backproject => backproject::Config::load(path).map(|_| ()),
-        Kind::Refine => refine::Config::load(path).map(|_| ()),
-        Kind::Reach => reach::Config::load(path).map(|_| ()),
-        Kind::Publish => publish::Config::load(path).map(|_| ()),
-        Kind::Record => record::Config::load(path).map(|_| ()),
+        Kind::Ingest => {
+            let source = ingest::Config::load(path)?.source;
+            match &source {
+                ingest::Source::Tum(_) => ingest::tum::check_ports(spec)?,
+                ingest::Source::Mcap(m) => ingest::mcap::check_ports(spec, &m.plan)?,
+                ingest::Source::Synthetic(_) => {}
+            }
+            Ok(Checked { frames: Some(source.frame_size()), camera: None })
+        }
+        Kind::Detect => detect::Config::load(path).map(|_| Checked::default()),
+        Kind::Backproject => {
+            backproject::Config::load(path).map(|c| Checked { frames: None, camera: camera(&c.camera, &c.camera_file) })
+        }
+        Kind::Refine => refine::Config::load(path).map(|_| Checked::default()),
+        Kind::Reach => reach::Config::load(path).map(|_| Checked::default()),
+        Kind::Publish => publish::Config::load(path).map(|_| Checked::default()),
+        Kind::Record => record::Config::load(path).map(|c| Checked {
+            frames: None,
+            camera: c.camera.as_ref().zip(c.camera_file.as_deref()).and_then(|(cam, file)| camera(cam, file)),
+        }),
     }
 }
 

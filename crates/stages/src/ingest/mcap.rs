@@ -69,8 +69,8 @@ pub struct Plan {
     /// Each frame's ground truth, by `seq`.
     truth: BTreeMap<u64, TruthRecord>,
     /// Frame size.
-    width: u32,
-    height: u32,
+    pub(crate) width: u32,
+    pub(crate) height: u32,
     depth_units_per_metre: f64,
     /// Frames whose `seq` had to be numbered in order (no detections or truth recorded for them).
     pub unnumbered_frames: usize,

@@ -114,6 +114,19 @@ impl Config {
     }
 }
 
+impl Source {
+    /// The width and height of every frame the source delivers, and where that size comes from.
+    pub fn frame_size(&self) -> ((u32, u32), String) {
+        match self {
+            Source::Synthetic(s) => (s.frame_size, format!("the camera of {}", s.world.display())),
+            Source::Tum(t) => {
+                ((t.width, t.height), format!("the camera file ingest reads {} with", t.folder.display()))
+            }
+            Source::Mcap(m) => ((m.plan.width, m.plan.height), format!("the frames recorded in {}", m.file.display())),
+        }
+    }
+}
+
 /// Runs ingest: `limits.frames` frames (or the whole recording, or until SIGINT/SIGTERM), then
 /// ends every output.
 pub fn run(

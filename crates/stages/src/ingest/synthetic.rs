@@ -56,6 +56,8 @@ pub struct Config {
     pub render_threads: usize,
     /// How long after sending a frame the next one starts rendering, ns.
     pub render_quiet_ns: i64,
+    /// The world camera's image size, which every frame has.
+    pub frame_size: (u32, u32),
 }
 
 /// A calibration target fixed in the world, observed with noise.
@@ -100,7 +102,8 @@ impl Config {
     pub(crate) fn load(path: &Path, text: &str) -> Result<(Config, Timing), StageError> {
         let doc: Doc = reachline_config::from_toml(text, path)?;
         let world = path.parent().unwrap_or(Path::new(".")).join(&doc.world);
-        World::load(&world)?;
+        let camera = World::load(&world)?.camera().clone();
+        let frame_size = (camera.width(), camera.height());
         let marker = match doc.marker {
             None => None,
             Some(m) => {
@@ -138,6 +141,7 @@ impl Config {
         };
         let config = Config {
             world,
+            frame_size,
             marker,
             render_threads: match doc.render_threads.unwrap_or(2) {
                 n @ 1..=64 => n,

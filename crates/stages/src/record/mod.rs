@@ -91,6 +91,8 @@ pub struct Config {
     pub batch: Duration,
     /// The camera, for the `camera_info` channel.
     pub camera: Option<Camera>,
+    /// The camera's file.
+    pub camera_file: Option<PathBuf>,
     /// Record the stages' log lines.
     pub logs: bool,
 }
@@ -141,10 +143,9 @@ impl Config {
         if file.extension().is_none_or(|e| e != "mcap") {
             return Err(bad("file", format!("{}: expected a file name ending in .mcap", file.display())));
         }
-        let camera = match doc.camera {
-            Some(c) => {
-                Some(reachline_camera::file::load(&path.parent().unwrap_or(Path::new(".")).join(c), None)?.camera)
-            }
+        let camera_file = doc.camera.map(|c| path.parent().unwrap_or(Path::new(".")).join(c));
+        let camera = match &camera_file {
+            Some(file) => Some(reachline_camera::file::load(file, None)?.camera),
             None => None,
         };
         Ok(Config {
@@ -155,6 +156,7 @@ impl Config {
             compression,
             batch: Duration::from_secs_f64(batch_ms * 1e-3),
             camera,
+            camera_file,
             logs: doc.logs.unwrap_or(true),
         })
     }
