@@ -156,3 +156,60 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_after_everything_was_killed_hard_starts_without_manual_cleanup() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("hard-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let instance = format!("t-hardkill-{}", std::process::id());
+    let pipeline = root().join("pipelines/default.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--duration", "30", "--instance", &instance, "--out"])
+        .arg(dir.join("killed"))
+        .arg(&pipeline)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut pids = vec![child.id()];
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if let Some(rest) = line.strip_prefix("reachline run: started ") {
+            let pid = rest.rsplit("(pid ").next().unwrap().trim_end_matches(')');
+            pids.push(pid.parse().unwrap_or_else(|_| panic!("a pid in {line:?}")));
+        }
+        if line.contains("stages ready") {
+            break;
+        }
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    // The launcher and every stage at once, as a power cut or an OOM kill of the group would.
+    for pid in &pids {
+        let _ = Command::new("kill").args(["-KILL", &pid.to_string()]).status();
+    }
+    let _ = child.wait();
+    std::thread::sleep(Duration::from_millis(200));
+    let left = reachline_wire::service::instance_files(&instance).unwrap();
+    assert!(!left.is_empty(), "a hard kill leaves iceoryx2 files behind (else this test shows nothing)");
+
+    let out = dir.join("again");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--quiet", "--frames", "30", "--instance", &instance, "--out"])
+        .arg(&out)
+        .arg(&pipeline)
+        .output()
+        .unwrap();
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).unwrap();
+    assert!(o.status.success(), "the second run: {}\n{}", o.status, String::from_utf8_lossy(&o.stderr));
+    println!(
+        "{} stale files removed at the start; {} targets published",
+        s["stale_files_removed_at_start"], s["targets_published"]
+    );
+    assert!(s["stale_files_removed_at_start"].as_u64().unwrap() > 0, "{s:#}");
+    assert_eq!(s["frames_processed"], 30);
+    assert!(s["targets_published"].as_u64().unwrap() > 0);
+    assert_eq!(s["shm_leftovers"], Value::Array(vec![]));
+    assert!(reachline_wire::service::instance_files(&instance).unwrap().is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,9 +1,8 @@
 //! Mangled input files: the shipped pipeline, world, workspace, frame tree, camera and pose-pair
 //! files, and a recording, each with random bytes replaced, deleted or inserted, or cut short.
 //! Every reader must answer with its value or an error, never a panic (proptest counts a panic
-//! as a failure and shrinks it to the smallest mangling that causes it). A stable-toolchain
-//! stand-in for fuzzing: `cargo fuzz` needs nightly and an install step this project does not
-//! require.
+//! as a failure and shrinks it to the smallest mangling that causes it). The same readers are
+//! fuzzed with cargo-fuzz (`tools/fuzz`, nightly); this runs on stable, in every `cargo test`.
 
 use std::io::Cursor;
 use std::path::{Path, PathBuf};

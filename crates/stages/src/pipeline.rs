@@ -204,8 +204,13 @@ impl Pipeline {
     /// Reads and checks a pipeline file (not the stages' own config files: see
     /// [`crate::check_stage`]).
     pub fn load(path: &Path) -> Result<Pipeline, StageError> {
-        let text = reachline_config::read(path)?;
-        let doc: Doc = reachline_config::from_toml(&text, path)?;
+        Pipeline::parse(&reachline_config::read(path)?, path)
+    }
+
+    /// Checks the text of a pipeline file read from `path` (its stages' config files are
+    /// named relative to `path`'s folder, and must exist).
+    pub fn parse(text: &str, path: &Path) -> Result<Pipeline, StageError> {
+        let doc: Doc = reachline_config::from_toml(text, path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let bad = |entry: String, key: &'static str, message: String| ConfigError::value(path, entry, key, message);
         if service::validate_name("instance", &doc.instance).is_err() {
