@@ -141,7 +141,11 @@ impl<R: Read + Seek> Reader<R> {
             .with_emit_chunks(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
-            .with_check_finishes_after_end_magic(true);
+            .with_check_finishes_after_end_magic(true)
+            // No record is longer than the file. Without a limit, a corrupt length near
+            // u64::MAX overflows inside the mcap crate's reader (found by `tools/fuzz`, kept in
+            // fuzz/regressions/mcap/record_length_overflow).
+            .with_record_length_limit(usize::try_from(file_len).unwrap_or(usize::MAX));
         Ok(Reader {
             path,
             file,
