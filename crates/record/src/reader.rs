@@ -223,7 +223,9 @@ impl<R: Read + Seek> Reader<R> {
                     self.consumed = self.file_len;
                     return Ok(None);
                 }
-                Some(Err(McapError::UnexpectedEof)) => {
+                // Longer than the whole file (the reader's record length limit): it cannot be
+                // completed either, so the same as running into the end of the file.
+                Some(Err(McapError::UnexpectedEof | McapError::RecordTooLarge { .. })) => {
                     self.cut_off()?;
                     continue;
                 }
