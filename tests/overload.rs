@@ -144,7 +144,10 @@ fn a_camera_at_1_khz_loses_the_oldest_frames_counts_every_loss_and_publishes_not
     let to_record = &b["frames"]["consumers"]["record"];
     assert!(n(&to_record["lost"]) > recorded_frames / 2, "the recorder queued frames instead: {to_record:#}");
     let rec = &s["recording"];
-    let seen = n(&rec["recorded"]["frames"]) + rec["subsampled"]["frames"].as_u64().unwrap_or(0);
+    // Either count can be absent: behind the camera, every RGB frame the recorder got may be
+    // one whose depth it lost (it keeps RGB only beside its depth).
+    let count = |group: &str| rec[group]["frames"].as_u64().unwrap_or(0);
+    let seen = count("recorded") + count("subsampled");
     assert_eq!(seen, n(&to_record["received"]), "the recorder wrote what its port received: {rec:#}");
 
     // Detect works on the newest frame queued and skips the rest; what it received is what it

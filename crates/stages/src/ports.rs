@@ -235,6 +235,10 @@ pub trait Wake {
     fn take_events(&self) -> Result<(), StageError>;
     /// True once the producer has said it ended.
     fn ended(&self) -> bool;
+    /// Samples received so far.
+    fn received(&self) -> u64;
+    /// The boundary's name.
+    fn boundary_name(&self) -> &str;
 }
 
 macro_rules! wake_impl {
@@ -256,6 +260,12 @@ macro_rules! wake_impl {
             }
             fn ended(&self) -> bool {
                 self.ended.get()
+            }
+            fn received(&self) -> u64 {
+                self.traffic.received.get()
+            }
+            fn boundary_name(&self) -> &str {
+                &self.boundary
             }
         }
     };

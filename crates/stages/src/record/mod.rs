@@ -7,6 +7,8 @@
 //! recorded count is in the stage's counters to compare with what its producer sent. On a
 //! small machine its CPU is the pipeline's CPU, so it wakes in batches (`batch_ms`) rather than
 //! for each of the few hundred messages a second, and records one RGB-D frame in `frames_every`.
+//! When a small message's queue filled to half its depth between two wake-ups, the next batch
+//! is skipped (`batches_skipped_behind`), so a burst costs frames, not the small messages.
 //!
 //! | channel | schema | from |
 //! |---|---|---|
@@ -355,13 +357,17 @@ pub fn run(
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     let mut wrote_frames_metadata = false;
     run_until_end(&inputs, || {
+        let received_before: Vec<u64> = inputs.iter().map(|i| i.received()).collect();
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
         for (input, topic, encoding) in
             [(&depth_in, &depth_t, ImageEncoding::Depth16), (&frames_in, &frames_t, ImageEncoding::Rgb8)]
         {
             let Some(input) = input else { continue };
-            while let Some(sample) = input.receive()? {
+            // At most a queue's worth per wake-up: behind a fast camera, draining until the
+            // queue is empty would never end, and every small message would wait (and overflow).
+            for _ in 0..reachline_wire::service::qos(input.boundary()).buffer {
+                let Some(sample) = input.receive()? else { break };
                 let recv = clock.now_ns();
                 let h: &ImageHeader = sample.user_header();
                 let expected = match encoding {
@@ -528,7 +534,20 @@ pub fn run(
             eprintln!("record: {e}; recording stops");
             rec.failed = Some(e);
         }
-        clock.sleep_until(clock.now_ns() + config.batch.as_nanos() as i64);
+        // A small message's queue that filled to half its depth since the last wake-up would
+        // overflow during another batch: wake again at once (on the next notification) rather
+        // than lose them. Frames are left out: their queues are short on purpose, a recorder
+        // behind the camera loses frames, and chasing them would take a core from the pipeline.
+        let behind = inputs.iter().zip(&received_before).any(|(input, before)| {
+            let boundary = input.boundary_name();
+            let depth = reachline_wire::service::qos(boundary).buffer as u64;
+            boundary != FRAMES && boundary != DEPTH && (input.received() - before) * 2 >= depth
+        });
+        if behind {
+            stats.count("batches_skipped_behind", 1);
+        } else {
+            clock.sleep_until(clock.now_ns() + config.batch.as_nanos() as i64);
+        }
         Ok(())
     })?;
     record_logs(&mut rec, &mut logs, &mut stats);
