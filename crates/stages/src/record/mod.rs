@@ -7,8 +7,9 @@
 //! recorded count is in the stage's counters to compare with what its producer sent. On a
 //! small machine its CPU is the pipeline's CPU, so it wakes in batches (`batch_ms`) rather than
 //! for each of the few hundred messages a second, and records one RGB-D frame in `frames_every`.
-//! When a small message's queue filled to half its depth between two wake-ups, the next batch
-//! is skipped (`batches_skipped_behind`), so a burst costs frames, not the small messages.
+//! Each wake-up takes at most a queue's worth of frames, and when a small message's queue
+//! filled to half its depth since the last one, the batch pause is skipped
+//! (`batches_skipped_behind`): a burst costs frames, not the small messages.
 //!
 //! | channel | schema | from |
 //! |---|---|---|
