@@ -1,6 +1,7 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented items
 //! Back-projection speed: single pixels through each model, and whole
-//! 640x480 depth images into organised point clouds through a [`RayTable`].
+//! 640x480 depth images into organised point clouds through a [`RayTable`], beside a memcpy of
+//! the cloud's bytes (the memory-bandwidth bound, measured in the same run).
 //!
 //! `cargo bench -p reachline-camera --bench unproject`
 
@@ -60,6 +61,10 @@ fn whole_image(c: &mut Criterion) {
     g.bench_function("f32_metres", |b| {
         b.iter(|| table.backproject_f32(black_box(&depth_f32), &range, black_box(&mut cloud)).unwrap())
     });
+    // The memory-bandwidth bound, in the same run: copying the cloud's bytes (12 per pixel)
+    // writes what back-projection writes and reads more than its 2 (depth) + 8 (ray) per pixel.
+    let source = cloud.clone();
+    g.bench_function("memcpy_cloud_bytes", |b| b.iter(|| black_box(&mut cloud).copy_from_slice(black_box(&source))));
     g.finish();
 
     let mut g = c.benchmark_group("ray_table_build");
