@@ -37,8 +37,8 @@ struct Traffic {
     superseded: Cell<u64>,
 }
 
-fn bump(cell: &Cell<u64>, n: u64) {
-    cell.set(cell.get() + n);
+fn bump(cell: &Cell<u64>) {
+    cell.set(cell.get() + 1);
 }
 
 /// The iceoryx2 node of one stage process, and the instance its services belong to.
@@ -181,7 +181,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
             .write_payload(value)
             .send()
             .map_err(|e| WireError::transport(format!("send on {}", self.boundary), e))?;
-        bump(&self.traffic.sent, 1);
+        bump(&self.traffic.sent);
         self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
@@ -211,7 +211,7 @@ pub struct ImageOutput {
 impl ImageOutput {
     /// Wakes the subscribers after a send.
     pub fn sent(&self) -> Result<(), StageError> {
-        bump(&self.traffic.sent, 1);
+        bump(&self.traffic.sent);
         self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
@@ -287,7 +287,7 @@ impl<T: Debug + ZeroCopySend + 'static> Input<T> {
         let sample =
             self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
         match sample {
-            Some(_) => bump(&self.traffic.received, 1),
+            Some(_) => bump(&self.traffic.received),
             None => {
                 span.record("empty", true);
             }
@@ -319,7 +319,7 @@ impl ImageInput {
         let mut newest = self.receive()?;
         if newest.is_some() {
             while let Some(next) = self.receive()? {
-                bump(&self.traffic.superseded, 1);
+                bump(&self.traffic.superseded);
                 newest = Some(next);
             }
         }
@@ -332,7 +332,7 @@ impl ImageInput {
         let sample =
             self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
         match sample {
-            Some(_) => bump(&self.traffic.received, 1),
+            Some(_) => bump(&self.traffic.received),
             None => {
                 span.record("empty", true);
             }
