@@ -1,189 +1,395 @@
-//! End-to-end latency of the real process graph: `reachline run` of the default pipeline at
-//! 320x240, 640x480 and 1280x720 RGB-D without its recorder, and at 640x480 with it and with
-//! `--trace`, every stage its own process, frames loaned from shared memory. The variants run in
-//! interleaved rounds (`REACHLINE_BENCH_ROUNDS`, default 3) and the table gives the median and
-//! spread over them, so the cost of recording or tracing is told apart from the machine's noise. A benchmark, not a test: it prints a table and writes
-//! `target/bench-pipeline/results.json`; nothing here asserts a time.
+//! The whole pipeline as processes: `reachline run` and `reachline replay` of the real binaries,
+//! every stage its own process, frames loaned from shared memory. A benchmark, not a test: it
+//! prints what it measured and writes `target/bench/pipeline.json`; nothing here asserts a time.
+//! `tools/bench` runs it with the micro benchmarks and writes the README's performance section.
 //!
-//! `cargo bench --bench pipeline` (frames per run: `REACHLINE_BENCH_FRAMES`, default 300).
+//! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 150 frames per run;
+//! `REACHLINE_BENCH_ROUNDS`, default 2 interleaved rounds of the end-to-end matrix).
 //!
-//! The synthetic camera is the one part that costs CPU a real camera does not: it ray-casts each
-//! frame on both cores, starting 3 ms after the previous frame was sent, so it does not compete
-//! with the stages. At 1280x720 that takes longer than a 30 Hz period, so that size runs at 10 Hz;
-//! per-hop costs do not depend on the rate.
+//! The frames come from recordings, not from the synthetic camera live: a 1280x720 frame takes
+//! about 55 ms to ray-cast, more than a 30 Hz period, and the renderer would compete with the
+//! stages for the two cores. So each frame size is first recorded once at 10 Hz with every
+//! RGB-D frame (`frames_every = 1`), then replayed (`reachline replay --speed`) at the rate a
+//! measurement wants, the way a camera driver would deliver it: copied into a loaned sample,
+//! nothing else to do. The robot state is recorded at 6.67 samples per frame, 200 Hz at 30 Hz,
+//! and scales with the replay.
+//!
+//! What it measures:
+//! - **end to end**: 320x240, 640x480 and 1280x720 at 30 Hz and at the size's maximum
+//!   sustainable rate, with and without the recorder; latency from ingest's send to publish's
+//!   send, and per hop (each split at the stage's wake-up), and CPU per frame;
+//! - **maximum sustainable rate**: the fastest replay (doubling, then bisecting) at which every
+//!   frame is processed and no stage's queue loses or skips a message;
+//! - **detections per frame**: a fixed camera over a grid of 1 to 100 balls, at 30 Hz;
+//! - **subscribers**: 1 to 8 `reachline targets` processes on the target service, at 30 Hz.
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Stdio};
 
-use serde_json::{Value, json};
+use serde_json::{Map, Value, json};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Writes the default pipeline's files for a camera of `w` x `h` at `rate_hz` into `dir`, with
-/// or without its record stage.
-fn pipeline_for(dir: &Path, w: u32, h: u32, rate_hz: f64, record: bool) -> PathBuf {
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_reachline")
+}
+
+/// The rate the recordings are made at; replays multiply it by their speed.
+const RECORDED_HZ: f64 = 10.0;
+
+/// What a run's pipeline holds.
+#[derive(Clone)]
+struct Setup {
+    w: u32,
+    h: u32,
+    /// Record every frame (the source recording) or one in ten (a user's run), or nothing.
+    record: Option<u32>,
+    /// A fixed camera over a grid of this many balls instead of the default world's lap.
+    balls: Option<u32>,
+}
+
+/// Writes the default pipeline's files for `setup` into `dir` and returns the pipeline file.
+fn pipeline_for(dir: &Path, setup: &Setup) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     let config = root().join("config");
+    let (w, h) = (setup.w, setup.h);
     // The D435i's IR intrinsics, scaled: the same field of view at every size.
     let s = f64::from(w) / 640.0;
     let (f, cx, cy) = (385.7544860839844 * s, 323.1204833984375 * s, 236.7432098388672 * s);
     let camera = format!(
         "image_width: {w}\nimage_height: {h}\ncamera_name: bench_{w}x{h}\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [{f}, 0.0, {cx}, 0.0, {f}, {cy}, 0.0, 0.0, 1.0]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0.0, 0.0, 0.0, 0.0, 0.0]\n"
     );
-    std::fs::write(dir.join("camera.yaml"), camera).unwrap();
-    let world = std::fs::read_to_string(config.join("worlds/default.toml"))
-        .unwrap()
-        .replace("\"../cameras/realsense_d435i_ir_left.yaml\"", &format!("{:?}", dir.join("camera.yaml")))
-        .replace("frame_rate_hz = 30.0", &format!("frame_rate_hz = {rate_hz:.1}"));
-    std::fs::write(dir.join("world.toml"), world).unwrap();
-    let ingest = std::fs::read_to_string(config.join("stages/ingest.toml"))
-        .unwrap()
-        .replace("\"../worlds/default.toml\"", &format!("{:?}", dir.join("world.toml")));
-    std::fs::write(dir.join("ingest.toml"), ingest).unwrap();
-    let backproject = std::fs::read_to_string(config.join("stages/backproject.toml"))
-        .unwrap()
-        .replace("\"../cameras/realsense_d435i_ir_left.yaml\"", &format!("{:?}", dir.join("camera.yaml")));
-    std::fs::write(dir.join("backproject.toml"), backproject).unwrap();
-    let pipeline = std::fs::read_to_string(root().join("pipelines/default.toml"))
-        .unwrap()
-        .replace("\"../config/stages/ingest.toml\"", &format!("{:?}", dir.join("ingest.toml")))
-        .replace("\"../config/stages/backproject.toml\"", &format!("{:?}", dir.join("backproject.toml")))
-        .replace("\"../config", &format!("\"{}", config.display()));
-    let pipeline = if record {
-        pipeline
-    } else {
-        let at = pipeline.find("[[stage]]\nname = \"record\"").expect("the default pipeline records");
-        pipeline[..at].to_string()
+    let camera_file = dir.join("camera.yaml");
+    std::fs::write(&camera_file, camera).unwrap();
+    let cam = format!("{:?}", camera_file);
+    let replace = |text: String, from: &str, to: &str| {
+        assert!(text.contains(from), "{from:?} is not in the shipped config any more");
+        text.replace(from, to)
     };
+    let read = |p: &str| std::fs::read_to_string(config.join(p)).unwrap();
+    let mut world = replace(read("worlds/default.toml"), "\"../cameras/realsense_d435i_ir_left.yaml\"", &cam);
+    world = replace(world, "frame_rate_hz = 30.0", &format!("frame_rate_hz = {RECORDED_HZ:.1}"));
+    world = replace(world, "state_rate_hz = 200.0", &format!("state_rate_hz = {:.2}", 200.0 * RECORDED_HZ / 30.0));
+    let mut detector = read("detectors/colour_blobs.toml");
+    if let Some(n) = setup.balls {
+        world = ball_grid(&world, n);
+        detector = replace(detector, "max_detections = 32", "max_detections = 128");
+    }
+    std::fs::write(dir.join("world.toml"), world).unwrap();
+    std::fs::write(dir.join("detector.toml"), detector).unwrap();
+    let ingest = replace(read("stages/ingest.toml"), "\"../worlds/default.toml\"", &format!("{:?}", dir.join("world.toml")));
+    std::fs::write(dir.join("ingest.toml"), ingest).unwrap();
+    let backproject = replace(read("stages/backproject.toml"), "\"../cameras/realsense_d435i_ir_left.yaml\"", &cam);
+    std::fs::write(dir.join("backproject.toml"), backproject).unwrap();
+    let mut record = replace(read("stages/record.toml"), "\"../cameras/realsense_d435i_ir_left.yaml\"", &cam);
+    if let Some(every) = setup.record {
+        record = replace(record, "frames_every = 10", &format!("frames_every = {every}"));
+    }
+    std::fs::write(dir.join("record.toml"), record).unwrap();
+    let mut pipeline = std::fs::read_to_string(root().join("pipelines/default.toml")).unwrap();
+    for (shipped, ours) in [
+        ("stages/ingest.toml", "ingest.toml"),
+        ("stages/backproject.toml", "backproject.toml"),
+        ("stages/record.toml", "record.toml"),
+        ("detectors/colour_blobs.toml", "detector.toml"),
+    ] {
+        pipeline = replace(pipeline, &format!("\"../config/{shipped}\""), &format!("{:?}", dir.join(ours)));
+    }
+    pipeline = pipeline.replace("\"../config", &format!("\"{}", config.display()));
+    if setup.record.is_none() {
+        let at = pipeline.find("[[stage]]\nname = \"record\"").expect("the default pipeline records");
+        pipeline.truncate(at);
+    }
     let path = dir.join("pipeline.toml");
     std::fs::write(&path, pipeline).unwrap();
     path
 }
 
-fn us(v: &Value) -> String {
-    v.as_f64().map_or("-".into(), |x| format!("{x:.0}"))
-}
-
-/// One configuration of the bench.
-struct Variant {
-    w: u32,
-    h: u32,
-    rate: f64,
-    record: bool,
-    trace: bool,
-}
-
-impl Variant {
-    fn name(&self) -> String {
-        format!(
-            "{}x{}{}{}",
-            self.w,
-            self.h,
-            if self.record { "-recording" } else { "" },
-            if self.trace { "-trace" } else { "" }
-        )
+/// The default world with the body parked at the origin facing +x and its objects replaced by
+/// `n` balls of 3 cm on the floor in front, on a grid the camera sees whole, in the detector's
+/// five colours; no two neighbours share one, so no two balls merge into one blob.
+fn ball_grid(world: &str, n: u32) -> String {
+    let at = world.find("[[object]]").expect("the default world has objects");
+    let mut out = world[..at].to_string();
+    let lap = out.lines().find(|l| l.starts_with("trajectory = ")).expect("a trajectory line").to_string();
+    out = out.replace(&lap, "trajectory = { kind = \"fixed\", translation_m = [0.0, 0.0, 0.0] }");
+    let colours = [[220, 30, 30], [30, 200, 60], [40, 70, 220], [230, 210, 40], [210, 40, 200]];
+    let cols = (f64::from(n).sqrt().ceil() as u32).max(1);
+    for k in 0..n {
+        let (r, c) = (k / cols, k % cols);
+        let x = 1.0 + 0.12 * f64::from(r);
+        let y = 0.16 * (f64::from(c) - f64::from(cols - 1) / 2.0);
+        let rgb = colours[((r + 2 * c) % 5) as usize];
+        out += &format!(
+            "[[object]]\nname = \"ball_{k}\"\nshape = \"sphere\"\ncentre_m = [{x:.3}, {y:.3}, 0.03]\nradius_m = 0.03\nrgb = {rgb:?}\n\n"
+        );
     }
+    out
 }
 
-/// The median of `values` (the lower middle one of an even count), and the smallest and largest.
-fn median_range(mut values: Vec<f64>) -> (f64, f64, f64) {
-    values.sort_by(f64::total_cmp);
-    (values[(values.len() - 1) / 2], values[0], values[values.len() - 1])
+fn read_json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// Records `frames` frames of `setup` at 10 Hz with every RGB-D frame; returns the run dir.
+fn record(out: &Path, name: &str, setup: &Setup, frames: u64) -> PathBuf {
+    let setup = Setup { record: Some(1), ..setup.clone() };
+    let pipeline = pipeline_for(&out.join("config").join(name), &setup);
+    let run_dir = out.join("recordings").join(name);
+    let _ = std::fs::remove_dir_all(&run_dir);
+    let status = Command::new(exe())
+        .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", &format!("bench-rec-{name}"), "--out"])
+        .arg(&run_dir)
+        .arg(&pipeline)
+        .status()
+        .expect("start reachline run");
+    assert!(status.success(), "recording {name} failed: see {}", run_dir.display());
+    eprintln!("recorded {name}: {frames} frames");
+    run_dir
+}
+
+/// Replays `recording` through `pipeline` at `rate_hz`, with `subscribers` `reachline targets`
+/// processes joined once the stages are ready; returns the run's summary, with the
+/// subscribers' summaries under `subscribers`.
+fn replay(recording: &Path, pipeline: &Path, out: &Path, rate_hz: f64, subscribers: usize) -> Value {
+    let _ = std::fs::remove_dir_all(out);
+    let mut child = Command::new(exe())
+        .args(["replay", "--speed", &format!("{}", rate_hz / RECORDED_HZ), "--pipeline"])
+        .arg(pipeline)
+        .arg("--out")
+        .arg(out)
+        .arg(recording)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start reachline replay");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut log = String::new();
+    let mut line = String::new();
+    while stderr.read_line(&mut line).unwrap() > 0 {
+        log += &line;
+        if line.contains("stages ready") {
+            break;
+        }
+        line.clear();
+    }
+    // `reachline replay` runs under the recorded instance + `-replay` (see `record`).
+    let recorded = recording.file_name().unwrap().to_string_lossy();
+    let instance = format!("bench-rec-{recorded}-replay");
+    let controllers: Vec<(Child, PathBuf)> = (0..subscribers)
+        .map(|k| {
+            let path = out.with_extension(format!("subscriber-{k}.json"));
+            let child = Command::new(exe())
+                .args(["targets", "--quiet", "--instance", &instance, "--summary"])
+                .arg(&path)
+                .stdout(Stdio::null())
+                .spawn()
+                .expect("start reachline targets");
+            (child, path)
+        })
+        .collect();
+    std::io::copy(&mut stderr, &mut std::io::sink()).unwrap();
+    let status = child.wait().unwrap();
+    let mut summary = read_json(&out.join("summary.json"));
+    assert!(status.success() && summary["ok"] == json!(true), "replay into {} failed:\n{log}", out.display());
+    let subs: Vec<Value> = controllers
+        .into_iter()
+        .map(|(mut c, path)| {
+            assert!(c.wait().unwrap().success(), "a targets subscriber failed");
+            read_json(&path)
+        })
+        .collect();
+    summary["subscribers"] = Value::Array(subs);
+    summary
+}
+
+/// Whether a run kept up: every frame processed, and no consumer but the recorder lost or
+/// skipped a message on any boundary.
+fn sustained(s: &Value) -> bool {
+    let all_frames = num(&s["frames_processed"]) == num(&s["frames_captured"]) && num(&s["frames_captured"]) > 0.0;
+    let no_drops = s["boundaries"].as_object().into_iter().flatten().all(|(_, b)| {
+        b["consumers"].as_object().into_iter().flatten().filter(|(c, _)| c.as_str() != "record").all(|(_, c)| {
+            c["lost"].as_u64() == Some(0) && c["superseded"].as_u64() == Some(0)
+        })
+    });
+    let none_stale = s["rejected"]["stale"].as_u64().unwrap_or(0) == 0;
+    all_frames && no_drops && none_stale
+}
+
+/// The figures of one run that the tables use.
+fn figures(s: &Value) -> Value {
+    let lat = &s["latency_us"];
+    let frames = num(&s["frames_processed"]).max(1.0);
+    let mut cpu = Map::new();
+    let mut pipeline_cpu = 0.0;
+    for (stage, e) in s["stage_exits"].as_object().into_iter().flatten() {
+        let since_ready = num(&e["cpu_s"]["main_thread_since_ready"]);
+        if stage != "ingest" {
+            pipeline_cpu += since_ready;
+        }
+        cpu.insert(stage.clone(), json!(since_ready / frames * 1e6));
+    }
+    let hop = |stage: &str| {
+        json!({
+            "p50": lat["hops"][stage]["p50"], "p99": lat["hops"][stage]["p99"],
+            "wake_p50": lat["wake"][stage]["p50"], "after_wake_p50": lat["after_wake"][stage]["p50"],
+            "work_p50": lat["stages"][stage]["p50"],
+        })
+    };
+    let subscribers: Vec<Value> = s["subscribers"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|c| json!({ "received": c["received"], "p50": c["publish_to_here_us"]["p50"], "p99": c["publish_to_here_us"]["p99"] }))
+        .collect();
+    json!({
+        "frames": s["frames_captured"], "processed": s["frames_processed"], "detections": s["detections"],
+        "targets": s["targets_published"], "sustained": sustained(s),
+        "pipeline_us": lat["pipeline"],
+        "hops": { "detect": hop("detect"), "backproject": hop("backproject"), "reach": hop("reach"), "publish": hop("publish") },
+        "cpu_us_per_frame": { "stages": cpu, "pipeline": pipeline_cpu / frames * 1e6 },
+        "subscribers": subscribers,
+        "recording_lost": s["recording"]["lost"],
+    })
+}
+
+/// The fastest rate (Hz) at which `recording` replays through `pipeline` sustained: doubling
+/// from 30 Hz, then three bisections between the last rate that kept up and the first that did not.
+fn max_rate(recording: &Path, pipeline: &Path, out: &Path) -> (f64, Vec<Value>) {
+    let mut tried = Vec::new();
+    let mut attempt = |rate: f64| -> bool {
+        let s = replay(recording, pipeline, &out.join(format!("{rate:.0}hz")), rate, 0);
+        let ok = sustained(&s);
+        eprintln!("  {rate:.0} Hz: {}", if ok { "sustained" } else { "fell behind" });
+        tried.push(json!({ "rate_hz": rate, "sustained": ok, "figures": figures(&s) }));
+        ok
+    };
+    let (mut good, mut bad) = (0.0, f64::NAN);
+    let mut rate: f64 = 30.0;
+    while rate <= RECORDED_HZ * 100.0 {
+        if attempt(rate) {
+            good = rate;
+            rate *= 2.0;
+        } else {
+            bad = rate;
+            break;
+        }
+    }
+    if bad.is_finite() && good > 0.0 {
+        for _ in 0..3 {
+            let mid = ((good + bad) / 2.0).round();
+            if attempt(mid) { good = mid } else { bad = mid }
+        }
+    }
+    (good, tried)
+}
+
+fn machine() -> Value {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = cpuinfo.lines().find_map(|l| l.strip_prefix("model name")).map(|m| m.trim_start_matches([' ', '\t', ':']));
+    let meminfo = std::fs::read_to_string("/proc/meminfo").unwrap_or_default();
+    let mem_kib = meminfo.lines().find_map(|l| l.strip_prefix("MemTotal:")?.trim().strip_suffix("kB")?.trim().parse::<u64>().ok());
+    let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default();
+    json!({
+        "cpu": model,
+        "cpus": std::thread::available_parallelism().map(|n| n.get()).ok(),
+        "memory_gib": mem_kib.map(|k| (k as f64 / 1048576.0).round()),
+        "kernel": kernel.trim(),
+        "date": String::from_utf8_lossy(&Command::new("date").arg("-u").arg("+%Y-%m-%d").output().map(|o| o.stdout).unwrap_or_default()).trim(),
+    })
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; a filter argument is not supported, everything runs.
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-    let frames = env("REACHLINE_BENCH_FRAMES", 300);
-    // Rounds of every variant in turn, so a noisy minute on a shared machine hits each variant
-    // alike; the table gives each variant's median over the rounds and the spread.
-    let rounds = env("REACHLINE_BENCH_ROUNDS", 3).max(1);
-    let out = root().join("target/bench-pipeline");
-    let v = |w, h, rate, record, trace| Variant { w, h, rate, record, trace };
-    let variants = [
-        v(320, 240, 30.0, false, false),
-        v(640, 480, 30.0, false, false),
-        v(640, 480, 30.0, true, false),
-        v(640, 480, 30.0, false, true),
-        v(1280, 720, 10.0, false, false),
-    ];
-    let mut runs: Vec<Vec<Value>> = variants.iter().map(|_| Vec::new()).collect();
-    for round in 0..rounds {
-        for (k, var) in variants.iter().enumerate() {
-            let dir = out.join(var.name());
-            let pipeline = pipeline_for(&dir.join("config"), var.w, var.h, var.rate, var.record);
-            let run_dir = dir.join(format!("run-{round}"));
-            let mut command = Command::new(env!("CARGO_BIN_EXE_reachline"));
-            command
-                .args([
-                    "run",
-                    "--quiet",
-                    "--frames",
-                    &frames.to_string(),
-                    "--instance",
-                    &format!("bench-{}", var.name()),
-                    "--out",
-                ])
-                .arg(&run_dir)
-                .arg(&pipeline);
-            if var.trace {
-                command.arg("--trace");
+    let frames = env("REACHLINE_BENCH_FRAMES", 150);
+    let rounds = env("REACHLINE_BENCH_ROUNDS", 2).max(1);
+    let out = root().join("target/bench/pipeline");
+    std::fs::create_dir_all(&out).unwrap();
+    let sizes = [(320, 240), (640, 480), (1280, 720)];
+    let mut results = Map::new();
+    results.insert("machine".into(), machine());
+    results.insert("frames_per_run".into(), json!(frames));
+    results.insert("rounds".into(), json!(rounds));
+
+    let setup = |w, h, record: Option<u32>| Setup { w, h, record, balls: None };
+    let recordings: Vec<PathBuf> =
+        sizes.iter().map(|&(w, h)| record(&out, &format!("{w}x{h}"), &setup(w, h, None), frames)).collect();
+    let pipelines: Vec<[PathBuf; 2]> = sizes
+        .iter()
+        .map(|&(w, h)| {
+            [false, true].map(|rec| {
+                let name = format!("{w}x{h}{}", if rec { "-recording" } else { "" });
+                pipeline_for(&out.join("config").join(name), &setup(w, h, rec.then_some(10)))
+            })
+        })
+        .collect();
+
+    // The fastest rate each size keeps up with, without the recorder.
+    let mut max_rates = Vec::new();
+    for (k, &(w, h)) in sizes.iter().enumerate() {
+        eprintln!("maximum sustainable rate, {w}x{h}:");
+        let (rate, tried) = max_rate(&recordings[k], &pipelines[k][0], &out.join(format!("max-{w}x{h}")));
+        max_rates.push(rate);
+        results.insert(format!("max_rate_{w}x{h}"), json!({ "width": w, "height": h, "rate_hz": rate, "tried": tried }));
+    }
+
+    // End to end: every size at 30 Hz and at its maximum, with and without the recorder, in
+    // interleaved rounds so a noisy minute hits every variant alike.
+    let mut e2e: Vec<(String, Value, Vec<Value>)> = Vec::new();
+    for (k, &(w, h)) in sizes.iter().enumerate() {
+        for rate in [30.0, max_rates[k]] {
+            for rec in [false, true] {
+                let name = format!("{w}x{h}-{rate:.0}hz{}", if rec { "-recording" } else { "" });
+                let key = json!({ "width": w, "height": h, "rate_hz": rate, "recording": rec, "size_index": k });
+                e2e.push((name, key, Vec::new()));
             }
-            let status = command.status().expect("start reachline run");
-            let summary: Value =
-                serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).expect("summary")).unwrap();
-            assert!(status.success(), "run {} failed: {summary:#}", var.name());
-            eprintln!("round {}/{rounds}: {} done", round + 1, var.name());
-            runs[k].push(summary);
         }
     }
-    println!(
-        "\nend-to-end latency, µs (ingest's send to publish's send: the pipeline's own cost); median of {rounds} interleaved runs of {frames} frames, [min, max] over the runs\n"
-    );
-    println!(
-        "| frame | rate | recording | trace | dropped frames | targets | p50 | p90 | p99 | max | into detect p50 / p99 | into backproject p50 / p99 | into reach p50 / p99 | into publish p50 / p99 | detect work p50 |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let mut results = Vec::new();
-    for (var, summaries) in variants.iter().zip(&runs) {
-        let stat = |f: &dyn Fn(&Value) -> f64| median_range(summaries.iter().map(f).collect());
-        let num = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
-        let spread = |(m, lo, hi): (f64, f64, f64)| {
-            if summaries.len() > 1 { format!("{m:.0} [{lo:.0}, {hi:.0}]") } else { format!("{m:.0}") }
-        };
-        let pipe = |q: &'static str| move |s: &Value| num(&s["latency_us"]["pipeline"][q]);
-        let hop = |stage: &str| {
-            let p50 = stat(&|s: &Value| num(&s["latency_us"]["hops"][stage]["p50"])).0;
-            let p99 = stat(&|s: &Value| num(&s["latency_us"]["hops"][stage]["p99"])).0;
-            format!("{} / {}", us(&json!(p50)), us(&json!(p99)))
-        };
-        println!(
-            "| {}x{} | {} Hz | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            var.w,
-            var.h,
-            var.rate,
-            if var.record { "on" } else { "off" },
-            if var.trace { "on" } else { "off" },
-            stat(&|s: &Value| num(&s["frames_dropped_by_camera"])).0,
-            stat(&|s: &Value| num(&s["targets_published"])).0,
-            spread(stat(&pipe("p50"))),
-            spread(stat(&pipe("p90"))),
-            spread(stat(&pipe("p99"))),
-            spread(stat(&pipe("max"))),
-            hop("detect"),
-            hop("backproject"),
-            hop("reach"),
-            hop("publish"),
-            us(&json!(stat(&|s: &Value| num(&s["latency_us"]["stages"]["detect"]["p50"])).0)),
-        );
-        results.push(json!({
-            "width": var.w, "height": var.h, "rate_hz": var.rate, "recording": var.record, "trace": var.trace,
-            "frames": frames, "runs": summaries,
-        }));
+    for round in 0..rounds {
+        for (name, key, runs) in &mut e2e {
+            let k = key["size_index"].as_u64().unwrap() as usize;
+            let rec = key["recording"] == json!(true);
+            let s = replay(&recordings[k], &pipelines[k][usize::from(rec)], &out.join(&*name), num(&key["rate_hz"]), 0);
+            runs.push(figures(&s));
+            eprintln!("round {}/{rounds}: {name}: pipeline p50 {:.0} us", round + 1, num(&s["latency_us"]["pipeline"]["p50"]));
+        }
     }
-    let path = out.join("results.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&Value::Array(results)).unwrap()).unwrap();
-    println!("\nresults: {}", path.display());
+    results.insert(
+        "e2e".into(),
+        Value::Array(e2e.into_iter().map(|(name, key, runs)| json!({ "name": name, "setup": key, "runs": runs })).collect()),
+    );
+
+    // Detections per frame: a parked camera over a grid of balls, recorded, replayed at 30 Hz.
+    let mut detections = Vec::new();
+    for n in [1u32, 10, 30, 100] {
+        let name = format!("balls-{n}");
+        let grid = Setup { w: 640, h: 480, record: None, balls: Some(n) };
+        let recording = record(&out, &name, &grid, frames.min(60));
+        let pipeline = pipeline_for(&out.join("config").join(format!("{name}-replay")), &grid);
+        let s = replay(&recording, &pipeline, &out.join(&name), 30.0, 0);
+        eprintln!("{n} balls: {} detections in {} frames", s["detections"], s["frames_processed"]);
+        detections.push(json!({ "balls": n, "figures": figures(&s) }));
+    }
+    results.insert("detections".into(), Value::Array(detections));
+
+    // Subscribers on the target service.
+    let mut subscribers = Vec::new();
+    for k in [1usize, 2, 4, 8] {
+        let s = replay(&recordings[1], &pipelines[1][0], &out.join(format!("subscribers-{k}")), 30.0, k);
+        eprintln!("{k} subscribers: {} targets", s["targets_published"]);
+        subscribers.push(json!({ "subscribers": k, "figures": figures(&s) }));
+    }
+    results.insert("subscribers".into(), Value::Array(subscribers));
+
+    let path = root().join("target/bench/pipeline.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&Value::Object(results)).unwrap()).unwrap();
+    println!("written: {}", path.display());
 }

@@ -146,6 +146,22 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Subscribe to a running pipeline's targets as a controller would, and print each one.
+    ///
+    /// Joins INSTANCE's targets service (start it after `reachline run` says the stages are
+    /// ready), prints `seq detection x y z capture->here publish->here` per target, and when
+    /// publish ends the stream (or on Ctrl-C) the count and delivery latency percentiles.
+    Targets {
+        /// The pipeline instance (the pipeline file's `instance`, or `run --instance`).
+        #[arg(long, default_value = "default")]
+        instance: String,
+        /// Also write the summary as JSON to this file.
+        #[arg(long)]
+        summary: Option<PathBuf>,
+        /// Print only the summary, no line per target.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Two runs side by side: latency per hop and end to end, accuracy, targets and rejections.
     ///
     /// A and B are run directories or their evidence.json files; says whether the two runs had
@@ -336,6 +352,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Replay { run, pipeline, out, speed, frames, quiet } => {
             let args = commands::replay::ReplayArgs { run, pipeline, out, speed, frames, quiet };
             commands::replay::run(args, &mut io::stdout().lock())
+        }
+        Command::Targets { instance, summary, quiet } => {
+            let args = commands::targets::TargetsArgs { instance: &instance, summary: summary.as_deref(), quiet };
+            commands::targets::run(&args, &mut io::stdout().lock())
         }
         Command::Compare { a, b } => commands::report::compare(&a, &b, &mut io::stdout().lock()),
         Command::Report { run, out } => commands::report::run(&run, out, &mut io::stdout().lock()),

@@ -6,7 +6,7 @@ A controller written in Python (or any language with iceoryx2 bindings) subscrib
 (`iox2_rl_u<uid>_<instance>_`) and the user's iceoryx2 root (`/tmp/reachline_iox2_u<uid>/`) in the
 node's config, open the publish-subscribe service with a payload
 type of the same name, size and alignment as the Rust `reachline_wire::Target`
-(`reachline.Target.v1`, 504 bytes, align 8) and no user header, wait on the event service of the
+(`reachline.Target.v2`, 504 bytes, align 8) and no user header, wait on the event service of the
 same name (id 1 after each send, id 2 at end of stream), and validate every sample before trusting
 it: shared memory is written by another process.
 
@@ -30,7 +30,7 @@ import time
 
 import iceoryx2 as iox2
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2
 DATA_EVENT = 1  # reachline_wire::service::DATA_EVENT
 END_OF_STREAM = 2  # reachline_wire::service::END_OF_STREAM
 # The QoS the pipeline creates `targets` with (reachline_wire::service::qos); an opener may ask
@@ -40,7 +40,7 @@ STAGES = {1: "ingest", 2: "detect", 3: "backproject", 4: "refine", 5: "reach", 6
           100: "external"}
 VERDICTS = {1: "reachable", 2: "invalid_input", 3: "keep_out", 4: "in_collision", 5: "outside_envelope",
             6: "approach_blocked", 7: "invalid_depth", 8: "unresolved_transform", 9: "stale"}
-DETECTIONS_CAPACITY = 32
+DETECTIONS_CAPACITY = 128
 TRAIL_CAPACITY = 8
 WAIT_SLICE_S = 0.5  # longest single blocking wait, so Ctrl-C is handled promptly
 
@@ -59,9 +59,10 @@ class FrameName(ctypes.Structure):
 
 
 class Hop(ctypes.Structure):
-    """One stage's pass: when it received its input and when it sent (monotonic ns)."""
+    """One stage's pass: when it received its input and when it sent (monotonic ns), and how long
+    before the receive its wait set woke it (0: not recorded)."""
     _fields_ = [("recv_ns", ctypes.c_int64), ("send_ns", ctypes.c_int64), ("stage", ctypes.c_uint16),
-                ("reserved", ctypes.c_uint8 * 6)]
+                ("reserved", ctypes.c_uint16), ("woke_before_recv_ns", ctypes.c_uint32)]
 
     @staticmethod
     def type_name():

@@ -7,6 +7,7 @@ pub mod project;
 pub mod reach;
 pub mod replay;
 pub mod report;
+pub mod targets;
 pub mod tf;
 pub mod unproject;
 

@@ -143,7 +143,10 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
         out_dir: out_dir.unwrap_or_else(|| PathBuf::from(".")),
         incarnation: incarnation.unwrap_or(0),
     };
+    // CPU time at READY, so a run's CPU per frame leaves out loading the configs (the ray table).
+    let mut at_ready = None;
     let mut ready = || {
+        at_ready = main_thread_cpu_seconds();
         println!("READY");
         let _ = std::io::stdout().flush();
     };
@@ -160,10 +163,37 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
     if let (Some(r), Some(path)) = (&recorder, &trace) {
         r.write_chrome(path, &spec.name, std::process::id())?;
     }
-    let stats = result.with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
+    let mut stats = result.with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
+    if let Some((user, system)) = cpu_seconds() {
+        let main_thread = main_thread_cpu_seconds();
+        let since_ready = main_thread.zip(at_ready).map(|(end, start)| end - start);
+        stats.extra.insert(
+            "cpu_s".into(),
+            serde_json::json!({ "user": user, "system": system, "main_thread": main_thread, "main_thread_since_ready": since_ready }),
+        );
+    }
     if let Some(path) = report {
         let text = serde_json::to_string(&stats.to_json())?;
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The CPU time this process has used so far, user and system, s: fields 14 and 15 of
+/// `/proc/self/stat`, which count every thread, ended ones too (the renderer's), in clock ticks
+/// of 1/100 s (Linux's `USER_HZ` on every architecture it runs reachline on). `None` off Linux.
+fn cpu_seconds() -> Option<(f64, f64)> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count from its end.
+    let fields: Vec<&str> = stat.get(stat.rfind(')')? + 1..)?.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i)?.parse::<u64>().ok();
+    Some((ticks(11)? as f64 / 100.0, ticks(12)? as f64 / 100.0))
+}
+
+/// The CPU time of this process's main thread, s, to the nanosecond: the first field of
+/// `/proc/self/schedstat`. Every stage but ingest (whose renderer has threads of its own) runs
+/// on its main thread alone, so this is its CPU time without `cpu_seconds`' 10 ms ticks.
+fn main_thread_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/schedstat").ok()?;
+    Some(text.split_whitespace().next()?.parse::<u64>().ok()? as f64 * 1e-9)
 }

@@ -6,7 +6,7 @@
 //! min_pixels = 8        # samples a blob needs
 //! tolerance = 0.05      # chromaticity distance, (0, 0.5]
 //! min_chroma = 40       # max(r, g, b) - min(r, g, b) floor, 1..=255
-//! max_detections = 32   # optional, default 32; 1..=32
+//! max_detections = 32   # optional, default 32; 1..=128
 //! connectivity = 8      # optional, default 8; or 4
 //!
 //! [[class]]
@@ -24,7 +24,7 @@ use reachline_config::ConfigError;
 use serde::Deserialize;
 
 use crate::DetectError;
-use crate::spec::{Class, ColourBlobsSpec, Connectivity, MAX_DETECTIONS};
+use crate::spec::{Class, ColourBlobsSpec, Connectivity, DEFAULT_MAX_DETECTIONS};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -72,7 +72,7 @@ pub fn parse(text: &str, path: &Path) -> Result<ColourBlobsSpec, DetectError> {
         min_pixels: doc.min_pixels,
         tolerance: doc.tolerance,
         min_chroma,
-        max_detections: doc.max_detections.unwrap_or(MAX_DETECTIONS as u32) as usize,
+        max_detections: doc.max_detections.unwrap_or(DEFAULT_MAX_DETECTIONS as u32) as usize,
         connectivity,
     };
     spec.check().map_err(|e| ConfigError::value(path, e.entry, e.key, e.message))?;

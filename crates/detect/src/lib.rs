@@ -46,4 +46,4 @@ mod spec;
 pub use blob::Blob;
 pub use detector::ColourBlobs;
 pub use error::DetectError;
-pub use spec::{Class, ColourBlobsSpec, Connectivity, MAX_CLASSES, MAX_DETECTIONS};
+pub use spec::{Class, ColourBlobsSpec, Connectivity, DEFAULT_MAX_DETECTIONS, MAX_CLASSES, MAX_DETECTIONS};

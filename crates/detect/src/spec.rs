@@ -8,7 +8,10 @@ use crate::DetectError;
 pub const MAX_CLASSES: usize = 64;
 
 /// The most detections per frame: what one wire `Detections` message holds.
-pub const MAX_DETECTIONS: usize = 32;
+pub const MAX_DETECTIONS: usize = 128;
+
+/// The detections kept when a detector file does not say: the largest 32 blobs.
+pub const DEFAULT_MAX_DETECTIONS: usize = 32;
 
 /// One colour class.
 #[derive(Debug, Clone, PartialEq)]

@@ -264,7 +264,7 @@ fn a_bad_spec_names_its_key() {
         (Box::new(|s| s.tolerance = 0.6), "top level", "tolerance"),
         (Box::new(|s| s.min_chroma = 0), "top level", "min_chroma"),
         (Box::new(|s| s.max_detections = 0), "top level", "max_detections"),
-        (Box::new(|s| s.max_detections = 33), "top level", "max_detections"),
+        (Box::new(|s| s.max_detections = 129), "top level", "max_detections"),
         (Box::new(|s| s.classes.push(class("red_ball", 9, RED))), "class[5] (red_ball)", "name"),
         (Box::new(|s| s.classes.push(class("extra", 2, RED))), "class[5] (extra)", "id"),
         (Box::new(|s| s.classes[1].id = 0), "class[1] (green_ball)", "id"),

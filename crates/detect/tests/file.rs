@@ -70,7 +70,7 @@ fn every_bad_value_names_the_file_entry_and_key() {
         ("min_chroma = 40", "min_chroma = 0", "top level", "min_chroma"),
         ("min_chroma = 40", "min_chroma = 256", "top level", "min_chroma"),
         ("max_detections = 32", "max_detections = 0", "top level", "max_detections"),
-        ("max_detections = 32", "max_detections = 33", "top level", "max_detections"),
+        ("max_detections = 32", "max_detections = 129", "top level", "max_detections"),
         ("connectivity = 8", "connectivity = 6", "top level", "connectivity"),
         ("name = \"green_ball\"", "name = \"red_ball\"", "class[1] (red_ball)", "name"),
         ("name = \"green_ball\"", "name = \"\"", "class[1] ()", "name"),

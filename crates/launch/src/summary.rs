@@ -15,6 +15,8 @@
 //! | `latency_us.pipeline` | ingest's send to publish's send (without the camera's latency), µs |
 //! | `latency_us.stages.<stage>` | the stage's own work (receive to send), µs |
 //! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
+//! | `latency_us.wake.<stage>`, `latency_us.after_wake.<stage>` | the hop's two parts: from the previous send until the stage's wait set woke it (0 when it was awake already), and from then to the receive (dispatch, other inputs drained first), µs |
+//! | `stage_exits.<stage>.cpu_s` | CPU time the stage's process used as it stopped, s: `user` and `system` (all threads, 10 ms ticks of `/proc/self/stat`) `main_thread` (ns resolution, `/proc/self/schedstat`; the whole stage but for ingest's renderer threads) and `main_thread_since_ready` (the same from READY on: without loading configs) |
 //! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
 //! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` (a write failed) per channel, `lost` per channel (sent by its producer but never received: the recorder fell behind), `chunks` |
 //! | `boundaries.<boundary>` | `sent` by its producers, and per consuming stage: `received`, `lost` (sent but never received: its queue overwrote them, keeping the newest) and `superseded` (received, then skipped for a newer one); `exact` is false when a stage on it restarted (a killed process's counts die with it) |
@@ -97,6 +99,7 @@ pub fn build(
     let mut by_extrinsic = Map::new();
     let mut stages = Map::new();
     let mut hops = Map::new();
+    let (mut wake, mut after_wake) = (Map::new(), Map::new());
     if let Some(samples) = publish.and_then(|p| p["samples"].as_object()) {
         for (name, value) in samples {
             let summary = value["summary"].clone();
@@ -106,6 +109,10 @@ pub fn build(
                 stages.insert(stage.to_string(), summary);
             } else if let Some(stage) = name.strip_prefix("transit_us.") {
                 hops.insert(stage.to_string(), summary);
+            } else if let Some(stage) = name.strip_prefix("wake_us.") {
+                wake.insert(stage.to_string(), summary);
+            } else if let Some(stage) = name.strip_prefix("after_wake_us.") {
+                after_wake.insert(stage.to_string(), summary);
             }
         }
     }
@@ -123,6 +130,7 @@ pub fn build(
                     "report": e.report,
                     "restarts": e.restarts,
                     "rss_kib": e.rss_kib.map(|[first, last, max]| json!({ "first": first, "last": last, "max": max })),
+                    "cpu_s": reports.get(e.name.as_str()).map_or(Value::Null, |r| r["extra"]["cpu_s"].clone()),
                 }),
             )
         })
@@ -153,6 +161,8 @@ pub fn build(
             "pipeline": series(publish, "pipeline_us"),
             "stages": stages,
             "hops": hops,
+            "wake": wake,
+            "after_wake": after_wake,
         },
         "calibration": calibration(ingest, refine),
         "recording": recording,

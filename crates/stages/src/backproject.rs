@@ -161,7 +161,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     ready();
 
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
-    run_until_end(&inputs, || {
+    run_until_end(clock, &inputs, |woke| {
         while let Some(sample) = extrinsic_in.receive()? {
             apply_extrinsic(sample.payload(), &mut tree, &mut extrinsic_version, &mut stats)?;
         }
@@ -247,7 +247,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 stats.label("points", status.map_or_else(PointStatus::as_str, |_| "ok"));
                 points.push(point)?;
             }
-            points.header.trail.push_hop(StageId::BACKPROJECT, recv, clock.now_ns())?;
+            points.header.trail.push_woken_hop(StageId::BACKPROJECT, woke, recv, clock.now_ns())?;
             points_out.send(points)?;
             stats.count("frames", 1);
         }

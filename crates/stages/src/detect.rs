@@ -43,7 +43,7 @@ pub fn run(
     let mut blobs: Vec<Blob> = Vec::with_capacity(Detections::CAPACITY);
     let mut stats = Stats::default();
     ready();
-    run_until_end(&[&frames_in], || {
+    run_until_end(clock, &[&frames_in], |woke| {
         // Newest first: behind a faster camera, older frames are released unread.
         while let Some(sample) = frames_in.receive_newest()? {
             let _span = tracing::info_span!("detect", seq = sample.user_header().header.seq).entered();
@@ -81,7 +81,7 @@ pub fn run(
             }
             stats.count("frames", 1);
             stats.count("detections", u64::from(out.count));
-            out.header.trail.push_hop(StageId::DETECT, recv, clock.now_ns())?;
+            out.header.trail.push_woken_hop(StageId::DETECT, woke, recv, clock.now_ns())?;
             detections_out.send(out)?;
         }
         Ok(())

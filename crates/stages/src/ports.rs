@@ -357,11 +357,15 @@ pub enum Stop {
 }
 
 /// Runs a stage's event loop: sleeps until any input is notified (no polling), then calls
-/// `step` to drain every input. Returns once every input has ended and `step` has drained
-/// them, or on SIGINT/SIGTERM after a last `step`.
+/// `step` with the time it woke (on `clock`) to drain every input. Returns once every input has
+/// ended and `step` has drained them, or on SIGINT/SIGTERM after a last `step`.
+///
+/// The wake-up time goes on each hop ([`reachline_wire::LatencyTrail::push_woken_hop`]), so a
+/// hop's transit splits into waking the stage and what it did after waking before the receive.
 pub fn run_until_end(
+    clock: &dyn crate::Clock,
     inputs: &[&dyn Wake],
-    mut step: impl FnMut() -> Result<(), StageError>,
+    mut step: impl FnMut(i64) -> Result<(), StageError>,
 ) -> Result<Stop, StageError> {
     let waitset = WaitSetBuilder::new()
         .create::<ipc::Service>()
@@ -377,12 +381,13 @@ pub fn run_until_end(
         let result = waitset
             .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(500))
             .map_err(|e| WireError::transport("wait", format!("{e:?}")))?;
+        let woke_ns = clock.now_ns();
         for input in inputs {
             input.take_events()?;
         }
         // Drain after taking the events: a sample is queued before its producer's end of
         // stream is notified, so this step sees everything an ended input will ever send.
-        tracing::trace_span!("wake").in_scope(&mut step)?;
+        tracing::trace_span!("wake").in_scope(|| step(woke_ns))?;
         match result {
             WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(Stop::Signal),
             _ => {}

@@ -73,7 +73,7 @@ pub fn run(
     if let Some(t) = &truth_in {
         inputs.push(t);
     }
-    run_until_end(&inputs, || {
+    run_until_end(clock, &inputs, |woke| {
         while let Some(sample) = verdicts_in.receive()? {
             let _span = tracing::info_span!("publish", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
@@ -97,27 +97,23 @@ pub fn run(
                 verdict = Verdict::Stale;
             }
             for hop in target.header.trail.per_hop(target.header.capture_ns) {
-                let name = hop.stage.name().unwrap_or("external");
-                stats.sample(&format!("transit_us.{name}"), hop.transit_ns as f64 * 1e-3);
-                stats.sample(&format!("work_us.{name}"), hop.work_ns as f64 * 1e-3);
+                sample_hop(&mut stats, hop);
             }
             if verdict != Verdict::Reachable {
                 stats.label("rejected", verdict.as_str());
                 continue;
             }
             let mut out = *target;
-            out.header.trail.push_hop(StageId::PUBLISH, recv, clock.now_ns())?;
+            out.header.trail.push_woken_hop(StageId::PUBLISH, woke, recv, clock.now_ns())?;
             let send_ns = out.header.trail.last_send_ns().unwrap_or(recv);
             targets_out.send(out)?;
             stats.count("published", 1);
             stats.sample("e2e_us", (send_ns - out.header.capture_ns) as f64 * 1e-3);
             let first_send = out.header.trail.hops().first().map_or(out.header.capture_ns, |h| h.send_ns);
             stats.sample("pipeline_us", (send_ns - first_send) as f64 * 1e-3);
-            stats.sample(
-                "transit_us.publish",
-                (recv - target.header.trail.last_send_ns().unwrap_or(recv)) as f64 * 1e-3,
-            );
-            stats.sample("work_us.publish", (send_ns - recv) as f64 * 1e-3);
+            if let Some(hop) = out.header.trail.per_hop(out.header.capture_ns).last() {
+                sample_hop(&mut stats, hop);
+            }
         }
         if let Some(input) = &truth_in {
             while let Some(sample) = input.receive()? {
@@ -163,5 +159,17 @@ fn score(placed: &mut BTreeMap<u64, Vec<Placed>>, truths: &mut BTreeMap<u64, Gro
     while placed.len() > 512 {
         placed.pop_first();
         stats.count("unscored_frames", 1);
+    }
+}
+
+/// A hop's transit into its stage and its work, µs; with the stage's wake-up on the trail also
+/// the transit's two parts: until the stage woke (`wake_us`) and after (`after_wake_us`).
+fn sample_hop(stats: &mut Stats, hop: reachline_wire::HopLatency) {
+    let name = hop.stage.name().unwrap_or("external");
+    stats.sample(&format!("transit_us.{name}"), hop.transit_ns as f64 * 1e-3);
+    stats.sample(&format!("work_us.{name}"), hop.work_ns as f64 * 1e-3);
+    if let Some(wake) = hop.wake_ns {
+        stats.sample(&format!("wake_us.{name}"), wake as f64 * 1e-3);
+        stats.sample(&format!("after_wake_us.{name}"), (hop.transit_ns - wake) as f64 * 1e-3);
     }
 }

@@ -79,7 +79,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     let world = FrameName::new("world")?;
     let mut stats = Stats::default();
     ready();
-    run_until_end(&[&points_in], || {
+    run_until_end(clock, &[&points_in], |woke| {
         while let Some(sample) = points_in.receive()? {
             let _span = tracing::info_span!("reach", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
@@ -142,7 +142,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 if target.verdict == Verdict::Reachable.code() && target.clearance_m < 0.0 {
                     target.verdict = Verdict::InCollision.code();
                 }
-                target.header.trail.push_hop(StageId::REACH, recv, clock.now_ns())?;
+                target.header.trail.push_woken_hop(StageId::REACH, woke, recv, clock.now_ns())?;
                 verdicts_out.send(target)?;
                 stats.count("verdicts", 1);
             }

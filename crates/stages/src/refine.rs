@@ -184,7 +184,7 @@ pub fn run(
     if let Some(o) = &observations_in {
         inputs.push(o);
     }
-    run_until_end(&inputs, || {
+    run_until_end(clock, &inputs, |_| {
         if clock.now_ns() - last_sent >= 100_000_000 {
             publish(&current.0, version, current.1, current.2, current.3)?;
             last_sent = clock.now_ns();

@@ -10,7 +10,10 @@
 //! `receive stamp - send stamp` on the shared `CLOCK_MONOTONIC`. The sender fills an iceoryx2
 //! payload in shared memory before its stamp (a producer writes its data there in place); the
 //! socket's copy into the kernel and out again is what the baseline costs, so it is inside.
-//! Messages go back to back: the next is sent once the answer to the last has arrived.
+//! Messages go back to back: the next is sent once the answer to the last has arrived. A fourth
+//! column sends event-driven messages 33 ms apart, as a 30 Hz camera does
+//! (`REACHLINE_TRANSPORT_PACED`, default 150 per cell): the receiver has gone to sleep, its CPU
+//! idle, before each one. That is the floor a pipeline hop at 30 Hz stands on.
 //!
 //! The iceoryx2 services here are the smallest that work (one publisher, one subscriber, a
 //! queue of one): the floor under every hop of the pipeline, whose services are larger.
@@ -29,7 +32,10 @@ use reachline_wire::{FrameName, Header, StageId, create_node, monotonic_ns, serv
 const CHILD_ENV: &str = "REACHLINE_TRANSPORT_CHILD";
 const SIZES: [(&str, usize); 5] =
     [("64 B", 64), ("4 KiB", 4096), ("64 KiB", 65_536), ("1.5 MB", 1_536_000), ("8 MB", 8_388_608)];
-const MODES: [&str; 3] = ["iceoryx2, event-driven", "iceoryx2, busy-polling", "Unix socket, copied"];
+const MODES: [&str; 4] =
+    ["iceoryx2, event-driven", "iceoryx2, busy-polling", "Unix socket, copied", "iceoryx2, event-driven, 33 ms apart"];
+/// The gap between messages of the paced column: a 30 Hz frame period.
+const PACE: Duration = Duration::from_micros(33_333);
 const STOP: u64 = u64::MAX;
 const WATCHDOG: Duration = Duration::from_secs(30);
 
@@ -76,8 +82,9 @@ fn percentile(sorted: &[i64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize] as f64 * 1e-3
 }
 
-/// One cell: `n` one-way latencies (ns) of `len`-byte payloads in `mode`.
-fn iceoryx2_cell(len: usize, poll: bool, n: usize) -> Vec<i64> {
+/// One cell: `n` one-way latencies (ns) of `len`-byte payloads, busy-polling or event-driven,
+/// back to back or `gap` apart.
+fn iceoryx2_cell(len: usize, poll: bool, n: usize, gap: Option<Duration>) -> Vec<i64> {
     let instance = format!("bench-transport-{}", std::process::id());
     let mut out = Vec::with_capacity(n);
     {
@@ -125,6 +132,9 @@ fn iceoryx2_cell(len: usize, poll: bool, n: usize) -> Vec<i64> {
             std::thread::sleep(Duration::from_millis(5));
         }
         for seq in 1..=(n as u64 + n as u64 / 10) {
+            if let Some(gap) = gap {
+                std::thread::sleep(gap);
+            }
             let sent = send(seq);
             let pong = wait_pong(seq);
             if seq > n as u64 / 10 {
@@ -234,18 +244,20 @@ fn main() {
         return;
     }
     // `cargo bench` passes `--bench`; this harness takes no options.
-    let n: usize = std::env::var("REACHLINE_TRANSPORT_MESSAGES").ok().and_then(|v| v.parse().ok()).unwrap_or(2000);
+    let var = |k: &str, d: usize| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let (n, paced) = (var("REACHLINE_TRANSPORT_MESSAGES", 2000), var("REACHLINE_TRANSPORT_PACED", 150));
     let mut rows = Vec::new();
-    println!("one-way latency, {n} messages per cell, back to back (p50 / p99, us)\n");
+    println!("one-way latency, {n} messages per cell back to back, {paced} paced (p50 / p99, us)\n");
     println!("| payload | {} | socket / iceoryx2 event-driven (p50) |", MODES.join(" | "));
-    println!("|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     for (name, len) in SIZES {
         let mut cells = Vec::new();
         for (k, mode) in MODES.iter().enumerate() {
             let mut ns = match k {
-                0 => iceoryx2_cell(len, false, n),
-                1 => iceoryx2_cell(len, true, n),
-                _ => socket_cell(len, n),
+                0 => iceoryx2_cell(len, false, n, None),
+                1 => iceoryx2_cell(len, true, n, None),
+                2 => socket_cell(len, n),
+                _ => iceoryx2_cell(len, false, paced, Some(PACE)),
             };
             ns.sort_unstable();
             let (p50, p99) = (percentile(&ns, 0.5), percentile(&ns, 0.99));
@@ -258,10 +270,11 @@ fn main() {
         }
         let cell = |(p50, p99): (f64, f64)| format!("{p50:.1} / {p99:.1}");
         println!(
-            "| {name} | {} | {} | {} | {:.1}x |",
+            "| {name} | {} | {} | {} | {} | {:.1}x |",
             cell(cells[0]),
             cell(cells[1]),
             cell(cells[2]),
+            cell(cells[3]),
             cells[2].0 / cells[0].0
         );
     }

@@ -10,7 +10,7 @@ use crate::{Header, WireError};
 /// Pixels follow OpenCV: centres at integer coordinates, the image spans
 /// `[-0.5, width - 0.5)` by `[-0.5, height - 0.5)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.Detection.v1")]
+#[type_name("reachline.Detection.v2")]
 #[repr(C)]
 pub struct Detection {
     /// The pixel to back-project (e.g. the blob's centroid), column, px.
@@ -64,7 +64,7 @@ impl Detection {
 /// The detections in one frame (possibly none): the header's `seq` and `capture_ns` are the
 /// frame's, its `frame` is the camera's optical frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Detections.v1")]
+#[type_name("reachline.Detections.v2")]
 #[repr(C)]
 pub struct Detections {
     /// The frame's sequence and capture time, the optical frame, the latency trail.
@@ -79,7 +79,7 @@ pub struct Detections {
 
 impl Detections {
     /// The most detections one message holds.
-    pub const CAPACITY: usize = 32;
+    pub const CAPACITY: usize = 128;
 
     /// No detections yet.
     pub fn new(header: Header) -> Detections {
@@ -156,17 +156,17 @@ mod tests {
         for _ in 0..Detections::CAPACITY {
             d.push(blob()).unwrap();
         }
-        assert!(matches!(d.push(blob()), Err(WireError::CountBeyondCapacity { count: 33, .. })));
+        assert!(matches!(d.push(blob()), Err(WireError::CountBeyondCapacity { count: 129, .. })));
         d.validate().unwrap();
-        assert_eq!(d.as_slice().len(), 32);
+        assert_eq!(d.as_slice().len(), 128);
     }
 
     #[test]
     fn rejects_over_capacity_counts_nan_inverted_boxes_and_bad_scores() {
         let mut d = detections();
-        d.count = 33;
-        assert!(matches!(d.validate(), Err(WireError::CountBeyondCapacity { count: 33, capacity: 32, .. })));
-        assert_eq!(d.as_slice().len(), 32);
+        d.count = 129;
+        assert!(matches!(d.validate(), Err(WireError::CountBeyondCapacity { count: 129, capacity: 128, .. })));
+        assert_eq!(d.as_slice().len(), 128);
         assert!(matches!(
             Detection { u: f64::NAN, ..blob() }.validate(),
             Err(WireError::NonFinite { field: "detection.u", .. })

@@ -14,7 +14,7 @@ use crate::{
 };
 
 /// The wire layout version, the `v<N>` suffix of every type name.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 macro_rules! layout {
     ($t:ty, size $size:expr, align $align:expr $(, $field:ident @ $offset:expr)* $(,)?) => {
@@ -25,7 +25,7 @@ macro_rules! layout {
 }
 
 layout!(FrameName, size 32, align 1);
-layout!(Hop, size 24, align 8, recv_ns @ 0, send_ns @ 8, stage @ 16, reserved @ 18);
+layout!(Hop, size 24, align 8, recv_ns @ 0, send_ns @ 8, stage @ 16, reserved @ 18, woke_before_recv_ns @ 20);
 layout!(LatencyTrail, size 200, align 8);
 layout!(Header, size 248, align 8, seq @ 0, capture_ns @ 8, frame @ 16, trail @ 48);
 layout!(
@@ -36,14 +36,14 @@ layout!(
     Detection, size 56, align 8,
     u @ 0, v @ 8, box_min_u @ 16, box_min_v @ 24, box_max_u @ 32, box_max_v @ 40, score @ 48, class @ 52, reserved @ 54,
 );
-layout!(Detections, size 2048, align 8, header @ 0, count @ 248, reserved @ 252, items @ 256);
+layout!(Detections, size 7424, align 8, header @ 0, count @ 248, reserved @ 252, items @ 256);
 layout!(
     CameraPoint, size 112, align 8,
     p @ 0, covariance @ 24, status @ 96, detection_index @ 100, score @ 104, class @ 108, reserved @ 110,
 );
 layout!(
-    Points, size 3904, align 8,
-    header @ 0, count @ 248, reserved @ 252, items @ 256, X_WB @ 3840, extrinsic_version @ 3896, reserved2 @ 3900,
+    Points, size 14656, align 8,
+    header @ 0, count @ 248, reserved @ 252, items @ 256, X_WB @ 14592, extrinsic_version @ 14648, reserved2 @ 14652,
 );
 layout!(Pose, size 56, align 8, p @ 0, q @ 24);
 layout!(RobotState, size 336, align 8, header @ 0, child @ 248, X_PC @ 280);
@@ -54,7 +54,7 @@ layout!(
 );
 layout!(Observation, size 336, align 8, header @ 0, target @ 248, X_CT @ 280);
 layout!(TruthPoint, size 32, align 8, p_W @ 0, detection_index @ 24, surface @ 28);
-layout!(GroundTruth, size 1392, align 8, header @ 0, X_WB @ 248, X_WC @ 304, count @ 360, reserved @ 364, items @ 368);
+layout!(GroundTruth, size 4464, align 8, header @ 0, X_WB @ 248, X_WC @ 304, count @ 360, reserved @ 364, items @ 368);
 layout!(
     Target, size 504, align 8,
     header @ 0, world_frame @ 248, p_BT @ 280, q_BT @ 304, p_WT @ 336, q_WT @ 360, cov_p_BT @ 392,

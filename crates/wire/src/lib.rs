@@ -75,7 +75,8 @@
 //! | 0 | `recv_ns` | i64 | ns; when the stage received its input (ingest: the capture time) |
 //! | 8 | `send_ns` | i64 | ns; when the stage sent this message, >= `recv_ns` |
 //! | 16 | `stage` | u16 | [`StageId`]: 1 ingest, 2 detect, 3 backproject, 4 refine, 5 reach, 6 publish, 7 record, 100 external; never 0 |
-//! | 18 | `reserved` | u8\[6\] | 0 |
+//! | 18 | `reserved` | u16 | 0 |
+//! | 20 | `woke_before_recv_ns` | u32 | ns; how long before `recv_ns` the stage's wait set woke it; 0 not recorded |
 //!
 //! `LatencyTrail` (200 B, align 8): `hops: Hop[8]` at 0, `len: u32` at 192 (0 to 8, oldest
 //! first), `reserved: u32` at 196. Hop times never go backwards: capture <= recv <= send <=
@@ -115,8 +116,8 @@
 //! | 52 | `class` | u16 | the detector's class id |
 //! | 54 | `reserved` | u16 | 0 |
 //!
-//! `Detections` (2048 B, align 8): `header: Header` at 0 (the frame's `seq`, `capture_ns`,
-//! optical frame), `count: u32` at 248 (0 to 32), `reserved: u32` at 252, `items: Detection[32]`
+//! `Detections` (7424 B, align 8): `header: Header` at 0 (the frame's `seq`, `capture_ns`,
+//! optical frame), `count: u32` at 248 (0 to 128), `reserved: u32` at 252, `items: Detection[128]`
 //! at 256.
 //!
 //! `CameraPoint` (112 B, align 8), a detection's point in the message header's frame:
@@ -126,15 +127,15 @@
 //! | 0 | `p` | f64\[3\] | m; (x, y, z), read only when `status` is ok |
 //! | 24 | `covariance` | f64\[9\] | m^2; row-major 3x3, symmetric, diagonal >= 0 |
 //! | 96 | `status` | u32 | [`PointStatus`]: 1 ok, 2 invalid_depth, 3 outside_image, 4 no_convergence, 5 behind_camera, 6 outside_fov, 7 unresolved_transform |
-//! | 100 | `detection_index` | u32 | index into the frame's `Detections.items`, < 32 |
+//! | 100 | `detection_index` | u32 | index into the frame's `Detections.items`, < 128 |
 //! | 104 | `score` | f32 | the detection's score |
 //! | 108 | `class` | u16 | the detection's class id |
 //! | 110 | `reserved` | u16 | 0 |
 //!
-//! `Points` (3904 B, align 8): `header: Header` at 0, `count: u32` at 248 (0 to 32),
-//! `reserved: u32` at 252, `items: CameraPoint[32]` at 256, `X_WB: Pose` at 3840 (the robot state
-//! used; identity for camera-frame points), `extrinsic_version: u32` at 3896 (0 for camera-frame
-//! points), `reserved2: u32` at 3900.
+//! `Points` (14656 B, align 8): `header: Header` at 0, `count: u32` at 248 (0 to 128),
+//! `reserved: u32` at 252, `items: CameraPoint[128]` at 256, `X_WB: Pose` at 14592 (the robot state
+//! used; identity for camera-frame points), `extrinsic_version: u32` at 14648 (0 for camera-frame
+//! points), `reserved2: u32` at 14652.
 //!
 //! `Pose` (56 B, align 8), `X_PC`: `p: f64[3]` at 0 (m), `q: f64[4]` at 24 (unit quaternion
 //! \[x, y, z, w\], norm 1 to 1e-6).
@@ -162,9 +163,9 @@
 //! `Observation` (336 B, align 8): `header: Header` at 0 (the frame's `seq`, `capture_ns`, optical
 //! frame), `target: FrameName` at 248, `X_CT: Pose` at 280 (the calibration target in the camera).
 //!
-//! `GroundTruth` (1392 B, align 8), from a synthetic source: `header: Header` at 0 (`frame` the
+//! `GroundTruth` (4464 B, align 8), from a synthetic source: `header: Header` at 0 (`frame` the
 //! world), `X_WB: Pose` at 248, `X_WC: Pose` at 304 (true poses at capture), `count: u32` at 360,
-//! `reserved: u32` at 364, `items: TruthPoint[32]` at 368; `TruthPoint` (32 B): `p_W: f64[3]` at 0
+//! `reserved: u32` at 364, `items: TruthPoint[128]` at 368; `TruthPoint` (32 B): `p_W: f64[3]` at 0
 //! (m), `detection_index: u32` at 24, `surface: i32` at 28 (object index, -1 ground, -2 nothing).
 //!
 //! `Target` (504 B, align 8); monograms: `p_BT` is target T's position in base B:

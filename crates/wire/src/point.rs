@@ -66,7 +66,7 @@ impl PointStatus {
 
 /// A detection's 3D point with its covariance, in the frame named by the message header.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.CameraPoint.v1")]
+#[type_name("reachline.CameraPoint.v2")]
 #[repr(C)]
 pub struct CameraPoint {
     /// The point `(x, y, z)`, m, in the header's frame. Read only when `status` is ok.
@@ -99,7 +99,7 @@ impl CameraPoint {
             return Err(WireError::OutOfRange {
                 field: "point.detection_index",
                 value: f64::from(self.detection_index),
-                allowed: "below the detection capacity (32)",
+                allowed: "below the detection capacity (128)",
             });
         }
         let score = finite("point.score", f64::from(self.score))?;
@@ -120,7 +120,7 @@ impl CameraPoint {
 /// world: backproject publishes each on its own boundary).
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Points.v1")]
+#[type_name("reachline.Points.v2")]
 #[repr(C)]
 pub struct Points {
     /// The frame's sequence and capture time, the frame the points are in, the latency trail.
@@ -235,7 +235,7 @@ mod tests {
         let score = CameraPoint { score: 1.5, ..ok_point() };
         assert!(matches!(score.validate(), Err(WireError::OutOfRange { field: "point.score", .. })));
         assert_eq!(CameraPoint { score: f32::NAN, ..ok_point() }.validate().unwrap_err().label(), "non_finite");
-        let index = CameraPoint { detection_index: 32, ..ok_point() };
+        let index = CameraPoint { detection_index: 128, ..ok_point() };
         assert!(matches!(index.validate(), Err(WireError::OutOfRange { field: "point.detection_index", .. })));
         let mut points = Points::new(Header::new(1, 5, FrameName::new("camera_optical").unwrap()));
         points.count = u32::MAX;

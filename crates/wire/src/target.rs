@@ -94,7 +94,7 @@ impl Verdict {
 /// position in base B, `q_WT` its orientation in world W.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Target.v1")]
+#[type_name("reachline.Target.v2")]
 #[repr(C)]
 pub struct Target {
     /// The frame's sequence and capture time, the base frame (e.g. `base_link`), the trail.
@@ -148,7 +148,7 @@ impl Target {
             return Err(WireError::OutOfRange {
                 field: "target.detection_index",
                 value: f64::from(self.detection_index),
-                allowed: "below the detection capacity (32)",
+                allowed: "below the detection capacity (128)",
             });
         }
         let score = finite("target.score", f64::from(self.score))?;

@@ -10,7 +10,7 @@ use crate::WireError;
 /// a marker detector) picks any other non-zero value, and [`StageId::EXTERNAL`] is there for one
 /// that does not care.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
-#[type_name("reachline.StageId.v1")]
+#[type_name("reachline.StageId.v2")]
 #[repr(C)]
 pub struct StageId(pub u16);
 
@@ -50,7 +50,7 @@ impl StageId {
 
 /// One stage's pass over a message: when it received its input and when it sent this message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("reachline.Hop.v1")]
+#[type_name("reachline.Hop.v2")]
 #[repr(C)]
 pub struct Hop {
     /// When the stage received its input (for ingest: the capture time), monotonic ns.
@@ -60,7 +60,10 @@ pub struct Hop {
     /// The stage.
     pub stage: StageId,
     /// Zero; keeps the layout free of implicit padding.
-    pub reserved: [u8; 6],
+    pub reserved: u16,
+    /// How long before `recv_ns` the stage's wait set woke it, ns (0: not recorded). It splits
+    /// the transit into waking the stage and what it did between waking and this receive.
+    pub woke_before_recv_ns: u32,
 }
 
 /// A hop's share of the end-to-end latency, from [`LatencyTrail::per_hop`].
@@ -73,11 +76,16 @@ pub struct HopLatency {
     pub transit_ns: i64,
     /// From this hop's receive to its send: the stage's own work, ns.
     pub work_ns: i64,
+    /// The part of `transit_ns` before the stage woke: the notification and the scheduler
+    /// (0 when the stage was already awake when the message came); `None` when the stage did
+    /// not record its wake-up. The rest of the transit is spent between waking and this receive
+    /// (the wait set's dispatch, other inputs drained first).
+    pub wake_ns: Option<i64>,
 }
 
 /// The hops a message has passed through, oldest first; the last stage to send it is last.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("reachline.LatencyTrail.v1")]
+#[type_name("reachline.LatencyTrail.v2")]
 #[repr(C)]
 pub struct LatencyTrail {
     hops: [Hop; LatencyTrail::CAPACITY],
@@ -100,8 +108,22 @@ impl LatencyTrail {
         if len >= Self::CAPACITY {
             return Err(WireError::TrailFull { capacity: Self::CAPACITY });
         }
-        self.hops[len] = Hop { recv_ns, send_ns, stage, reserved: [0; 6] };
+        self.hops[len] = Hop { recv_ns, send_ns, stage, reserved: 0, woke_before_recv_ns: 0 };
         self.len += 1;
+        Ok(())
+    }
+
+    /// Appends a hop of a stage that woke at `woke_ns` and then received its input at
+    /// `recv_ns` (a wake-up more than 4.29 s earlier, or after the receive, is stored as not
+    /// recorded; a wake-up in the same nanosecond as the receive is stored as 1 ns, since 0
+    /// means not recorded).
+    pub fn push_woken_hop(&mut self, stage: StageId, woke_ns: i64, recv_ns: i64, send_ns: i64) -> Result<(), WireError> {
+        self.push_hop(stage, recv_ns, send_ns)?;
+        let before = match u32::try_from(recv_ns.saturating_sub(woke_ns)) {
+            Ok(ns) => ns.max(1),
+            Err(_) => 0,
+        };
+        self.hops[self.len as usize - 1].woke_before_recv_ns = before;
         Ok(())
     }
 
@@ -134,10 +156,13 @@ impl LatencyTrail {
     pub fn per_hop(&self, capture_ns: i64) -> impl Iterator<Item = HopLatency> + '_ {
         let mut previous_send = capture_ns;
         self.iter().map(move |hop| {
+            let transit_ns = hop.recv_ns - previous_send;
+            let woke_ns = hop.recv_ns - i64::from(hop.woke_before_recv_ns);
             let latency = HopLatency {
                 stage: hop.stage,
-                transit_ns: hop.recv_ns - previous_send,
+                transit_ns,
                 work_ns: hop.send_ns - hop.recv_ns,
+                wake_ns: (hop.woke_before_recv_ns > 0).then(|| (woke_ns - previous_send).clamp(0, transit_ns.max(0))),
             };
             previous_send = hop.send_ns;
             latency
@@ -203,12 +228,31 @@ mod tests {
         assert_eq!(
             hops,
             [
-                HopLatency { stage: StageId::INGEST, transit_ns: 0, work_ns: 10 },
-                HopLatency { stage: StageId::DETECT, transit_ns: 40, work_ns: 250 },
+                HopLatency { stage: StageId::INGEST, transit_ns: 0, work_ns: 10, wake_ns: None },
+                HopLatency { stage: StageId::DETECT, transit_ns: 40, work_ns: 250, wake_ns: None },
             ]
         );
         assert_eq!(trail.last_send_ns(), Some(400));
         assert_eq!((&trail).into_iter().count(), 2);
+    }
+
+    #[test]
+    fn a_woken_hop_splits_its_transit_at_the_wake_up() {
+        let mut trail = LatencyTrail::new();
+        trail.push_hop(StageId::INGEST, 100, 110).unwrap();
+        // Asleep when the message came at 110: woke at 140, received at 150.
+        trail.push_woken_hop(StageId::DETECT, 140, 150, 400).unwrap();
+        // Busy since 300 (before the send at 400): no wake-up share.
+        trail.push_woken_hop(StageId::REACH, 300, 450, 460).unwrap();
+        // Woke in the same nanosecond it received: still recorded (as 1 ns before, so 9 not 10).
+        trail.push_woken_hop(StageId::PUBLISH, 470, 470, 480).unwrap();
+        trail.validate(100).unwrap();
+        let wake: Vec<_> = trail.per_hop(100).map(|h| h.wake_ns).collect();
+        assert_eq!(wake, [None, Some(30), Some(0), Some(9)]);
+        assert_eq!(trail.hops()[3].woke_before_recv_ns, 1);
+        let mut late = LatencyTrail::new();
+        late.push_woken_hop(StageId::DETECT, 0, 5_000_000_000, 5_000_000_000).unwrap();
+        assert_eq!(late.per_hop(0).next().unwrap().wake_ns, None, "beyond u32 ns is not recorded");
     }
 
     #[test]

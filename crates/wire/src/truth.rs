@@ -8,7 +8,7 @@ use crate::{Detections, Header, Pose, WireError};
 /// The true surface point behind one detection's pixel.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.TruthPoint.v1")]
+#[type_name("reachline.TruthPoint.v2")]
 #[repr(C)]
 pub struct TruthPoint {
     /// The first surface the detection pixel's ray meets, in the world, m (from the true camera
@@ -25,7 +25,7 @@ pub struct TruthPoint {
 /// and the true point behind each detection, so the publish stage can score every target.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.GroundTruth.v1")]
+#[type_name("reachline.GroundTruth.v2")]
 #[repr(C)]
 pub struct GroundTruth {
     /// The frame's `seq` and `capture_ns`; `frame` is the world frame.
@@ -34,7 +34,7 @@ pub struct GroundTruth {
     pub X_WB: Pose,
     /// The camera's true pose at capture.
     pub X_WC: Pose,
-    /// How many of `items` are used, 0 to 32.
+    /// How many of `items` are used, 0 to [`Detections::CAPACITY`].
     pub count: u32,
     /// Zero; keeps the layout free of implicit padding.
     pub reserved: u32,
@@ -86,7 +86,7 @@ impl GroundTruth {
                 return Err(WireError::OutOfRange {
                     field: "truth.detection_index",
                     value: f64::from(point.detection_index),
-                    allowed: "below the detection capacity (32)",
+                    allowed: "below the detection capacity (128)",
                 });
             }
             if point.surface < -2 {

@@ -189,8 +189,9 @@ struct ObjectDoc {
     yaw_deg: Option<f64>,
 }
 
-/// The most objects a world may hold (the renderer culls them with a 64-bit mask per tile).
-pub const MAX_OBJECTS: usize = 64;
+/// The most objects a world may hold (the renderer culls them with a 128-bit mask per tile;
+/// as many as one frame's detections can answer).
+pub const MAX_OBJECTS: usize = 128;
 
 /// The fixed rotation from a REP 103 camera link (x forward, y left, z up)
 /// to its optical frame (x right, y down, z forward): roll -90°, yaw -90°.

@@ -164,7 +164,7 @@ impl World {
     /// meet (bit k for object k): a ray within `α` of the tile's axis meets a
     /// sphere of radius R at distance D only if the axis is within
     /// `α + asin(R / D)` of the sphere's centre (triangle inequality on angles).
-    fn tile_masks(&self, X_WC: &Transform<WorldFrame, CameraOptical>) -> Vec<u64> {
+    fn tile_masks(&self, X_WC: &Transform<WorldFrame, CameraOptical>) -> Vec<u128> {
         let origin: Point3<f64> = X_WC.translation().coords().into();
         let r_WC = X_WC.rotation();
         let spheres: Vec<(Vector3<f64>, f64)> = self
@@ -184,14 +184,14 @@ impl World {
             .map(|tile| {
                 let Some(axis_C) = tile.axis_C else { return 0 };
                 let axis = r_WC * axis_C;
-                let mut mask = 0u64;
+                let mut mask = 0u128;
                 for (k, (to_centre, radius)) in spheres.iter().enumerate() {
                     let dist = to_centre.norm();
                     let hit = dist <= radius * (1.0 + 1e-9) || {
                         let angle = (axis.dot(to_centre) / dist).clamp(-1.0, 1.0).acos();
                         angle <= tile.half_angle + (radius / dist).asin() + 1e-9
                     };
-                    mask |= (hit as u64) << k;
+                    mask |= u128::from(hit) << k;
                 }
                 mask
             })

@@ -240,7 +240,7 @@ impl World {
         let origin: Point3<f64> = X_WC.translation().coords().into();
         let d = X_WC.rotation() * d_c;
         let prepared: Vec<Prepared> = self.spec.objects.iter().map(|o| Prepared::new(o, &origin)).collect();
-        let (surface, depth_m, normal) = self.first_hit(&origin, &d, &prepared, u64::MAX)?;
+        let (surface, depth_m, normal) = self.first_hit(&origin, &d, &prepared, u128::MAX)?;
         let p_W = Point::from_nalgebra(origin + d * depth_m);
         let p_C = Point::from_nalgebra((d_c * depth_m).into());
         Some(SurfaceHit { surface, depth_m, p_W, p_C, normal_W: normal })
@@ -253,7 +253,7 @@ impl World {
         origin: &Point3<f64>,
         d: &Vector3<f64>,
         prepared: &[Prepared],
-        mask: u64,
+        mask: u128,
     ) -> Option<(Surface, f64, Vector3<f64>)> {
         let mut best: Option<(Surface, f64)> = None;
         let mut bits = mask;

@@ -357,7 +357,7 @@ pub fn run(
     let (mut images_seen, mut kept) = (0u64, std::collections::VecDeque::<u64>::new());
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     let mut wrote_frames_metadata = false;
-    run_until_end(&inputs, || {
+    run_until_end(clock, &inputs, |_| {
         let received_before: Vec<u64> = inputs.iter().map(|i| i.received()).collect();
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
