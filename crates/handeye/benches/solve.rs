@@ -1,4 +1,5 @@
-//! Hand-eye solve time for 60 pose pairs, per method.
+//! Hand-eye solve time for 60 pose pairs, per method, and the default method's time against
+//! the number of pairs (10 to 240).
 //!
 //! `cargo bench -p reachline-handeye --bench solve`
 #![allow(missing_docs)] // criterion_group! generates undocumented items
@@ -28,5 +29,20 @@ fn solve(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, solve);
+/// The default method from 10 to 240 pairs (same noise and outlier share).
+fn scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("calibrate_default_by_pairs");
+    g.sample_size(10);
+    for pairs in [10usize, 30, 60, 120, 240] {
+        let data =
+            generate(&Scenario { pairs, rot_noise_deg: 0.2, trans_noise_m: 0.002, outlier_fraction: 0.1 }, 7);
+        let options = Options::default();
+        g.bench_function(pairs.to_string(), |b| {
+            b.iter(|| calibrate(black_box(&data.pairs), Setup::EyeInHand, &options, &mut NoProgress).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, solve, scaling);
 criterion_main!(benches);

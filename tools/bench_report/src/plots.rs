@@ -1,0 +1,166 @@
+//! The two pictures of the performance section: where each hop's time goes, and how latency
+//! grows with detections per frame and with subscribers.
+
+use std::path::Path;
+
+use anyhow::{Result, anyhow};
+use plotters::prelude::*;
+use serde_json::Value;
+
+use crate::{HOPS, PACED, floor, hop_bytes, num};
+
+const WIDTH: u32 = 1000;
+const HEIGHT: u32 = 460;
+const WAKE: RGBColor = RGBColor(31, 119, 180);
+const AFTER: RGBColor = RGBColor(255, 127, 14);
+const P99: RGBColor = RGBColor(214, 39, 40);
+
+fn draw_err(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
+}
+
+fn png(path: &Path, draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>) -> Result<()> {
+    reachline_plot::register_font()?;
+    let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    std::fs::write(path, reachline_plot::encode_png(WIDTH, HEIGHT, &rgb)?)?;
+    Ok(())
+}
+
+/// The median over an e2e entry's runs of `f`.
+fn over(entry: &Value, f: impl Fn(&Value) -> f64) -> f64 {
+    crate::over_runs(entry, f).0
+}
+
+/// Stacked bars per hop at 640x480, 30 Hz: until the stage woke, and after; the floor (33 ms
+/// apart) as a black tick.
+pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
+    let Some(e) = pipeline["e2e"].as_array().into_iter().flatten().find(|e| {
+        num(&e["setup"]["width"]) == 640.0 && num(&e["setup"]["rate_hz"]) == 30.0 && e["setup"]["recording"] == false
+    }) else {
+        return Ok(());
+    };
+    let bars: Vec<(f64, f64, f64)> = HOPS
+        .iter()
+        .zip(hop_bytes(640.0, 480.0))
+        .map(|(st, b)| {
+            let wake = over(e, |r| num(&r["hops"][*st]["wake_p50"]));
+            let after = over(e, |r| num(&r["hops"][*st]["after_wake_p50"]));
+            (wake, after, floor(transport, PACED, b))
+        })
+        .collect();
+    let top = bars.iter().map(|(w, a, f)| (w + a).max(*f)).fold(1.0, f64::max) * 1.15;
+    png(path, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(14)
+            .caption("640x480 at 30 Hz: each hop's p50, until the stage woke and after; black: the transport floor", ("sans-serif", 17))
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0f64..HOPS.len() as f64, 0f64..top)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(HOPS.len() * 2 + 1)
+            .x_label_formatter(&|x| {
+                let i = (x - 0.5).round();
+                if (x - 0.5 - i).abs() < 1e-6 && (0.0..HOPS.len() as f64).contains(&i) { format!("into {}", HOPS[i as usize]) } else { String::new() }
+            })
+            .y_desc("µs")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+        for (i, (wake, after, fl)) in bars.iter().enumerate() {
+            let x = i as f64;
+            chart.draw_series([Rectangle::new([(x + 0.2, 0.0), (x + 0.8, *wake)], WAKE.filled())]).map_err(draw_err)?;
+            chart
+                .draw_series([Rectangle::new([(x + 0.2, *wake), (x + 0.8, wake + after)], AFTER.filled())])
+                .map_err(draw_err)?;
+            chart.draw_series([PathElement::new(vec![(x + 0.12, *fl), (x + 0.88, *fl)], BLACK.stroke_width(3))]).map_err(draw_err)?;
+        }
+        chart
+            .draw_series([Rectangle::new([(0.0, 0.0), (0.0, 0.0)], WAKE.filled())])
+            .map_err(draw_err)?
+            .label("until the stage woke (notification, scheduler)")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], WAKE.filled()));
+        chart
+            .draw_series([Rectangle::new([(0.0, 0.0), (0.0, 0.0)], AFTER.filled())])
+            .map_err(draw_err)?
+            .label("after waking, before the receive")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], AFTER.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+        Ok(())
+    })
+}
+
+/// Pipeline p50 and p99 against detections per frame (left) and subscribers (right).
+pub fn scaling(path: &Path, pipeline: &Value) -> Result<()> {
+    let series = |key: &str, x: &dyn Fn(&Value) -> f64| -> Vec<(f64, f64, f64)> {
+        pipeline[key]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|d| {
+                let f = &d["figures"];
+                if key == "detections" {
+                    // No target is published there: ingest to reach's verdicts, p50 of each part summed.
+                    let part = |k: &str| ["detect", "backproject", "reach"].iter().map(|st| num(&f["hops"][*st][k])).sum::<f64>();
+                    (x(d), part("p50") + part("work_p50"), part("p99") + part("work_p50"))
+                } else {
+                    (x(d), num(&f["pipeline_us"]["p50"]), num(&f["pipeline_us"]["p99"]))
+                }
+            })
+            .filter(|(x, a, b)| x.is_finite() && a.is_finite() && b.is_finite())
+            .collect()
+    };
+    let detections = series("detections", &|d| num(&d["figures"]["detections"]) / num(&d["figures"]["processed"]).max(1.0));
+    let subscribers = series("subscribers", &|d| num(&d["subscribers"]));
+    png(path, |root| {
+        let panels = root.split_evenly((1, 2));
+        for (panel, (points, x_desc)) in panels.iter().zip([(&detections, "detections per frame"), (&subscribers, "subscribers on targets")]) {
+            let x_max = points.iter().map(|p| p.0).fold(1.0, f64::max) * 1.05;
+            let y_max = points.iter().map(|p| p.2).fold(1.0, f64::max) * 1.15;
+            let mut chart = ChartBuilder::on(panel)
+                .margin(14)
+                .caption(
+                    if x_desc.starts_with("detections") { format!("ingest → verdicts vs {x_desc}") } else { format!("ingest → publish vs {x_desc}") },
+                    ("sans-serif", 16),
+                )
+                .x_label_area_size(36)
+                .y_label_area_size(56)
+                .build_cartesian_2d(0f64..x_max, 0f64..y_max)
+                .map_err(draw_err)?;
+            chart.configure_mesh().x_desc(x_desc).y_desc("µs").label_style(("sans-serif", 13)).draw().map_err(draw_err)?;
+            for (pick, colour, name) in [(1usize, WAKE, "p50"), (2, P99, "p99")] {
+                let line: Vec<(f64, f64)> = points.iter().map(|p| (p.0, if pick == 1 { p.1 } else { p.2 })).collect();
+                chart
+                    .draw_series([PathElement::new(line.clone(), colour.stroke_width(2))])
+                    .map_err(draw_err)?
+                    .label(name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+                chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, colour.filled()))).map_err(draw_err)?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(draw_err)?;
+        }
+        Ok(())
+    })
+}
