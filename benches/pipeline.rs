@@ -80,7 +80,8 @@ fn pipeline_for(dir: &Path, setup: &Setup) -> PathBuf {
     }
     std::fs::write(dir.join("world.toml"), world).unwrap();
     std::fs::write(dir.join("detector.toml"), detector).unwrap();
-    let ingest = replace(read("stages/ingest.toml"), "\"../worlds/default.toml\"", &format!("{:?}", dir.join("world.toml")));
+    let ingest =
+        replace(read("stages/ingest.toml"), "\"../worlds/default.toml\"", &format!("{:?}", dir.join("world.toml")));
     std::fs::write(dir.join("ingest.toml"), ingest).unwrap();
     let backproject = replace(read("stages/backproject.toml"), "\"../cameras/realsense_d435i_ir_left.yaml\"", &cam);
     std::fs::write(dir.join("backproject.toml"), backproject).unwrap();
@@ -216,9 +217,12 @@ fn replay(recording: &Path, pipeline: &Path, out: &Path, rate_hz: f64, subscribe
 fn sustained(s: &Value) -> bool {
     let all_frames = num(&s["frames_processed"]) == num(&s["frames_captured"]) && num(&s["frames_captured"]) > 0.0;
     let no_drops = s["boundaries"].as_object().into_iter().flatten().all(|(_, b)| {
-        b["consumers"].as_object().into_iter().flatten().filter(|(c, _)| c.as_str() != "record").all(|(_, c)| {
-            c["lost"].as_u64() == Some(0) && c["superseded"].as_u64() == Some(0)
-        })
+        b["consumers"]
+            .as_object()
+            .into_iter()
+            .flatten()
+            .filter(|(c, _)| c.as_str() != "record")
+            .all(|(_, c)| c["lost"].as_u64() == Some(0) && c["superseded"].as_u64() == Some(0))
     });
     let none_stale = s["rejected"]["stale"].as_u64().unwrap_or(0) == 0;
     all_frames && no_drops && none_stale
@@ -294,9 +298,12 @@ fn max_rate(recording: &Path, pipeline: &Path, out: &Path) -> (f64, Vec<Value>) 
 
 fn machine() -> Value {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let model = cpuinfo.lines().find_map(|l| l.strip_prefix("model name")).map(|m| m.trim_start_matches([' ', '\t', ':']));
+    let model =
+        cpuinfo.lines().find_map(|l| l.strip_prefix("model name")).map(|m| m.trim_start_matches([' ', '\t', ':']));
     let meminfo = std::fs::read_to_string("/proc/meminfo").unwrap_or_default();
-    let mem_kib = meminfo.lines().find_map(|l| l.strip_prefix("MemTotal:")?.trim().strip_suffix("kB")?.trim().parse::<u64>().ok());
+    let mem_kib = meminfo
+        .lines()
+        .find_map(|l| l.strip_prefix("MemTotal:")?.trim().strip_suffix("kB")?.trim().parse::<u64>().ok());
     let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default();
     json!({
         "cpu": model,
@@ -338,7 +345,8 @@ fn main() {
         eprintln!("maximum sustainable rate, {w}x{h}:");
         let (rate, tried) = max_rate(&recordings[k], &pipelines[k][0], &out.join(format!("max-{w}x{h}")));
         max_rates.push(rate);
-        results.insert(format!("max_rate_{w}x{h}"), json!({ "width": w, "height": h, "rate_hz": rate, "tried": tried }));
+        results
+            .insert(format!("max_rate_{w}x{h}"), json!({ "width": w, "height": h, "rate_hz": rate, "tried": tried }));
     }
 
     // End to end: every size at 30 Hz and at its maximum, with and without the recorder, in
@@ -359,12 +367,18 @@ fn main() {
             let rec = key["recording"] == json!(true);
             let s = replay(&recordings[k], &pipelines[k][usize::from(rec)], &out.join(&*name), num(&key["rate_hz"]), 0);
             runs.push(figures(&s));
-            eprintln!("round {}/{rounds}: {name}: pipeline p50 {:.0} us", round + 1, num(&s["latency_us"]["pipeline"]["p50"]));
+            eprintln!(
+                "round {}/{rounds}: {name}: pipeline p50 {:.0} us",
+                round + 1,
+                num(&s["latency_us"]["pipeline"]["p50"])
+            );
         }
     }
     results.insert(
         "e2e".into(),
-        Value::Array(e2e.into_iter().map(|(name, key, runs)| json!({ "name": name, "setup": key, "runs": runs })).collect()),
+        Value::Array(
+            e2e.into_iter().map(|(name, key, runs)| json!({ "name": name, "setup": key, "runs": runs })).collect(),
+        ),
     );
 
     // Detections per frame: a parked camera over a grid of balls, recorded, replayed at 30 Hz.

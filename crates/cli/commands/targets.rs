@@ -29,6 +29,8 @@ pub struct TargetsArgs<'a> {
 }
 
 /// Subscribes until the stream ends; prints each target and the summary to `out`.
+// The step's error type is the stages' own `StageError`, which `run_until_end` fixes.
+#[allow(clippy::result_large_err)]
 pub fn run(args: &TargetsArgs<'_>, out: &mut impl Write) -> Result<ExitCode> {
     let clock = MonotonicClock;
     // Node names need not be unique, but one per process keeps `iox2 node list` readable.

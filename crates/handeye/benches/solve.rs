@@ -34,8 +34,7 @@ fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("calibrate_default_by_pairs");
     g.sample_size(10);
     for pairs in [10usize, 30, 60, 120, 240] {
-        let data =
-            generate(&Scenario { pairs, rot_noise_deg: 0.2, trans_noise_m: 0.002, outlier_fraction: 0.1 }, 7);
+        let data = generate(&Scenario { pairs, rot_noise_deg: 0.2, trans_noise_m: 0.002, outlier_fraction: 0.1 }, 7);
         let options = Options::default();
         g.bench_function(pairs.to_string(), |b| {
             b.iter(|| calibrate(black_box(&data.pairs), Setup::EyeInHand, &options, &mut NoProgress).unwrap())

@@ -117,7 +117,13 @@ impl LatencyTrail {
     /// `recv_ns` (a wake-up more than 4.29 s earlier, or after the receive, is stored as not
     /// recorded; a wake-up in the same nanosecond as the receive is stored as 1 ns, since 0
     /// means not recorded).
-    pub fn push_woken_hop(&mut self, stage: StageId, woke_ns: i64, recv_ns: i64, send_ns: i64) -> Result<(), WireError> {
+    pub fn push_woken_hop(
+        &mut self,
+        stage: StageId,
+        woke_ns: i64,
+        recv_ns: i64,
+        send_ns: i64,
+    ) -> Result<(), WireError> {
         self.push_hop(stage, recv_ns, send_ns)?;
         let before = match u32::try_from(recv_ns.saturating_sub(woke_ns)) {
             Ok(ns) => ns.max(1),

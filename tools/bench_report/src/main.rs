@@ -110,7 +110,10 @@ fn main() -> Result<()> {
     )?;
 
     // The transport floor.
-    writeln!(md, "**Transport floor**, one way between two processes, p50 / p99 µs (`cargo bench -p reachline-wire --bench transport`):\n")?;
+    writeln!(
+        md,
+        "**Transport floor**, one way between two processes, p50 / p99 µs (`cargo bench -p reachline-wire --bench transport`):\n"
+    )?;
     let columns = [EVENT, "iceoryx2, busy-polling", "Unix socket, copied", PACED];
     writeln!(md, "| payload | {} | socket / iceoryx2 event-driven |", columns.join(" | "))?;
     writeln!(md, "|---|---|---|---|---|---|")?;
@@ -120,18 +123,45 @@ fn main() -> Result<()> {
     sizes.dedup();
     for size in &sizes {
         let cell = |col: &str| {
-            transport["cells"].as_array().into_iter().flatten().find(|c| c["transport"] == col && num(&c["payload_bytes"]) == *size)
+            transport["cells"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .find(|c| c["transport"] == col && num(&c["payload_bytes"]) == *size)
         };
-        let text = |col: &str| cell(col).map_or("-".into(), |c| format!("{} / {}", us(num(&c["p50_us"])), us(num(&c["p99_us"]))));
-        let ratio = cell("Unix socket, copied").zip(cell(EVENT)).map_or(f64::NAN, |(s, e)| num(&s["p50_us"]) / num(&e["p50_us"]));
-        let name = if *size >= 1e6 { format!("{:.1} MB", size / 1e6) } else if *size >= 1024.0 { format!("{:.0} KiB", size / 1024.0) } else { format!("{size:.0} B") };
-        writeln!(md, "| {name} | {} | {} | {} | {} | {ratio:.1}x |", text(columns[0]), text(columns[1]), text(columns[2]), text(columns[3]))?;
+        let text = |col: &str| {
+            cell(col).map_or("-".into(), |c| format!("{} / {}", us(num(&c["p50_us"])), us(num(&c["p99_us"]))))
+        };
+        let ratio = cell("Unix socket, copied")
+            .zip(cell(EVENT))
+            .map_or(f64::NAN, |(s, e)| num(&s["p50_us"]) / num(&e["p50_us"]));
+        let name = if *size >= 1e6 {
+            format!("{:.1} MB", size / 1e6)
+        } else if *size >= 1024.0 {
+            format!("{:.0} KiB", size / 1024.0)
+        } else {
+            format!("{size:.0} B")
+        };
+        writeln!(
+            md,
+            "| {name} | {} | {} | {} | {} | {ratio:.1}x |",
+            text(columns[0]),
+            text(columns[1]),
+            text(columns[2]),
+            text(columns[3])
+        )?;
     }
 
     // End to end.
     let e2e: Vec<&Value> = pipeline["e2e"].as_array().into_iter().flatten().collect();
-    writeln!(md, "\n**End to end** (`cargo bench --bench pipeline`): ingest's send to publish's send, µs (without the camera's own latency); hops p50, µs; CPU per frame of the six stages after ingest, µs (their main threads' CPU time from READY on, divided by the frames):\n")?;
-    writeln!(md, "| frame | rate | recording | frames processed | pipeline p50 | pipeline p99 | into detect | into backproject | into reach | into publish | sum of hops / sum of floors | CPU per frame |")?;
+    writeln!(
+        md,
+        "\n**End to end** (`cargo bench --bench pipeline`): ingest's send to publish's send, µs (without the camera's own latency); hops p50, µs; CPU per frame of the six stages after ingest, µs (their main threads' CPU time from READY on, divided by the frames):\n"
+    )?;
+    writeln!(
+        md,
+        "| frame | rate | recording | frames processed | pipeline p50 | pipeline p99 | into detect | into backproject | into reach | into publish | sum of hops / sum of floors | CPU per frame |"
+    )?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     for e in &e2e {
         let s = &e["setup"];
@@ -157,15 +187,28 @@ fn main() -> Result<()> {
             us(over_runs(e, |r| num(&r["cpu_us_per_frame"]["pipeline"])).0),
         )?;
     }
-    writeln!(md, "\nThe floors summed are the transport bench's event-driven p50 for each hop's message size (an RGB frame, detections, points, a verdict): 33 ms apart for the 30 Hz rows, back to back for the faster ones.\n")?;
+    writeln!(
+        md,
+        "\nThe floors summed are the transport bench's event-driven p50 for each hop's message size (an RGB frame, detections, points, a verdict): 33 ms apart for the 30 Hz rows, back to back for the faster ones.\n"
+    )?;
 
     // Where the hop time goes.
     let at = |w: f64, rate: f64, rec: bool| {
-        e2e.iter().copied().find(|e| num(&e["setup"]["width"]) == w && (num(&e["setup"]["rate_hz"]) - rate).abs() < 0.5 && (e["setup"]["recording"] == true) == rec)
+        e2e.iter().copied().find(|e| {
+            num(&e["setup"]["width"]) == w
+                && (num(&e["setup"]["rate_hz"]) - rate).abs() < 0.5
+                && (e["setup"]["recording"] == true) == rec
+        })
     };
     if let Some(e) = at(640.0, 30.0, false) {
-        writeln!(md, "**Where a hop's time goes**, 640x480 at 30 Hz, p50 µs. Each stage records on the trail when its wait set woke it; the hop splits into the time until then (the notification and the scheduler) and after (the wait set's dispatch, other inputs drained first):\n")?;
-        writeln!(md, "| hop | total | until the stage woke | after waking | stage's work | floor, 33 ms apart | floor, back to back | total / floor 33 ms apart |")?;
+        writeln!(
+            md,
+            "**Where a hop's time goes**, 640x480 at 30 Hz, p50 µs. Each stage records on the trail when its wait set woke it; the hop splits into the time until then (the notification and the scheduler) and after (the wait set's dispatch, other inputs drained first):\n"
+        )?;
+        writeln!(
+            md,
+            "| hop | total | until the stage woke | after waking | stage's work | floor, 33 ms apart | floor, back to back | total / floor 33 ms apart |"
+        )?;
         writeln!(md, "|---|---|---|---|---|---|---|---|")?;
         for (st, bytes) in HOPS.iter().zip(hop_bytes(640.0, 480.0)) {
             let f = |k: &str| over_runs(e, |r| num(&r["hops"][*st][k])).0;
@@ -173,44 +216,75 @@ fn main() -> Result<()> {
             writeln!(
                 md,
                 "| into {st} | {} | {} | {} | {} | {} | {} | {:.1}x |",
-                us(f("p50")), us(f("wake_p50")), us(f("after_wake_p50")), us(f("work_p50")), us(paced), us(floor(&transport, EVENT, bytes)), f("p50") / paced
+                us(f("p50")),
+                us(f("wake_p50")),
+                us(f("after_wake_p50")),
+                us(f("work_p50")),
+                us(paced),
+                us(floor(&transport, EVENT, bytes)),
+                f("p50") / paced
             )?;
         }
         writeln!(md, "\n![per hop](tools/bench_report/results/hops.png)\n")?;
     }
 
     // Maximum rate.
-    writeln!(md, "**Maximum sustainable rate** without the recorder: the fastest replay at which every frame was processed and no stage's queue lost or skipped a message (doubling from 30 Hz, then three bisections; the replay tops out at 1000 Hz):\n")?;
+    writeln!(
+        md,
+        "**Maximum sustainable rate** without the recorder: the fastest replay at which every frame was processed and no stage's queue lost or skipped a message (doubling from 30 Hz, then three bisections; the replay tops out at 1000 Hz):\n"
+    )?;
     writeln!(md, "| frame | max rate | rates tried (sustained ✓ / fell behind ✗) | CPU per frame at the max, µs |")?;
     writeln!(md, "|---|---|---|---|")?;
     for (w, h) in [(320, 240), (640, 480), (1280, 720)] {
         let r = &pipeline[format!("max_rate_{w}x{h}")];
-        let tried: Vec<String> = r["tried"].as_array().into_iter().flatten().map(|t| format!("{:.0} {}", num(&t["rate_hz"]), if t["sustained"] == true { "✓" } else { "✗" })).collect();
+        let tried: Vec<String> = r["tried"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|t| format!("{:.0} {}", num(&t["rate_hz"]), if t["sustained"] == true { "✓" } else { "✗" }))
+            .collect();
         let best = r["tried"].as_array().into_iter().flatten().find(|t| num(&t["rate_hz"]) == num(&r["rate_hz"]));
         let cpu = best.map_or(f64::NAN, |t| num(&t["figures"]["cpu_us_per_frame"]["pipeline"]));
         writeln!(md, "| {w}x{h} | {:.0} Hz | {} | {} |", num(&r["rate_hz"]), tried.join(", "), us(cpu))?;
     }
 
     // Scaling.
-    writeln!(md, "\n**Detections per frame**: a parked camera over a grid of 1 to 100 balls, 640x480 at 30 Hz, no recorder; p50 µs, CPU per frame µs. The balls lie outside the arm's reach, so publish sends no target and the figure end to end is ingest's send to reach's verdicts (the hops and work of detect, backproject and reach, p50s summed):\n")?;
-    writeln!(md, "| balls | detections per frame | ingest to verdicts | detect work | backproject work | reach work | CPU per frame |")?;
+    writeln!(
+        md,
+        "\n**Detections per frame**: a parked camera over a grid of 1 to 100 balls, 640x480 at 30 Hz, no recorder; p50 µs, CPU per frame µs. The balls lie outside the arm's reach, so publish sends no target and the figure end to end is ingest's send to reach's verdicts (the hops and work of detect, backproject and reach, p50s summed):\n"
+    )?;
+    writeln!(
+        md,
+        "| balls | detections per frame | ingest to verdicts | detect work | backproject work | reach work | CPU per frame |"
+    )?;
     writeln!(md, "|---|---|---|---|---|---|---|")?;
     for d in pipeline["detections"].as_array().into_iter().flatten() {
         let f = &d["figures"];
         let work = |st: &str| us(num(&f["hops"][st]["work_p50"]));
-        let through: f64 = ["detect", "backproject", "reach"].iter().map(|st| num(&f["hops"][*st]["p50"]) + num(&f["hops"][*st]["work_p50"])).sum();
+        let through: f64 = ["detect", "backproject", "reach"]
+            .iter()
+            .map(|st| num(&f["hops"][*st]["p50"]) + num(&f["hops"][*st]["work_p50"]))
+            .sum();
         writeln!(
             md,
             "| {} | {:.1} | {} | {} | {} | {} | {} |",
             d["balls"],
             num(&f["detections"]) / num(&f["processed"]).max(1.0),
             us(through),
-            work("detect"), work("backproject"), work("reach"),
+            work("detect"),
+            work("backproject"),
+            work("reach"),
             us(num(&f["cpu_us_per_frame"]["pipeline"])),
         )?;
     }
-    writeln!(md, "\n**Subscribers on the target service**: 1 to 8 `reachline targets` processes, 640x480 at 30 Hz, no recorder; µs:\n")?;
-    writeln!(md, "| subscribers | targets | received by each | publish's send to a subscriber's receive, p50 / p99 (median over subscribers) | pipeline p50 | pipeline p99 | publish work p50 |")?;
+    writeln!(
+        md,
+        "\n**Subscribers on the target service**: 1 to 8 `reachline targets` processes, 640x480 at 30 Hz, no recorder; µs:\n"
+    )?;
+    writeln!(
+        md,
+        "| subscribers | targets | received by each | publish's send to a subscriber's receive, p50 / p99 (median over subscribers) | pipeline p50 | pipeline p99 | publish work p50 |"
+    )?;
     writeln!(md, "|---|---|---|---|---|---|---|")?;
     for s in pipeline["subscribers"].as_array().into_iter().flatten() {
         let f = &s["figures"];
@@ -221,8 +295,14 @@ fn main() -> Result<()> {
         writeln!(
             md,
             "| {} | {} | {} | {} / {} | {} | {} | {} |",
-            s["subscribers"], f["targets"], received.join(", "), us(p50), us(p99),
-            us(num(&f["pipeline_us"]["p50"])), us(num(&f["pipeline_us"]["p99"])), us(num(&f["hops"]["publish"]["work_p50"]))
+            s["subscribers"],
+            f["targets"],
+            received.join(", "),
+            us(p50),
+            us(p99),
+            us(num(&f["pipeline_us"]["p50"])),
+            us(num(&f["pipeline_us"]["p99"])),
+            us(num(&f["hops"]["publish"]["work_p50"]))
         )?;
     }
     writeln!(md, "\n![scaling](tools/bench_report/results/scaling.png)\n")?;
@@ -232,9 +312,13 @@ fn main() -> Result<()> {
     writeln!(md, "| component | median | against |")?;
     writeln!(md, "|---|---|---|")?;
     let copy = criterion(&crit, "unproject_image_640x480", "memcpy_cloud_bytes");
-    for (id, what) in [("u16_tum_scale", "640x480 u16 depth → organised cloud"), ("f32_metres", "640x480 f32 depth → organised cloud")] {
+    for (id, what) in [
+        ("u16_tum_scale", "640x480 u16 depth → organised cloud"),
+        ("f32_metres", "640x480 f32 depth → organised cloud"),
+    ] {
         if let Some(t) = criterion(&crit, "unproject_image_640x480", id) {
-            let against = copy.map_or("-".into(), |c| format!("{:.1}x a memcpy of the cloud's 3.7 MB ({} µs)", t / c, us(c * 1e-3)));
+            let against = copy
+                .map_or("-".into(), |c| format!("{:.1}x a memcpy of the cloud's 3.7 MB ({} µs)", t / c, us(c * 1e-3)));
             writeln!(md, "| {what} | {} µs | {against} |", us(t * 1e-3))?;
         }
     }
@@ -245,7 +329,11 @@ fn main() -> Result<()> {
     }
     for (group, id, what) in [
         ("primitive_workspace", "mixed_points", "reachability, primitive workspace, 4096 mixed points"),
-        ("mesh_envelope_5120_triangles", "mixed_points", "reachability, 5120-triangle mesh envelope, 4096 mixed points"),
+        (
+            "mesh_envelope_5120_triangles",
+            "mixed_points",
+            "reachability, 5120-triangle mesh envelope, 4096 mixed points",
+        ),
     ] {
         if let Some(t) = criterion(&crit, group, id) {
             writeln!(md, "| {what} | {} µs | {:.2} M queries/s |", us(t * 1e-3), 4096.0 / (t * 1e-9) * 1e-6)?;
@@ -265,21 +353,40 @@ fn main() -> Result<()> {
             .collect();
         let worst = ratios.iter().copied().fold(0.0, f64::max);
         let list: Vec<String> = ratios.iter().map(|r| format!("{r:.1}x")).collect();
-        writeln!(md, "| per-hop cost under 2x the event-driven floor (640x480, 30 Hz, floor 33 ms apart) | {} (detect, backproject, reach, publish) | {} |", list.join(", "), yes(worst < 2.0))?;
+        writeln!(
+            md,
+            "| per-hop cost under 2x the event-driven floor (640x480, 30 Hz, floor 33 ms apart) | {} (detect, backproject, reach, publish) | {} |",
+            list.join(", "),
+            yes(worst < 2.0)
+        )?;
     }
     if let (Some(a), Some(b)) = (at(320.0, 30.0, false), at(1280.0, 30.0, false)) {
-        let (pa, pb) = (over_runs(a, |r| num(&r["pipeline_us"]["p99"])).0, over_runs(b, |r| num(&r["pipeline_us"]["p99"])).0);
-        writeln!(md, "| end-to-end p99 within 20 % from 320x240 to 1280x720 (30 Hz) | {} → {} µs ({:+.0} %) | {} |", us(pa), us(pb), (pb / pa - 1.0) * 100.0, yes((pb / pa - 1.0).abs() <= 0.2))?;
+        let (pa, pb) =
+            (over_runs(a, |r| num(&r["pipeline_us"]["p99"])).0, over_runs(b, |r| num(&r["pipeline_us"]["p99"])).0);
+        writeln!(
+            md,
+            "| end-to-end p99 within 20 % from 320x240 to 1280x720 (30 Hz) | {} → {} µs ({:+.0} %) | {} |",
+            us(pa),
+            us(pb),
+            (pb / pa - 1.0) * 100.0,
+            yes((pb / pa - 1.0).abs() <= 0.2)
+        )?;
     }
     if let (Some(t), Some(c)) = (criterion(&crit, "unproject_image_640x480", "u16_tum_scale"), copy) {
         writeln!(md, "| whole-image back-projection within 2x of memcpy | {:.1}x | {} |", t / c, yes(t / c <= 2.0))?;
     }
     if let (Some(off), Some(on)) = (at(640.0, 30.0, false), at(640.0, 30.0, true)) {
-        let (p_off, p_on) = (over_runs(off, |r| num(&r["pipeline_us"]["p99"])), over_runs(on, |r| num(&r["pipeline_us"]["p99"])));
+        let (p_off, p_on) =
+            (over_runs(off, |r| num(&r["pipeline_us"]["p99"])), over_runs(on, |r| num(&r["pipeline_us"]["p99"])));
         writeln!(
             md,
             "| recording costs under 10 % of end-to-end p99 (640x480, 30 Hz) | {} → {} µs ({:+.0} %; rounds without it ranged {}–{}) | {} |",
-            us(p_off.0), us(p_on.0), (p_on.0 / p_off.0 - 1.0) * 100.0, us(p_off.1), us(p_off.2), yes(p_on.0 <= p_off.0 * 1.1)
+            us(p_off.0),
+            us(p_on.0),
+            (p_on.0 / p_off.0 - 1.0) * 100.0,
+            us(p_off.1),
+            us(p_off.2),
+            yes(p_on.0 <= p_off.0 * 1.1)
         )?;
     }
 

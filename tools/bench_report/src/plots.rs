@@ -19,7 +19,10 @@ fn draw_err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("drawing failed: {e}")
 }
 
-fn png(path: &Path, draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>) -> Result<()> {
+fn png(
+    path: &Path,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>,
+) -> Result<()> {
     reachline_plot::register_font()?;
     let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
     {
@@ -58,7 +61,10 @@ pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
     png(path, |root| {
         let mut chart = ChartBuilder::on(root)
             .margin(14)
-            .caption("640x480 at 30 Hz: each hop's p50, until the stage woke and after; black: the transport floor", ("sans-serif", 17))
+            .caption(
+                "640x480 at 30 Hz: each hop's p50, until the stage woke and after; black: the transport floor",
+                ("sans-serif", 17),
+            )
             .x_label_area_size(36)
             .y_label_area_size(56)
             .build_cartesian_2d(0f64..HOPS.len() as f64, 0f64..top)
@@ -69,7 +75,11 @@ pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
             .x_labels(HOPS.len() * 2 + 1)
             .x_label_formatter(&|x| {
                 let i = (x - 0.5).round();
-                if (x - 0.5 - i).abs() < 1e-6 && (0.0..HOPS.len() as f64).contains(&i) { format!("into {}", HOPS[i as usize]) } else { String::new() }
+                if (x - 0.5 - i).abs() < 1e-6 && (0.0..HOPS.len() as f64).contains(&i) {
+                    format!("into {}", HOPS[i as usize])
+                } else {
+                    String::new()
+                }
             })
             .y_desc("µs")
             .label_style(("sans-serif", 13))
@@ -81,7 +91,9 @@ pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
             chart
                 .draw_series([Rectangle::new([(x + 0.2, *wake), (x + 0.8, wake + after)], AFTER.filled())])
                 .map_err(draw_err)?;
-            chart.draw_series([PathElement::new(vec![(x + 0.12, *fl), (x + 0.88, *fl)], BLACK.stroke_width(3))]).map_err(draw_err)?;
+            chart
+                .draw_series([PathElement::new(vec![(x + 0.12, *fl), (x + 0.88, *fl)], BLACK.stroke_width(3))])
+                .map_err(draw_err)?;
         }
         chart
             .draw_series([Rectangle::new([(0.0, 0.0), (0.0, 0.0)], WAKE.filled())])
@@ -116,7 +128,9 @@ pub fn scaling(path: &Path, pipeline: &Value) -> Result<()> {
                 let f = &d["figures"];
                 if key == "detections" {
                     // No target is published there: ingest to reach's verdicts, p50 of each part summed.
-                    let part = |k: &str| ["detect", "backproject", "reach"].iter().map(|st| num(&f["hops"][*st][k])).sum::<f64>();
+                    let part = |k: &str| {
+                        ["detect", "backproject", "reach"].iter().map(|st| num(&f["hops"][*st][k])).sum::<f64>()
+                    };
                     (x(d), part("p50") + part("work_p50"), part("p99") + part("work_p50"))
                 } else {
                     (x(d), num(&f["pipeline_us"]["p50"]), num(&f["pipeline_us"]["p99"]))
@@ -125,24 +139,37 @@ pub fn scaling(path: &Path, pipeline: &Value) -> Result<()> {
             .filter(|(x, a, b)| x.is_finite() && a.is_finite() && b.is_finite())
             .collect()
     };
-    let detections = series("detections", &|d| num(&d["figures"]["detections"]) / num(&d["figures"]["processed"]).max(1.0));
+    let detections =
+        series("detections", &|d| num(&d["figures"]["detections"]) / num(&d["figures"]["processed"]).max(1.0));
     let subscribers = series("subscribers", &|d| num(&d["subscribers"]));
     png(path, |root| {
         let panels = root.split_evenly((1, 2));
-        for (panel, (points, x_desc)) in panels.iter().zip([(&detections, "detections per frame"), (&subscribers, "subscribers on targets")]) {
+        for (panel, (points, x_desc)) in
+            panels.iter().zip([(&detections, "detections per frame"), (&subscribers, "subscribers on targets")])
+        {
             let x_max = points.iter().map(|p| p.0).fold(1.0, f64::max) * 1.05;
             let y_max = points.iter().map(|p| p.2).fold(1.0, f64::max) * 1.15;
             let mut chart = ChartBuilder::on(panel)
                 .margin(14)
                 .caption(
-                    if x_desc.starts_with("detections") { format!("ingest → verdicts vs {x_desc}") } else { format!("ingest → publish vs {x_desc}") },
+                    if x_desc.starts_with("detections") {
+                        format!("ingest → verdicts vs {x_desc}")
+                    } else {
+                        format!("ingest → publish vs {x_desc}")
+                    },
                     ("sans-serif", 16),
                 )
                 .x_label_area_size(36)
                 .y_label_area_size(56)
                 .build_cartesian_2d(0f64..x_max, 0f64..y_max)
                 .map_err(draw_err)?;
-            chart.configure_mesh().x_desc(x_desc).y_desc("µs").label_style(("sans-serif", 13)).draw().map_err(draw_err)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc("µs")
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(draw_err)?;
             for (pick, colour, name) in [(1usize, WAKE, "p50"), (2, P99, "p99")] {
                 let line: Vec<(f64, f64)> = points.iter().map(|p| (p.0, if pick == 1 { p.1 } else { p.2 })).collect();
                 chart
