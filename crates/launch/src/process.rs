@@ -131,7 +131,14 @@ fn spawn(
         f
     };
     let options = l.options;
-    let mut command = Command::new(&options.exe);
+    // A lowered priority through nice(1), which execs the stage: the pid stays the stage's.
+    let mut command = if spec.nice > 0 {
+        let mut c = Command::new("nice");
+        c.arg("-n").arg(spec.nice.to_string()).arg(&options.exe);
+        c
+    } else {
+        Command::new(&options.exe)
+    };
     command
         .arg("stage")
         .arg(spec.kind.as_str())
@@ -160,7 +167,8 @@ fn spawn(
     if l.pipeline.heartbeat_timeout_ns.is_some() {
         command.arg("--heartbeat");
     }
-    let mut child = command.spawn().map_err(io(format!("start stage {}", spec.name)))?;
+    let through = if spec.nice > 0 { " through nice(1)" } else { "" };
+    let mut child = command.spawn().map_err(io(format!("start stage {}{through}", spec.name)))?;
     let stdout = child.stdout.take().expect("piped");
     let tx = l.tx.clone();
     std::thread::spawn(move || {

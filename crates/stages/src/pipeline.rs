@@ -17,6 +17,9 @@
 //! max_restarts = 3              # with on-failure / always
 //! budget_ms = 1.0               # optional: the stage's own work (receive to send) per message;
 //!                               # `reachline report` counts and lists the messages over it
+//! nice = 10                     # optional, 0 (default) to 19: run the process at this lower CPU
+//!                               # priority (`nice -n`), so it yields the cores to the stages that
+//!                               # carry a frame (the default pipeline's recorder)
 //! ```
 //!
 //! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
@@ -138,6 +141,8 @@ pub struct StageSpec {
     pub max_restarts: u32,
     /// The stage's work budget per message (receive to send), ns, when the file sets one.
     pub budget_ns: Option<i64>,
+    /// How much lower than the launcher's the process's CPU priority is (`nice -n`, 0 to 19).
+    pub nice: u8,
 }
 
 impl StageSpec {
@@ -198,6 +203,7 @@ struct StageDoc {
     restart: Option<String>,
     max_restarts: Option<u32>,
     budget_ms: Option<f64>,
+    nice: Option<i64>,
 }
 
 impl Pipeline {
@@ -302,6 +308,15 @@ impl Pipeline {
                 }
                 None => None,
             };
+            let nice = match s.nice {
+                None => 0,
+                Some(n @ 0..=19) => n as u8,
+                Some(n) => {
+                    return Err(
+                        bad(entry, "nice", format!("{n}: expected 0 to 19 (a stage may only be lowered)")).into()
+                    );
+                }
+            };
             stages.push(StageSpec {
                 name: s.name,
                 kind,
@@ -311,6 +326,7 @@ impl Pipeline {
                 restart,
                 max_restarts: s.max_restarts.unwrap_or(3),
                 budget_ns,
+                nice,
             });
         }
         for (i, s) in stages.iter().enumerate() {
@@ -350,5 +366,29 @@ impl Pipeline {
     /// The stage named `name`.
     pub fn stage(&self, name: &str) -> Option<&StageSpec> {
         self.stages.iter().find(|s| s.name == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped() -> (String, PathBuf) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pipelines/default.toml");
+        (std::fs::read_to_string(&path).unwrap(), path)
+    }
+
+    /// The shipped recorder runs at nice 10; a priority above the launcher's, or beyond 19, is
+    /// refused with the stage and the key named.
+    #[test]
+    fn nice_lowers_a_stage_and_nothing_else() {
+        let (text, path) = shipped();
+        let p = Pipeline::parse(&text, &path).unwrap();
+        assert_eq!(p.stage("record").map(|s| s.nice), Some(10));
+        assert_eq!(p.stage("detect").map(|s| s.nice), Some(0));
+        for bad in ["nice = -5", "nice = 20"] {
+            let e = Pipeline::parse(&text.replace("nice = 10", bad), &path).unwrap_err().to_string();
+            assert!(e.contains("stage[6] \"record\"") && e.contains("key `nice`") && e.contains("0 to 19"), "{e}");
+        }
     }
 }

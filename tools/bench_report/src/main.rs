@@ -371,6 +371,20 @@ fn main() -> Result<()> {
             (pb / pa - 1.0) * 100.0,
             yes((pb / pa - 1.0).abs() <= 0.2)
         )?;
+        // What of it is the graph and what the detector: the hops' p99s summed, and detect's work.
+        let hops99 = |e: &Value| HOPS.iter().map(|st| over_runs(e, |r| num(&r["hops"][*st]["p99"])).0).sum::<f64>();
+        let (ha, hb) = (hops99(a), hops99(b));
+        let work = |e: &Value| over_runs(e, |r| num(&r["hops"]["detect"]["work_p50"])).0;
+        writeln!(
+            md,
+            "| (the same for the four hops alone, their p99s summed; detect's work p50 beside) | {} → {} µs ({:+.0} %); detect's work {} → {} µs | {} |",
+            us(ha),
+            us(hb),
+            (hb / ha - 1.0) * 100.0,
+            us(work(a)),
+            us(work(b)),
+            yes((hb / ha - 1.0).abs() <= 0.2)
+        )?;
     }
     if let (Some(t), Some(c)) = (criterion(&crit, "unproject_image_640x480", "u16_tum_scale"), copy) {
         writeln!(md, "| whole-image back-projection within 2x of memcpy | {:.1}x | {} |", t / c, yes(t / c <= 2.0))?;

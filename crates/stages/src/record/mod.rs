@@ -354,7 +354,10 @@ pub fn run(
         (t(DETECTIONS), t(POINTS), t(VERDICTS), t(TRUTH), t(OBSERVATIONS));
     let (targets_t, latency_t, scene_t) =
         (t(TARGETS), format!("{}/latency", t(TARGETS)), format!("{}/scene", t(TARGETS)));
-    let (mut images_seen, mut kept) = (0u64, std::collections::VecDeque::<u64>::new());
+    // Which frames are recorded: decided by whichever of a frame's RGB and depth images comes
+    // first, and looked up by its seq for the other, so both halves of a frame are kept or
+    // neither, whichever queue the recorder drains first.
+    let (mut images_seen, mut decided) = (0u64, std::collections::VecDeque::<(u64, bool)>::new());
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     let mut wrote_frames_metadata = false;
     run_until_end(clock, &inputs, |_| {
@@ -383,19 +386,18 @@ pub fn run(
                     stats.label("rejected", "unexpected_encoding");
                     continue;
                 }
-                let keep = match (encoding, &depth_in) {
-                    (ImageEncoding::Depth16, _) | (_, None) => {
+                let seq = h.header.seq;
+                let keep = match decided.iter().find(|(s, _)| *s == seq) {
+                    Some(&(_, keep)) => keep,
+                    None => {
                         let keep = images_seen.is_multiple_of(config.frames_every);
                         images_seen += 1;
-                        if keep {
-                            kept.push_back(h.header.seq);
-                            while kept.len() > 8 {
-                                kept.pop_front();
-                            }
+                        decided.push_back((seq, keep));
+                        while decided.len() > 32 {
+                            decided.pop_front();
                         }
                         keep
                     }
-                    _ => kept.contains(&h.header.seq),
                 };
                 if !keep {
                     stats.label("subsampled", topic_tail(topic));
