@@ -389,18 +389,31 @@ fn main() -> Result<()> {
     if let (Some(t), Some(c)) = (criterion(&crit, "unproject_image_640x480", "u16_tum_scale"), copy) {
         writeln!(md, "| whole-image back-projection within 2x of memcpy | {:.1}x | {} |", t / c, yes(t / c <= 2.0))?;
     }
-    if let (Some(off), Some(on)) = (at(640.0, 30.0, false), at(640.0, 30.0, true)) {
-        let (p_off, p_on) =
-            (over_runs(off, |r| num(&r["pipeline_us"]["p99"])), over_runs(on, |r| num(&r["pipeline_us"]["p99"])));
+    // Recording, at every size at 30 Hz: p99 with the recorder against without, and the
+    // without-rounds' own spread, so a change inside the noise is seen as such.
+    let mut parts = Vec::new();
+    let mut all_within = true;
+    for w in [320.0, 640.0, 1280.0] {
+        if let (Some(off), Some(on)) = (at(w, 30.0, false), at(w, 30.0, true)) {
+            let p99 = |e: &Value| over_runs(e, |r| num(&r["pipeline_us"]["p99"]));
+            let (p_off, p_on) = (p99(off), p99(on));
+            all_within &= p_on.0 <= p_off.0 * 1.1;
+            parts.push(format!(
+                "{w}: {} → {} µs ({:+.0} %; without, the rounds ranged {}–{})",
+                us(p_off.0),
+                us(p_on.0),
+                (p_on.0 / p_off.0 - 1.0) * 100.0,
+                us(p_off.1),
+                us(p_off.2)
+            ));
+        }
+    }
+    if !parts.is_empty() {
         writeln!(
             md,
-            "| recording costs under 10 % of end-to-end p99 (640x480, 30 Hz) | {} → {} µs ({:+.0} %; rounds without it ranged {}–{}) | {} |",
-            us(p_off.0),
-            us(p_on.0),
-            (p_on.0 / p_off.0 - 1.0) * 100.0,
-            us(p_off.1),
-            us(p_off.2),
-            yes(p_on.0 <= p_off.0 * 1.1)
+            "| recording costs under 10 % of end-to-end p99 (30 Hz, by frame width) | {} | {} |",
+            parts.join("; "),
+            yes(all_within)
         )?;
     }
 
