@@ -252,7 +252,12 @@ fn figures(s: &Value) -> Value {
         .as_array()
         .into_iter()
         .flatten()
-        .map(|c| json!({ "received": c["received"], "p50": c["publish_to_here_us"]["p50"], "p99": c["publish_to_here_us"]["p99"] }))
+        .map(|c| {
+            json!({
+                "received": c["received"], "p50": c["publish_to_here_us"]["p50"], "p99": c["publish_to_here_us"]["p99"],
+                "cpu_us_per_frame": c["cpu_s"].as_f64().map(|s| s / frames * 1e6),
+            })
+        })
         .collect();
     json!({
         "frames": s["frames_captured"], "processed": s["frames_processed"], "detections": s["detections"],

@@ -193,7 +193,7 @@ fn cpu_seconds() -> Option<(f64, f64)> {
 /// The CPU time of this process's main thread, s, to the nanosecond: the first field of
 /// `/proc/self/schedstat`. Every stage but ingest (whose renderer has threads of its own) runs
 /// on its main thread alone, so this is its CPU time without `cpu_seconds`' 10 ms ticks.
-fn main_thread_cpu_seconds() -> Option<f64> {
+pub(crate) fn main_thread_cpu_seconds() -> Option<f64> {
     let text = std::fs::read_to_string("/proc/self/schedstat").ok()?;
     Some(text.split_whitespace().next()?.parse::<u64>().ok()? as f64 * 1e-9)
 }

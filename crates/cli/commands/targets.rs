@@ -39,6 +39,7 @@ pub fn run(args: &TargetsArgs<'_>, out: &mut impl Write) -> Result<ExitCode> {
     let targets = ports.input::<Target>(TARGETS)?;
     let (mut received, mut refused) = (0u64, 0u64);
     let (mut delivery, mut age) = (Series::default(), Series::default());
+    let joined_cpu = super::pipeline::main_thread_cpu_seconds();
     writeln!(out, "# joined {}; seq detection p_WT(m) capture->here(us) publish->here(us)", args.instance)?;
     out.flush()?;
     let inputs: [&dyn Wake; 1] = [&targets];
@@ -72,6 +73,8 @@ pub fn run(args: &TargetsArgs<'_>, out: &mut impl Write) -> Result<ExitCode> {
         "instance": args.instance,
         "received": received,
         "refused": refused,
+        // What a subscriber costs: this process's CPU time while it listened.
+        "cpu_s": super::pipeline::main_thread_cpu_seconds().zip(joined_cpu).map(|(end, start)| end - start),
         "publish_to_here_us": delivery.summary(),
         "capture_to_here_us": age.summary(),
     });

@@ -203,14 +203,14 @@ fn a_killed_stage_leaves_files_that_remove_instance_leftovers_removes() {
 
 #[test]
 fn a_subscriber_of_another_layout_version_fails_to_connect() {
-    /// What a build of layout version 2 would call its image header (same size, new meaning).
+    /// What a build of layout version 3 (the next) would call its image header (same size, new meaning).
     #[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
-    #[type_name("reachline.ImageHeader.v2")]
+    #[type_name("reachline.ImageHeader.v3")]
     #[repr(C)]
-    struct ImageHeaderV2 {
+    struct ImageHeaderV3 {
         words: [[u64; 17]; 2],
     }
-    assert_eq!(size_of::<ImageHeaderV2>(), size_of::<ImageHeader>());
+    assert_eq!(size_of::<ImageHeaderV3>(), size_of::<ImageHeader>());
 
     let instance = unique_instance("mismatch");
     {
@@ -223,19 +223,19 @@ fn a_subscriber_of_another_layout_version_fails_to_connect() {
         let err = other
             .service_builder(&name)
             .publish_subscribe::<[u8]>()
-            .user_header::<ImageHeaderV2>()
+            .user_header::<ImageHeaderV3>()
             .open()
             .expect_err("a different header type must not connect");
         assert_eq!(err, PublishSubscribeOpenError::IncompatibleTypes);
 
         // Through the crate's helper the error names the service and iceoryx2's reason.
         #[derive(Debug, Clone, Copy, ZeroCopySend)]
-        #[type_name("reachline.Header.v2")]
+        #[type_name("reachline.Header.v3")]
         #[repr(C)]
-        struct HeaderV2 {
+        struct HeaderV3 {
             seq: u64,
         }
-        let wrong = reachline_wire::open_message_service::<HeaderV2>(&other, &instance, service::FRAMES).unwrap_err();
+        let wrong = reachline_wire::open_message_service::<HeaderV3>(&other, &instance, service::FRAMES).unwrap_err();
         let WireError::Transport { op, detail } = &wrong else { panic!("expected a transport error, got {wrong:?}") };
         assert_eq!(op, &format!("open message service reachline/{instance}/frames"));
         assert!(detail.contains("IncompatibleTypes"), "{detail}");

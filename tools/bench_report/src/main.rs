@@ -87,7 +87,11 @@ fn hop_bytes(w: f64, h: f64) -> [f64; 4] {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [results, readme] = args.as_slice() else { bail!("usage: reachline-bench-report RESULTS_DIR README.md") };
+    let (results, readme, previous) = match args.as_slice() {
+        [r, m] => (r, m, None),
+        [r, m, p] => (r, m, Some(PathBuf::from(p))),
+        _ => bail!("usage: reachline-bench-report RESULTS_DIR README.md [PREVIOUS_RESULTS_DIR]"),
+    };
     let results = PathBuf::from(results);
     let transport = read(&results.join("transport.json"))?;
     let pipeline = read(&results.join("pipeline.json"))?;
@@ -283,18 +287,19 @@ fn main() -> Result<()> {
     )?;
     writeln!(
         md,
-        "| subscribers | targets | received by each | publish's send to a subscriber's receive, p50 / p99 (median over subscribers) | pipeline p50 | pipeline p99 | publish work p50 |"
+        "| subscribers | targets | received by each | publish's send to a subscriber's receive, p50 / p99 (median over subscribers) | pipeline p50 | pipeline p99 | publish work p50 | CPU per frame: stages / all subscribers |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
     for s in pipeline["subscribers"].as_array().into_iter().flatten() {
         let f = &s["figures"];
         let subs: Vec<&Value> = f["subscribers"].as_array().into_iter().flatten().collect();
         let received: Vec<String> = subs.iter().map(|c| c["received"].to_string()).collect();
         let p50 = median(subs.iter().map(|c| num(&c["p50"])).collect());
         let p99 = median(subs.iter().map(|c| num(&c["p99"])).collect());
+        let sub_cpu: f64 = subs.iter().map(|c| num(&c["cpu_us_per_frame"])).sum();
         writeln!(
             md,
-            "| {} | {} | {} | {} / {} | {} | {} | {} |",
+            "| {} | {} | {} | {} / {} | {} | {} | {} | {} / {} |",
             s["subscribers"],
             f["targets"],
             received.join(", "),
@@ -302,7 +307,9 @@ fn main() -> Result<()> {
             us(p99),
             us(num(&f["pipeline_us"]["p50"])),
             us(num(&f["pipeline_us"]["p99"])),
-            us(num(&f["hops"]["publish"]["work_p50"]))
+            us(num(&f["hops"]["publish"]["work_p50"])),
+            us(num(&f["cpu_us_per_frame"]["pipeline"])),
+            us(sub_cpu)
         )?;
     }
     writeln!(md, "\n![scaling](tools/bench_report/results/scaling.png)\n")?;
@@ -419,7 +426,14 @@ fn main() -> Result<()> {
 
     plots::hops(&results.join("hops.png"), &pipeline, &transport)?;
     plots::scaling(&results.join("scaling.png"), &pipeline)?;
-    std::fs::write(results.join("performance.md"), &md)?;
+    // Against the results this run replaces: what got slower, so a regression is seen in review.
+    let mut full = md.clone();
+    if let Some(previous) = previous.filter(|p| p.join("pipeline.json").is_file()) {
+        let changes = regressions(&headline(&previous)?, &headline(&results)?);
+        print!("{changes}");
+        full += &changes;
+    }
+    std::fs::write(results.join("performance.md"), &full)?;
 
     let text = std::fs::read_to_string(readme).with_context(|| format!("cannot read {readme}"))?;
     let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
@@ -429,4 +443,65 @@ fn main() -> Result<()> {
     std::fs::write(readme, updated).with_context(|| format!("cannot write {readme}"))?;
     println!("written: {} and the section of {readme}", results.join("performance.md").display());
     Ok(())
+}
+
+/// The figures a regression check compares: name, value, and whether higher is better.
+fn headline(dir: &Path) -> Result<Vec<(String, f64, bool)>> {
+    let (transport, pipeline) = (read(&dir.join("transport.json"))?, read(&dir.join("pipeline.json"))?);
+    let mut out = Vec::new();
+    for c in transport["cells"].as_array().into_iter().flatten() {
+        let name = format!("transport {} B, {}: p50 µs", c["payload_bytes"], c["transport"].as_str().unwrap_or("?"));
+        out.push((name, num(&c["p50_us"]), false));
+    }
+    for e in pipeline["e2e"].as_array().into_iter().flatten() {
+        let name = e["name"].as_str().unwrap_or("?");
+        for q in ["p50", "p99"] {
+            out.push((format!("{name}: pipeline {q} µs"), over_runs(e, |r| num(&r["pipeline_us"][q])).0, false));
+        }
+    }
+    for (w, h) in [(320, 240), (640, 480), (1280, 720)] {
+        out.push((format!("{w}x{h}: maximum rate Hz"), num(&pipeline[format!("max_rate_{w}x{h}")]["rate_hz"]), true));
+    }
+    let crit = dir.join("criterion");
+    for (group, ids) in [
+        ("unproject_image_640x480", &["u16_tum_scale", "f32_metres"][..]),
+        ("calibrate_default_by_pairs", &["10", "60", "240"][..]),
+        ("primitive_workspace", &["mixed_points"][..]),
+        ("mesh_envelope_5120_triangles", &["mixed_points"][..]),
+    ] {
+        for id in ids {
+            if let Some(ns) = criterion(&crit, group, id) {
+                out.push((format!("{group}/{id}: µs"), ns * 1e-3, false));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Every figure that moved by more than 20 % for the worse, and how many moved at all.
+fn regressions(before: &[(String, f64, bool)], after: &[(String, f64, bool)]) -> String {
+    let mut worse = Vec::new();
+    let mut compared = 0;
+    for (name, now, higher_better) in after {
+        let Some((_, was, _)) = before.iter().find(|(n, _, _)| n == name) else { continue };
+        if !(was.is_finite() && now.is_finite() && *was > 0.0) {
+            continue;
+        }
+        compared += 1;
+        let change = now / was - 1.0;
+        let bad = if *higher_better { change < -0.2 } else { change > 0.2 };
+        if bad {
+            worse.push(format!("| {name} | {} | {} | {:+.0} % |", us(*was), us(*now), change * 100.0));
+        }
+    }
+    let mut md =
+        format!("\n**Against the previous results** ({compared} figures compared; a figure 20 % worse is listed):\n\n");
+    if worse.is_empty() {
+        md += "None is 20 % worse.\n";
+    } else {
+        md += "| figure | before | now | change |\n|---|---|---|---|\n";
+        md += &worse.join("\n");
+        md += "\n";
+    }
+    md
 }
