@@ -3,7 +3,7 @@
 //! `cargo run --release -p reachline-handeye --example panel [TRIALS]`
 
 fn main() {
-    let trials: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
+    let trials: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(200);
     let cells: Vec<_> = reachline_handeye::panel::standard_scenarios()
         .iter()
         .map(|s| {
@@ -19,4 +19,8 @@ fn main() {
         .collect();
     println!("Median error of X_GC over {trials} seeds per row: rotation (deg) / translation (mm).\n");
     print!("{}", reachline_handeye::panel::markdown(&cells));
+    println!(
+        "\nThe default method's median over the best closed form's (below 1 is better), clean rows, 95 % paired bootstrap over the seeds (2000 resamples):\n"
+    );
+    print!("{}", reachline_handeye::panel::margin_markdown(&cells, 2000));
 }

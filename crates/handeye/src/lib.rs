@@ -10,7 +10,9 @@
 //! - **Baselines** (hand-built): Tsai-Lenz, Park-Martin, Daniilidis.
 //! - **Least squares** (faer): the linear Kronecker solve of X and Z, then
 //!   Levenberg-Marquardt on SE(3) x SE(3) weighted by the estimated
-//!   rotation and translation noise.
+//!   rotation and translation noise, and last the maximum-likelihood solve
+//!   with every pair's true robot pose free as well (bundle adjustment of the
+//!   pose pairs), which removes a second-order bias of the single residual.
 //! - **Convex refinement** (clarabel): a Huber-robust fit, and a hard
 //!   second-order-cone bound on X's translation from the mechanical drawing.
 //! - **Diagnostics**: per-pair residuals as the target pose each pair
@@ -30,6 +32,7 @@
 #![allow(non_snake_case)] // monogram names (X_GC, X_BT) are the point
 
 mod baseline;
+mod bundle;
 mod convex;
 mod diagnostics;
 mod error;

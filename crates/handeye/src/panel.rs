@@ -3,12 +3,19 @@
 //! Each cell is a [`Scenario`] solved for `trials` seeds; the cell reports
 //! each method's median rotation and translation error against the truth
 //! (a failed solve counts as an infinite error).
+//!
+//! Near the limit of what the data allow, good estimators differ by a few
+//! per cent, which a median over tens of seeds cannot resolve. [`margin`]
+//! therefore says how sure an ordering is: the ratio of the default
+//! method's median to the best baseline's, with a paired bootstrap interval
+//! over the seeds (every method solved the same data sets).
 
+use crate::rng::SplitMix64;
 use crate::synthetic::{Scenario, generate};
 use crate::{Method, NoProgress, Options, Setup, calibrate, pose_error};
 
 /// One method's medians over a cell's trials.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MethodError {
     /// The method.
     pub method: Method,
@@ -18,6 +25,10 @@ pub struct MethodError {
     pub translation_m: f64,
     /// Trials whose solve was refused or failed.
     pub failures: usize,
+    /// Each trial's rotation error, degrees, in seed order (infinite for a failure).
+    pub rotation_by_trial: Vec<f64>,
+    /// Each trial's translation error, metres, in seed order (infinite for a failure).
+    pub translation_by_trial: Vec<f64>,
 }
 
 /// One cell of the panel.
@@ -29,7 +40,8 @@ pub struct Cell {
     pub errors: Vec<MethodError>,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n == 0 {
@@ -63,10 +75,87 @@ pub fn run_cell(scenario: &Scenario, trials: u64, seed: u64) -> Cell {
                     }
                 }
             }
-            MethodError { method, rotation_deg: median(rot), translation_m: median(trans), failures }
+            MethodError {
+                method,
+                rotation_deg: median(&rot),
+                translation_m: median(&trans),
+                failures,
+                rotation_by_trial: rot,
+                translation_by_trial: trans,
+            }
         })
         .collect();
     Cell { scenario: *scenario, errors }
+}
+
+/// Which error a [`margin`] compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Rotation error.
+    Rotation,
+    /// Translation error.
+    Translation,
+}
+
+/// The default method's median error over the best baseline's, with a 95 %
+/// paired bootstrap interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margin {
+    /// The closed-form baseline with the lowest median.
+    pub best_baseline: Method,
+    /// `median(reachline) / median(best baseline)`: below 1 is better.
+    pub ratio: f64,
+    /// The 2.5 % point of the ratio over resampled seeds.
+    pub low: f64,
+    /// The 97.5 % point.
+    pub high: f64,
+}
+
+/// Resamples the cell's seeds with replacement `resamples` times (the same
+/// seeds for both methods, from a fixed generator seed) and returns the
+/// ratio of medians with its 95 % interval.
+pub fn margin(cell: &Cell, quantity: Quantity, resamples: usize) -> Margin {
+    let by_trial = |m: Method| {
+        let e = cell.errors.iter().find(|e| e.method == m).expect("every method is in a cell");
+        match quantity {
+            Quantity::Rotation => &e.rotation_by_trial,
+            Quantity::Translation => &e.translation_by_trial,
+        }
+    };
+    let best_baseline = [Method::Tsai, Method::Park, Method::Daniilidis]
+        .into_iter()
+        .min_by(|a, b| median(by_trial(*a)).total_cmp(&median(by_trial(*b))))
+        .expect("three baselines");
+    let (ours, theirs) = (by_trial(Method::Reachline), by_trial(best_baseline));
+    let n = ours.len();
+    let mut rng = SplitMix64::new(0x5EED);
+    let mut ratios: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let idx: Vec<usize> = (0..n).map(|_| rng.below(n)).collect();
+            let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<_>>();
+            median(&pick(ours)) / median(&pick(theirs))
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let at = |q: f64| ratios[((q * resamples as f64) as usize).min(resamples - 1)];
+    Margin { best_baseline, ratio: median(ours) / median(theirs), low: at(0.025), high: at(0.975) }
+}
+
+/// The margins of the clean cells as a markdown table.
+pub fn margin_markdown(cells: &[Cell], resamples: usize) -> String {
+    let mut s = String::from(
+        "| poses | noise (deg, mm) | rotation: best baseline, ratio [95 % interval] | translation: best baseline, ratio [95 % interval] |\n|---|---|---|---|\n",
+    );
+    for c in cells.iter().filter(|c| c.scenario.outlier_fraction == 0.0) {
+        let sc = &c.scenario;
+        s.push_str(&format!("| {} | {}, {} |", sc.pairs, sc.rot_noise_deg, sc.trans_noise_m * 1e3));
+        for q in [Quantity::Rotation, Quantity::Translation] {
+            let m = margin(c, q, resamples);
+            s.push_str(&format!(" {}, {:.2} [{:.2}, {:.2}] |", m.best_baseline, m.ratio, m.low, m.high));
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// The README's panel: 10 to 60 poses, noise 0.05° / 0.5 mm to 1° / 5 mm on

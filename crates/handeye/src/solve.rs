@@ -12,7 +12,7 @@ use crate::model::{Obs, consensus_z, residual};
 use crate::refine::{self, Noise};
 use crate::robust::{self, CHI2_6_999};
 
-use crate::{HandEyeError, PosePair, Progress, Setup, linear};
+use crate::{HandEyeError, PosePair, Progress, Setup, bundle, linear};
 
 /// How to solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,8 +28,9 @@ pub enum Method {
     /// Huber-robust sequential convex refinement (clarabel) from the linear solve, all pairs.
     Huber,
     /// The default: least-median-of-squares start, chi-square outlier rejection,
-    /// noise-weighted Levenberg-Marquardt on SE(3) (faer), and clarabel when a
-    /// translation prior is given.
+    /// noise-weighted Levenberg-Marquardt on SE(3) (faer), then the same with
+    /// every pair's robot pose free (the likelihood of the measurement model),
+    /// or clarabel instead when a translation prior is given.
     Reachline,
 }
 
@@ -202,6 +203,8 @@ fn solve_method(
             if let Some(p) = &options.prior {
                 (x, z) = convex::refine(&select(obs, &used), x, z, &noise, None, Some(p), progress)
                     .map_err(|e| HandEyeError::SolverFailed("convex", e.0))?;
+            } else {
+                (x, z, _) = bundle::refine(&select(obs, &used), x, z, &noise);
             }
             Solved { x, z, used, noise: Some(noise) }
         }

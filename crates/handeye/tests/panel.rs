@@ -16,7 +16,8 @@ fn default_beats_the_baselines_on_clean_data_and_survives_outliers() {
     let dirty = Scenario { outlier_fraction: 0.2, ..clean };
     let c = run_cell(&clean, TRIALS, 4242);
     let d = run_cell(&dirty, TRIALS, 4242);
-    let get = |cell: &reachline_handeye::panel::Cell, m: Method| *cell.errors.iter().find(|e| e.method == m).unwrap();
+    let get =
+        |cell: &reachline_handeye::panel::Cell, m: Method| cell.errors.iter().find(|e| e.method == m).unwrap().clone();
     let ours = get(&c, Method::Reachline);
     for m in [Method::Tsai, Method::Park, Method::Daniilidis] {
         let b = get(&c, m);
