@@ -172,6 +172,9 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
             serde_json::json!({ "user": user, "system": system, "main_thread": main_thread, "main_thread_since_ready": since_ready }),
         );
     }
+    if let Some((policy, nice)) = scheduling() {
+        stats.extra.insert("scheduling".into(), serde_json::json!({ "policy": policy, "nice": nice }));
+    }
     if let Some(path) = report {
         let text = serde_json::to_string(&stats.to_json())?;
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
@@ -188,6 +191,25 @@ fn cpu_seconds() -> Option<(f64, f64)> {
     let fields: Vec<&str> = stat.get(stat.rfind(')')? + 1..)?.split_whitespace().collect();
     let ticks = |i: usize| fields.get(i)?.parse::<u64>().ok();
     Some((ticks(11)? as f64 / 100.0, ticks(12)? as f64 / 100.0))
+}
+
+/// The scheduling policy and nice level this process runs at (fields 41 and 19 of
+/// `/proc/self/stat`), so a run's summary shows that a pipeline file's `idle` or `nice` took.
+fn scheduling() -> Option<(&'static str, i64)> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat.get(stat.rfind(')')? + 1..)?.split_whitespace().collect();
+    // After the command name, fields[0] is field 3.
+    let nice = fields.get(19 - 3)?.parse::<i64>().ok()?;
+    let policy = match fields.get(41 - 3)?.parse::<u32>().ok()? {
+        0 => "normal",
+        1 => "fifo",
+        2 => "rr",
+        3 => "batch",
+        5 => "idle",
+        6 => "deadline",
+        _ => "other",
+    };
+    Some((policy, nice))
 }
 
 /// The CPU time of this process's main thread, s, to the nanosecond: the first field of

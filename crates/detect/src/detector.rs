@@ -199,7 +199,7 @@ impl ColourBlobs {
         out: &mut Vec<Blob>,
     ) -> Result<(), DetectError> {
         out.clear();
-        let s = self.spec.stride;
+        let s = self.spec.stride_for(width);
         check_image(rgb.len(), width, height, stride_bytes, s)?;
         let reach = match self.spec.connectivity {
             Connectivity::Four => 0,
@@ -215,6 +215,7 @@ impl ColourBlobs {
             match s {
                 1 => scan_row::<1>(&self.classifier, &mut self.labeller, row, s, j),
                 2 => scan_row::<2>(&self.classifier, &mut self.labeller, row, s, j),
+                4 => scan_row::<4>(&self.classifier, &mut self.labeller, row, s, j),
                 _ => scan_row::<0>(&self.classifier, &mut self.labeller, row, s, j),
             }
         }
@@ -417,6 +418,7 @@ mod tests {
                 Class { name: "teal".into(), id: 9, rgb: [20, 160, 150] },
             ],
             stride: 1,
+            samples_across: None,
             min_pixels: 1,
             tolerance: 0.3,
             min_chroma: 3,

@@ -3,6 +3,7 @@
 //!
 //! ```toml
 //! stride = 2            # optional, default 2: every 2nd pixel of every 2nd row
+//! # samples_across = 320 # optional, instead of stride: stride = max(1, width / 320) per frame
 //! min_pixels = 8        # samples a blob needs
 //! tolerance = 0.05      # chromaticity distance, (0, 0.5]
 //! min_chroma = 40       # max(r, g, b) - min(r, g, b) floor, 1..=255
@@ -30,6 +31,7 @@ use crate::spec::{Class, ColourBlobsSpec, Connectivity, DEFAULT_MAX_DETECTIONS};
 #[serde(deny_unknown_fields)]
 struct Doc {
     stride: Option<u32>,
+    samples_across: Option<u32>,
     min_pixels: u32,
     tolerance: f64,
     min_chroma: u32,
@@ -66,9 +68,17 @@ pub fn parse(text: &str, path: &Path) -> Result<ColourBlobsSpec, DetectError> {
         8 => Connectivity::Eight,
         other => return Err(top("connectivity", format!("{other}: accepted are 4 and 8"))),
     };
+    if doc.stride.is_some() && doc.samples_across.is_some() {
+        return Err(top(
+            "samples_across",
+            "given together with stride: give one (stride fixes the step, samples_across derives it from the frame width)"
+                .into(),
+        ));
+    }
     let spec = ColourBlobsSpec {
         classes: doc.class.into_iter().map(|c| Class { name: c.name, id: c.id, rgb: c.rgb }).collect(),
         stride: doc.stride.unwrap_or(2),
+        samples_across: doc.samples_across,
         min_pixels: doc.min_pixels,
         tolerance: doc.tolerance,
         min_chroma,

@@ -43,7 +43,14 @@ pub struct ColourBlobsSpec {
     /// within tolerance of two, the nearer wins (the earlier on a tie).
     pub classes: Vec<Class>,
     /// Sample every `stride`-th pixel of every `stride`-th row, from (0, 0); >= 1.
+    /// Unused when `samples_across` is set.
     pub stride: u32,
+    /// When set, the stride follows the frame: `max(1, width / samples_across)`,
+    /// so every camera is sampled on a grid about this many samples wide and
+    /// the detector's work per frame does not grow with the resolution, as a
+    /// network with a fixed input size does not. `min_pixels` stays in
+    /// samples, so a blob's threshold is the same share of the view. >= 1.
+    pub samples_across: Option<u32>,
     /// A component needs at least this many samples to be reported; >= 1.
     pub min_pixels: u32,
     /// Largest Euclidean distance between a pixel's chromaticity
@@ -74,6 +81,14 @@ impl From<Invalid> for DetectError {
 }
 
 impl ColourBlobsSpec {
+    /// The stride for a frame `width` pixels wide.
+    pub fn stride_for(&self, width: u32) -> u32 {
+        match self.samples_across {
+            Some(n) => (width / n.max(1)).max(1),
+            None => self.stride,
+        }
+    }
+
     /// Checks every value; the error names the entry (`top level` or
     /// `class[i] (name)`) and the key.
     pub fn validate(&self) -> Result<(), DetectError> {
@@ -90,6 +105,9 @@ impl ColourBlobsSpec {
         }
         if self.stride == 0 {
             return Err(top("stride", "0: must be at least 1 (1 = every pixel)".into()));
+        }
+        if self.samples_across == Some(0) {
+            return Err(top("samples_across", "0: must be at least 1".into()));
         }
         if self.min_pixels == 0 {
             return Err(top("min_pixels", "0: must be at least 1".into()));

@@ -92,6 +92,26 @@ fn two_squares_give_exact_centroids_and_boxes() {
     assert_eq!(blobs[0].pixels, 100);
 }
 
+/// With `samples_across`, a frame twice as wide is sampled twice as sparsely:
+/// the same scene at 64x48 and 128x96 gives the same samples per blob, and
+/// the result is that of the stride it derives.
+#[test]
+fn samples_across_keeps_the_samples_per_blob_whatever_the_resolution() {
+    let mut across = detector(|s| s.samples_across = Some(32));
+    let mut found = Vec::new();
+    for scale in [1u32, 2] {
+        let (w, h) = (64 * scale, 48 * scale);
+        let mut img = image(w, h, GREY);
+        paint(&mut img, w, (4 * scale, 14 * scale - 1), (6 * scale, 16 * scale - 1), RED);
+        let blobs = run(&mut across, &img, w, h);
+        let fixed = run(&mut detector(|s| s.stride = 2 * scale), &img, w, h);
+        assert_eq!(blobs, fixed, "{w}x{h}");
+        assert_eq!(blobs.len(), 1, "{w}x{h}: {blobs:?}");
+        found.push((blobs[0].pixels, blobs[0].u / f64::from(scale), blobs[0].v / f64::from(scale)));
+    }
+    assert_eq!(found[0], found[1]);
+}
+
 #[test]
 fn classes_ids_and_scores() {
     let (w, h) = (96, 32);

@@ -50,6 +50,17 @@ fn defaults_apply_when_keys_are_left_out() {
     assert_eq!(four.unwrap().connectivity, Connectivity::Four);
 }
 
+#[test]
+fn samples_across_derives_the_stride_from_the_frame_width() {
+    let spec =
+        file::parse(&shipped_text().replace("stride = 2 ", "samples_across = 320 "), Path::new("d.toml")).unwrap();
+    assert_eq!(spec.samples_across, Some(320));
+    let strides: Vec<u32> = [160, 320, 640, 1000, 1280, 1920].map(|w| spec.stride_for(w)).to_vec();
+    assert_eq!(strides, [1, 1, 2, 3, 4, 6]);
+    // Without it, the stride is the file's whatever the width.
+    assert_eq!(file::parse(&shipped_text(), Path::new("d.toml")).unwrap().stride_for(1280), 2);
+}
+
 /// Replaces `from` (which must occur) in the shipped file and parses the result as `bad.toml`.
 fn parse_with(from: &str, to: &str) -> DetectError {
     let text = shipped_text();
@@ -72,6 +83,8 @@ fn every_bad_value_names_the_file_entry_and_key() {
         ("max_detections = 32", "max_detections = 0", "top level", "max_detections"),
         ("max_detections = 32", "max_detections = 129", "top level", "max_detections"),
         ("connectivity = 8", "connectivity = 6", "top level", "connectivity"),
+        ("stride = 2", "samples_across = 0", "top level", "samples_across"),
+        ("stride = 2", "stride = 2\nsamples_across = 320", "top level", "samples_across"),
         ("name = \"green_ball\"", "name = \"red_ball\"", "class[1] (red_ball)", "name"),
         ("name = \"green_ball\"", "name = \"\"", "class[1] ()", "name"),
         ("id = 3", "id = 1", "class[2] (blue_box)", "id"),

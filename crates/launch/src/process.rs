@@ -131,13 +131,17 @@ fn spawn(
         f
     };
     let options = l.options;
-    // A lowered priority through nice(1), which execs the stage: the pid stays the stage's.
-    let mut command = if spec.nice > 0 {
+    // A lowered priority through chrt(1) or nice(1), which exec the stage: the pid stays the stage's.
+    let (mut command, through) = if spec.idle {
+        let mut c = Command::new("chrt");
+        c.arg("--idle").arg("0").arg(&options.exe);
+        (c, " through chrt(1) (util-linux)")
+    } else if spec.nice > 0 {
         let mut c = Command::new("nice");
         c.arg("-n").arg(spec.nice.to_string()).arg(&options.exe);
-        c
+        (c, " through nice(1)")
     } else {
-        Command::new(&options.exe)
+        (Command::new(&options.exe), "")
     };
     command
         .arg("stage")
@@ -167,7 +171,6 @@ fn spawn(
     if l.pipeline.heartbeat_timeout_ns.is_some() {
         command.arg("--heartbeat");
     }
-    let through = if spec.nice > 0 { " through nice(1)" } else { "" };
     let mut child = command.spawn().map_err(io(format!("start stage {}{through}", spec.name)))?;
     let stdout = child.stdout.take().expect("piped");
     let tx = l.tx.clone();

@@ -131,6 +131,7 @@ pub fn build(
                     "restarts": e.restarts,
                     "rss_kib": e.rss_kib.map(|[first, last, max]| json!({ "first": first, "last": last, "max": max })),
                     "cpu_s": reports.get(e.name.as_str()).map_or(Value::Null, |r| r["extra"]["cpu_s"].clone()),
+                    "scheduling": reports.get(e.name.as_str()).map_or(Value::Null, |r| r["extra"]["scheduling"].clone()),
                 }),
             )
         })

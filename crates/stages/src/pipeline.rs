@@ -19,7 +19,11 @@
 //!                               # `reachline report` counts and lists the messages over it
 //! nice = 10                     # optional, 0 (default) to 19: run the process at this lower CPU
 //!                               # priority (`nice -n`), so it yields the cores to the stages that
-//!                               # carry a frame (the default pipeline's recorder)
+//!                               # carry a frame
+//! idle = true                   # optional, default false: run it under SCHED_IDLE (`chrt --idle 0`):
+//!                               # it gets a core only when no other process wants one, so it never
+//!                               # delays a frame, but under overload it falls behind (the default
+//!                               # pipeline's recorder; not together with `nice`, which it ignores)
 //! ```
 //!
 //! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
@@ -143,6 +147,8 @@ pub struct StageSpec {
     pub budget_ns: Option<i64>,
     /// How much lower than the launcher's the process's CPU priority is (`nice -n`, 0 to 19).
     pub nice: u8,
+    /// Whether the process runs under the SCHED_IDLE policy (`chrt --idle 0`), below any nice level.
+    pub idle: bool,
 }
 
 impl StageSpec {
@@ -204,6 +210,7 @@ struct StageDoc {
     max_restarts: Option<u32>,
     budget_ms: Option<f64>,
     nice: Option<i64>,
+    idle: Option<bool>,
 }
 
 impl Pipeline {
@@ -317,6 +324,15 @@ impl Pipeline {
                     );
                 }
             };
+            let idle = s.idle.unwrap_or(false);
+            if idle && nice > 0 {
+                return Err(bad(
+                    entry,
+                    "idle",
+                    format!("given with nice = {nice}: SCHED_IDLE ignores nice levels; give one of the two"),
+                )
+                .into());
+            }
             stages.push(StageSpec {
                 name: s.name,
                 kind,
@@ -327,6 +343,7 @@ impl Pipeline {
                 max_restarts: s.max_restarts.unwrap_or(3),
                 budget_ns,
                 nice,
+                idle,
             });
         }
         for (i, s) in stages.iter().enumerate() {
@@ -378,17 +395,26 @@ mod tests {
         (std::fs::read_to_string(&path).unwrap(), path)
     }
 
-    /// The shipped recorder runs at nice 10; a priority above the launcher's, or beyond 19, is
-    /// refused with the stage and the key named.
+    /// The shipped recorder runs under SCHED_IDLE and nothing else does; a priority above the
+    /// launcher's, beyond 19, or `idle` together with `nice` is refused with the stage and the
+    /// key named.
     #[test]
-    fn nice_lowers_a_stage_and_nothing_else() {
+    fn nice_and_idle_lower_a_stage_and_nothing_else() {
         let (text, path) = shipped();
         let p = Pipeline::parse(&text, &path).unwrap();
-        assert_eq!(p.stage("record").map(|s| s.nice), Some(10));
-        assert_eq!(p.stage("detect").map(|s| s.nice), Some(0));
+        assert_eq!(p.stage("record").map(|s| (s.idle, s.nice)), Some((true, 0)));
+        assert!(p.stages.iter().filter(|s| s.name != "record").all(|s| !s.idle && s.nice == 0));
+        let niced = text.replace("idle = true", "nice = 10");
+        assert_eq!(
+            Pipeline::parse(&niced, &path).unwrap().stage("record").map(|s| (s.idle, s.nice)),
+            Some((false, 10))
+        );
         for bad in ["nice = -5", "nice = 20"] {
-            let e = Pipeline::parse(&text.replace("nice = 10", bad), &path).unwrap_err().to_string();
+            let e = Pipeline::parse(&niced.replace("nice = 10", bad), &path).unwrap_err().to_string();
             assert!(e.contains("stage[6] \"record\"") && e.contains("key `nice`") && e.contains("0 to 19"), "{e}");
         }
+        let both = text.replace("idle = true", "idle = true\nnice = 5");
+        let e = Pipeline::parse(&both, &path).unwrap_err().to_string();
+        assert!(e.contains("stage[6] \"record\"") && e.contains("key `idle`") && e.contains("nice = 5"), "{e}");
     }
 }

@@ -164,9 +164,9 @@ fn main() -> Result<()> {
     )?;
     writeln!(
         md,
-        "| frame | rate | recording | frames processed | pipeline p50 | pipeline p99 | into detect | into backproject | into reach | into publish | sum of hops / sum of floors | CPU per frame |"
+        "| frame | rate | recording | detector | frames processed | pipeline p50 | pipeline p99 | into detect | into backproject | into reach | into publish | sum of hops / sum of floors | CPU per frame |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     for e in &e2e {
         let s = &e["setup"];
         let (w, h) = (num(&s["width"]), num(&s["height"]));
@@ -177,8 +177,9 @@ fn main() -> Result<()> {
         let sum_hops: f64 = HOPS.iter().map(|st| hop(st).0).sum();
         writeln!(
             md,
-            "| {w}x{h} | {rate:.0} Hz | {} | {:.0} of {:.0} | {} | {} | {} | {} | {} | {} | {:.1}x | {} |",
+            "| {w}x{h} | {rate:.0} Hz | {} | {} | {:.0} of {:.0} | {} | {} | {} | {} | {} | {} | {:.1}x | {} |",
             if s["recording"] == true { "on" } else { "off" },
+            if s["fixed_detector"] == true { "320 across" } else { "stride 2" },
             over_runs(e, |r| num(&r["processed"])).0,
             over_runs(e, |r| num(&r["frames"])).0,
             spread(over_runs(e, |r| num(&r["pipeline_us"]["p50"]))),
@@ -197,13 +198,16 @@ fn main() -> Result<()> {
     )?;
 
     // Where the hop time goes.
-    let at = |w: f64, rate: f64, rec: bool| {
+    // The shipped detector (stride 2), or with `fixed` the one sampling 320 across at every size.
+    let at_with = |w: f64, rate: f64, rec: bool, fixed: bool| {
         e2e.iter().copied().find(|e| {
             num(&e["setup"]["width"]) == w
                 && (num(&e["setup"]["rate_hz"]) - rate).abs() < 0.5
                 && (e["setup"]["recording"] == true) == rec
+                && (e["setup"]["fixed_detector"] == true) == fixed
         })
     };
+    let at = |w: f64, rate: f64, rec: bool| at_with(w, rate, rec, false);
     if let Some(e) = at(640.0, 30.0, false) {
         writeln!(
             md,
@@ -391,6 +395,21 @@ fn main() -> Result<()> {
             us(work(a)),
             us(work(b)),
             yes((hb / ha - 1.0).abs() <= 0.2)
+        )?;
+    }
+    if let (Some(a), Some(b)) = (at_with(320.0, 30.0, false, true), at_with(1280.0, 30.0, false, true)) {
+        let p99 = |e: &Value| over_runs(e, |r| num(&r["pipeline_us"]["p99"])).0;
+        let work = |e: &Value| over_runs(e, |r| num(&r["hops"]["detect"]["work_p50"])).0;
+        let (pa, pb) = (p99(a), p99(b));
+        writeln!(
+            md,
+            "| (the same with the detector's work held constant: 320 samples across at every size, as a network's fixed input) | {} → {} µs ({:+.0} %); detect's work {} → {} µs | {} |",
+            us(pa),
+            us(pb),
+            (pb / pa - 1.0) * 100.0,
+            us(work(a)),
+            us(work(b)),
+            yes((pb / pa - 1.0).abs() <= 0.2)
         )?;
     }
     if let (Some(t), Some(c)) = (criterion(&crit, "unproject_image_640x480", "u16_tum_scale"), copy) {

@@ -44,7 +44,10 @@ fn over(entry: &Value, f: impl Fn(&Value) -> f64) -> f64 {
 /// apart) as a black tick.
 pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
     let Some(e) = pipeline["e2e"].as_array().into_iter().flatten().find(|e| {
-        num(&e["setup"]["width"]) == 640.0 && num(&e["setup"]["rate_hz"]) == 30.0 && e["setup"]["recording"] == false
+        num(&e["setup"]["width"]) == 640.0
+            && num(&e["setup"]["rate_hz"]) == 30.0
+            && e["setup"]["recording"] == false
+            && e["setup"]["fixed_detector"] != true
     }) else {
         return Ok(());
     };
