@@ -4,7 +4,9 @@
 //! `tools/bench` runs it with the micro benchmarks and writes the README's performance section.
 //!
 //! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 150 frames per run;
-//! `REACHLINE_BENCH_ROUNDS`, default 2 interleaved rounds of the end-to-end matrix).
+//! `REACHLINE_BENCH_ROUNDS`, default 3 interleaved rounds of the end-to-end matrix: an odd count,
+//! so the median over the rounds is one of them; a 30 Hz run's p99 rests on its 2 or 3 worst
+//! targets, and moves by tens of per cent from round to round on this VM).
 //!
 //! The frames come from recordings, not from the synthetic camera live: a 1280x720 frame takes
 //! about 55 ms to ray-cast, more than a 30 Hz period, and the renderer would compete with the
@@ -330,7 +332,7 @@ fn machine() -> Value {
 fn main() {
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
     let frames = env("REACHLINE_BENCH_FRAMES", 150);
-    let rounds = env("REACHLINE_BENCH_ROUNDS", 2).max(1);
+    let rounds = env("REACHLINE_BENCH_ROUNDS", 3).max(1);
     let out = root().join("target/bench/pipeline");
     std::fs::create_dir_all(&out).unwrap();
     let sizes = [(320, 240), (640, 480), (1280, 720)];

@@ -38,10 +38,16 @@ fn us(x: f64) -> String {
 }
 
 /// The median of the finite values (the lower middle one of an even count).
+/// The median of the finite values; of an even count, the mean of the middle two (with two
+/// rounds, taking the lower one would quote the better round as "the median").
 fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
     v.sort_by(f64::total_cmp);
-    if v.is_empty() { f64::NAN } else { v[(v.len() - 1) / 2] }
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
 }
 
 /// A figure over an e2e entry's rounds: median, smallest, largest.
