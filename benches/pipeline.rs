@@ -110,6 +110,10 @@ fn pipeline_for(dir: &Path, setup: &Setup) -> PathBuf {
         pipeline = replace(pipeline, &format!("\"../config/{shipped}\""), &format!("{:?}", dir.join(ours)));
     }
     pipeline = pipeline.replace("\"../config", &format!("\"{}", config.display()));
+    // The recorder under SCHED_IDLE: on a machine that runs nothing else, it then never takes a
+    // core from a stage (the shipped pipeline keeps nice 10, which does not lose frames when
+    // other work loads the machine).
+    pipeline = replace(pipeline, "\nnice = 10 ", "\nidle = true ");
     if setup.record.is_none() {
         let at = pipeline.find("[[stage]]\nname = \"record\"").expect("the default pipeline records");
         pipeline.truncate(at);

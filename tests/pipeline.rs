@@ -54,10 +54,10 @@ fn the_default_pipeline_places_targets_at_the_true_points_and_shuts_down_cleanly
     assert_eq!(s["frames_processed"], 90, "{s:#}");
     assert!(s["detections"].as_u64().unwrap() >= 3 * 90, "{s:#}");
     assert!(s["targets_published"].as_u64().unwrap() > 0, "no reachable target: {s:#}");
-    // The recorder runs under SCHED_IDLE (`idle = true`), the stages that carry a frame as started.
-    let sched = |stage: &str| s["stage_exits"][stage]["scheduling"]["policy"].clone();
-    assert_eq!(sched("record"), "idle", "{:#}", s["stage_exits"]);
-    assert_eq!(sched("detect"), "normal", "{:#}", s["stage_exits"]);
+    // The recorder runs at nice 10 (`nice = 10`), the stages that carry a frame as started.
+    let sched = |stage: &str| s["stage_exits"][stage]["scheduling"].clone();
+    assert_eq!(sched("record"), serde_json::json!({ "policy": "normal", "nice": 10 }), "{:#}", s["stage_exits"]);
+    assert_eq!(sched("detect"), serde_json::json!({ "policy": "normal", "nice": 0 }), "{:#}", s["stage_exits"]);
     // The far side of the lap is out of the arm's reach, and counted as such.
     assert!(s["rejected"]["outside_envelope"].as_u64().unwrap_or(0) > 0, "{s:#}");
     let acc = &s["accuracy"]["world_error_m"];

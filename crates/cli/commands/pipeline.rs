@@ -186,21 +186,23 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
 /// `/proc/self/stat`, which count every thread, ended ones too (the renderer's), in clock ticks
 /// of 1/100 s (Linux's `USER_HZ` on every architecture it runs reachline on). `None` off Linux.
 fn cpu_seconds() -> Option<(f64, f64)> {
+    let ticks = |field: usize| stat_field(field)?.parse::<u64>().ok();
+    Some((ticks(14)? as f64 / 100.0, ticks(15)? as f64 / 100.0))
+}
+
+/// Field `n` (counted from 1, as proc(5) does) of `/proc/self/stat`.
+fn stat_field(n: usize) -> Option<String> {
     let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // The command name (field 2) is in parentheses and may hold spaces: count from its end.
-    let fields: Vec<&str> = stat.get(stat.rfind(')')? + 1..)?.split_whitespace().collect();
-    let ticks = |i: usize| fields.get(i)?.parse::<u64>().ok();
-    Some((ticks(11)? as f64 / 100.0, ticks(12)? as f64 / 100.0))
+    // The command name (field 2) is in parentheses and may hold spaces: count from its end,
+    // where field 3 begins.
+    stat.get(stat.rfind(')')? + 1..)?.split_whitespace().nth(n.checked_sub(3)?).map(str::to_owned)
 }
 
 /// The scheduling policy and nice level this process runs at (fields 41 and 19 of
 /// `/proc/self/stat`), so a run's summary shows that a pipeline file's `idle` or `nice` took.
 fn scheduling() -> Option<(&'static str, i64)> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let fields: Vec<&str> = stat.get(stat.rfind(')')? + 1..)?.split_whitespace().collect();
-    // After the command name, fields[0] is field 3.
-    let nice = fields.get(19 - 3)?.parse::<i64>().ok()?;
-    let policy = match fields.get(41 - 3)?.parse::<u32>().ok()? {
+    let nice = stat_field(19)?.parse::<i64>().ok()?;
+    let policy = match stat_field(41)?.parse::<u32>().ok()? {
         0 => "normal",
         1 => "fifo",
         2 => "rr",

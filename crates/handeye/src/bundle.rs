@@ -100,15 +100,13 @@ fn damp<const N: usize>(m: &SMatrix<f64, N, N>, lambda: f64) -> SMatrix<f64, N, 
 
 /// Refines X and Z from `(x, z)` at fixed noise, with every pair's robot pose free.
 ///
-/// Returns the refined X, Z and the covariance of `[ξ_X; ξ_Z]` with the
-/// robot poses marginalised out (the inverse Schur complement at the
-/// optimum), or `None` for the covariance when it is singular.
+/// Returns the refined X, Z and every pair's robot pose.
 pub(crate) fn refine(
     obs: &[Obs],
     mut x: Isometry3<f64>,
     mut z: Isometry3<f64>,
     noise: &Noise,
-) -> (Isometry3<f64>, Isometry3<f64>, Option<M12>) {
+) -> (Isometry3<f64>, Isometry3<f64>, Vec<Isometry3<f64>>) {
     let s = sigmas(noise);
     let mut a: Vec<Isometry3<f64>> = obs.iter().map(|o| o.a).collect();
     let mut c = cost(obs, &a, &x, &z, &s);
@@ -156,7 +154,7 @@ pub(crate) fn refine(
                 lambda = (lambda / 10.0).max(1e-12);
                 improved = true;
                 if rel < 1e-12 || dc.norm_squared() < 1e-24 {
-                    return (x, z, covariance(obs, &a, &x, &z, &s));
+                    return (x, z, a);
                 }
                 break;
             }
@@ -166,19 +164,7 @@ pub(crate) fn refine(
             break;
         }
     }
-    let cov = covariance(obs, &a, &x, &z, &s);
-    (x, z, cov)
-}
-
-/// `S⁻¹` at the optimum: the covariance of `[ξ_X; ξ_Z]`, the robot poses marginalised.
-fn covariance(obs: &[Obs], a: &[Isometry3<f64>], x: &Isometry3<f64>, z: &Isometry3<f64>, s: &[f64; 12]) -> Option<M12> {
-    let mut schur = M12::zeros();
-    for (o, a) in obs.iter().zip(a) {
-        let bl = blocks(o, a, x, z, s);
-        schur += bl.cc - bl.ac.transpose() * bl.aa.try_inverse()? * bl.ac;
-    }
-    let schur = 0.5 * (schur + schur.transpose());
-    schur.cholesky().map(|ch| ch.inverse())
+    (x, z, a)
 }
 
 #[cfg(test)]
@@ -191,6 +177,26 @@ mod tests {
     use crate::rng::SplitMix64;
     use crate::synthetic::{Scenario, generate};
     use crate::{PosePair, Setup};
+
+    /// `S⁻¹` at `(a, x, z)`: the covariance of `[ξ_X; ξ_Z]` with the robot poses marginalised out
+    /// (the inverse Schur complement), or `None` when it is singular. The reported uncertainty uses
+    /// the single-residual model's, equal to first order; this one checks that.
+    fn covariance(
+        obs: &[Obs],
+        a: &[Isometry3<f64>],
+        x: &Isometry3<f64>,
+        z: &Isometry3<f64>,
+        noise: &Noise,
+    ) -> Option<M12> {
+        let s = &sigmas(noise);
+        let mut schur = M12::zeros();
+        for (o, a) in obs.iter().zip(a) {
+            let bl = blocks(o, a, x, z, s);
+            schur += bl.cc - bl.ac.transpose() * bl.aa.try_inverse()? * bl.ac;
+        }
+        let schur = 0.5 * (schur + schur.transpose());
+        schur.cholesky().map(|ch| ch.inverse())
+    }
 
     fn pose(rng: &mut SplitMix64, t: f64, r: f64) -> Isometry3<f64> {
         let mut v = || Vector3::new(rng.normal(), rng.normal(), rng.normal());
@@ -232,11 +238,13 @@ mod tests {
         ] {
             let obs: Vec<Obs> = pairs.iter().map(|p| setup.obs(p)).collect();
             let start = |p: &Isometry3<f64>| perturb(p, &[0.01, -0.02, 0.015, 0.01, -0.01, 0.02]);
-            let (x, z, cov) = refine(&obs, start(&x_true), start(&z_true), &noise);
+            let (x, z, a) = refine(&obs, start(&x_true), start(&z_true), &noise);
             let (r, t) = crate::pose_error(&x, &x_true);
             assert!(r < 1e-7 && t < 1e-9, "{setup}: {r} deg {t} m");
             assert!(crate::pose_error(&z, &z_true).1 < 1e-9, "{setup}");
-            assert!(cov.is_some(), "{setup}");
+            // Exact data: the robot poses stay where they were measured.
+            assert!(obs.iter().zip(&a).all(|(o, a)| crate::pose_error(&o.a, a).1 < 1e-9), "{setup}");
+            assert!(covariance(&obs, &a, &x, &z, &noise).is_some(), "{setup}");
         }
     }
 
@@ -280,8 +288,8 @@ mod tests {
         let noise = true_noise(scenario.rot_noise_deg, scenario.trans_noise_m);
         let d = generate(&scenario, 11);
         let obs: Vec<Obs> = d.pairs.iter().map(|p| Setup::EyeInHand.obs(p)).collect();
-        let (x, z, cov) = refine(&obs, d.X_true, d.Z_true, &noise);
-        let cov = cov.expect("well-posed");
+        let (x, z, a) = refine(&obs, d.X_true, d.Z_true, &noise);
+        let cov = covariance(&obs, &a, &x, &z, &noise).expect("well-posed");
         let single = residual_covariance(&obs, &x, &z, &noise).expect("well-posed");
         for k in 0..12 {
             let (a, b) = (cov[(k, k)].sqrt(), single[k * 12 + k].sqrt());

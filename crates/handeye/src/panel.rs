@@ -206,3 +206,50 @@ pub fn markdown(cells: &[Cell]) -> String {
 fn fmt(v: f64, scale: f64) -> String {
     if v.is_finite() { format!("{:.3}", v * scale) } else { "fail".into() }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(outlier_fraction: f64, errors: impl Fn(Method) -> Vec<f64>) -> Cell {
+        let errors = Method::ALL
+            .into_iter()
+            .map(|method| {
+                let e = errors(method);
+                MethodError {
+                    method,
+                    rotation_deg: median(&e),
+                    translation_m: median(&e),
+                    failures: 0,
+                    rotation_by_trial: e.clone(),
+                    translation_by_trial: e,
+                }
+            })
+            .collect();
+        Cell { scenario: Scenario { outlier_fraction, ..Scenario::default() }, errors }
+    }
+
+    #[test]
+    fn margin_is_the_ratio_to_the_best_closed_form_with_a_paired_interval() {
+        let park: Vec<f64> = (1..=50).map(f64::from).collect();
+        let scaled = |k: f64| park.iter().map(|v| v * k).collect::<Vec<_>>();
+        // Ours is 0.8 of Park-Martin's on every seed: every resample gives 0.8.
+        let proportional = cell(0.0, |m| match m {
+            Method::Tsai => scaled(3.0),
+            Method::Daniilidis => scaled(2.0),
+            Method::Reachline => scaled(0.8),
+            _ => park.clone(),
+        });
+        let m = margin(&proportional, Quantity::Translation, 500);
+        assert_eq!(m.best_baseline, Method::Park);
+        assert!((m.ratio - 0.8).abs() < 1e-12 && (m.low - 0.8).abs() < 1e-12 && (m.high - 0.8).abs() < 1e-12, "{m:?}");
+        // The same errors on other seeds: the medians agree, the resamples do not.
+        let shuffled =
+            cell(0.0, |m| if m == Method::Reachline { park.iter().rev().copied().collect() } else { park.clone() });
+        let m = margin(&shuffled, Quantity::Rotation, 500);
+        assert!((m.ratio - 1.0).abs() < 1e-12 && m.low < 0.9 && m.high > 1.1, "{m:?}");
+        // Only clean cells get a row.
+        let table = margin_markdown(&[proportional, cell(0.2, |_| park.clone())], 100);
+        assert_eq!(table.lines().count(), 3, "{table}");
+    }
+}

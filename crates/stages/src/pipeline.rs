@@ -19,11 +19,12 @@
 //!                               # `reachline report` counts and lists the messages over it
 //! nice = 10                     # optional, 0 (default) to 19: run the process at this lower CPU
 //!                               # priority (`nice -n`), so it yields the cores to the stages that
-//!                               # carry a frame
+//!                               # carry a frame (the default pipeline's recorder)
 //! idle = true                   # optional, default false: run it under SCHED_IDLE (`chrt --idle 0`):
 //!                               # it gets a core only when no other process wants one, so it never
-//!                               # delays a frame, but under overload it falls behind (the default
-//!                               # pipeline's recorder; not together with `nice`, which it ignores)
+//!                               # delays a frame, but it falls behind, and a recorder loses frames,
+//!                               # whenever other work loads the machine (not together with `nice`,
+//!                               # which it ignores)
 //! ```
 //!
 //! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
@@ -395,25 +396,22 @@ mod tests {
         (std::fs::read_to_string(&path).unwrap(), path)
     }
 
-    /// The shipped recorder runs under SCHED_IDLE and nothing else does; a priority above the
-    /// launcher's, beyond 19, or `idle` together with `nice` is refused with the stage and the
-    /// key named.
+    /// The shipped recorder runs at nice 10 and nothing else is lowered; `idle` puts a stage under
+    /// SCHED_IDLE. A priority above the launcher's, beyond 19, or `idle` together with `nice` is
+    /// refused with the stage and the key named.
     #[test]
     fn nice_and_idle_lower_a_stage_and_nothing_else() {
         let (text, path) = shipped();
         let p = Pipeline::parse(&text, &path).unwrap();
-        assert_eq!(p.stage("record").map(|s| (s.idle, s.nice)), Some((true, 0)));
+        assert_eq!(p.stage("record").map(|s| (s.idle, s.nice)), Some((false, 10)));
         assert!(p.stages.iter().filter(|s| s.name != "record").all(|s| !s.idle && s.nice == 0));
-        let niced = text.replace("idle = true", "nice = 10");
-        assert_eq!(
-            Pipeline::parse(&niced, &path).unwrap().stage("record").map(|s| (s.idle, s.nice)),
-            Some((false, 10))
-        );
+        let idle = text.replace("nice = 10", "idle = true");
+        assert_eq!(Pipeline::parse(&idle, &path).unwrap().stage("record").map(|s| (s.idle, s.nice)), Some((true, 0)));
         for bad in ["nice = -5", "nice = 20"] {
-            let e = Pipeline::parse(&niced.replace("nice = 10", bad), &path).unwrap_err().to_string();
+            let e = Pipeline::parse(&text.replace("nice = 10", bad), &path).unwrap_err().to_string();
             assert!(e.contains("stage[6] \"record\"") && e.contains("key `nice`") && e.contains("0 to 19"), "{e}");
         }
-        let both = text.replace("idle = true", "idle = true\nnice = 5");
+        let both = text.replace("nice = 10", "idle = true\nnice = 5");
         let e = Pipeline::parse(&both, &path).unwrap_err().to_string();
         assert!(e.contains("stage[6] \"record\"") && e.contains("key `idle`") && e.contains("nice = 5"), "{e}");
     }

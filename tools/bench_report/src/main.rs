@@ -377,46 +377,35 @@ fn main() -> Result<()> {
             yes(worst < 2.0)
         )?;
     }
+    // From 320x240 to 1280x720 at 30 Hz: a figure's growth against the 20 % aim, with detect's
+    // work p50 beside it when `work` is set.
+    let growth_row = |aim: &str, (fa, fb): (f64, f64), work: Option<(f64, f64)>| {
+        let change = fb / fa - 1.0;
+        let beside = work.map_or(String::new(), |(wa, wb)| format!("; detect's work {} → {} µs", us(wa), us(wb)));
+        format!(
+            "| {aim} | {} → {} µs ({:+.0} %){beside} | {} |",
+            us(fa),
+            us(fb),
+            change * 100.0,
+            yes(change.abs() <= 0.2)
+        )
+    };
+    let p99 = |e: &Value| over_runs(e, |r| num(&r["pipeline_us"]["p99"])).0;
+    let work = |e: &Value| over_runs(e, |r| num(&r["hops"]["detect"]["work_p50"])).0;
     if let (Some(a), Some(b)) = (at(320.0, 30.0, false), at(1280.0, 30.0, false)) {
-        let (pa, pb) =
-            (over_runs(a, |r| num(&r["pipeline_us"]["p99"])).0, over_runs(b, |r| num(&r["pipeline_us"]["p99"])).0);
         writeln!(
             md,
-            "| end-to-end p99 within 20 % from 320x240 to 1280x720 (30 Hz) | {} → {} µs ({:+.0} %) | {} |",
-            us(pa),
-            us(pb),
-            (pb / pa - 1.0) * 100.0,
-            yes((pb / pa - 1.0).abs() <= 0.2)
+            "{}",
+            growth_row("end-to-end p99 within 20 % from 320x240 to 1280x720 (30 Hz)", (p99(a), p99(b)), None)
         )?;
         // What of it is the graph and what the detector: the hops' p99s summed, and detect's work.
         let hops99 = |e: &Value| HOPS.iter().map(|st| over_runs(e, |r| num(&r["hops"][*st]["p99"])).0).sum::<f64>();
-        let (ha, hb) = (hops99(a), hops99(b));
-        let work = |e: &Value| over_runs(e, |r| num(&r["hops"]["detect"]["work_p50"])).0;
-        writeln!(
-            md,
-            "| (the same for the four hops alone, their p99s summed; detect's work p50 beside) | {} → {} µs ({:+.0} %); detect's work {} → {} µs | {} |",
-            us(ha),
-            us(hb),
-            (hb / ha - 1.0) * 100.0,
-            us(work(a)),
-            us(work(b)),
-            yes((hb / ha - 1.0).abs() <= 0.2)
-        )?;
+        let aim = "(the same for the four hops alone, their p99s summed; detect's work p50 beside)";
+        writeln!(md, "{}", growth_row(aim, (hops99(a), hops99(b)), Some((work(a), work(b)))))?;
     }
     if let (Some(a), Some(b)) = (at_with(320.0, 30.0, false, true), at_with(1280.0, 30.0, false, true)) {
-        let p99 = |e: &Value| over_runs(e, |r| num(&r["pipeline_us"]["p99"])).0;
-        let work = |e: &Value| over_runs(e, |r| num(&r["hops"]["detect"]["work_p50"])).0;
-        let (pa, pb) = (p99(a), p99(b));
-        writeln!(
-            md,
-            "| (the same with the detector's work held constant: 320 samples across at every size, as a network's fixed input) | {} → {} µs ({:+.0} %); detect's work {} → {} µs | {} |",
-            us(pa),
-            us(pb),
-            (pb / pa - 1.0) * 100.0,
-            us(work(a)),
-            us(work(b)),
-            yes((pb / pa - 1.0).abs() <= 0.2)
-        )?;
+        let aim = "(the same with the detector's work held constant: 320 samples across at every size, as a network's fixed input)";
+        writeln!(md, "{}", growth_row(aim, (p99(a), p99(b)), Some((work(a), work(b)))))?;
     }
     if let (Some(t), Some(c)) = (criterion(&crit, "unproject_image_640x480", "u16_tum_scale"), copy) {
         writeln!(md, "| whole-image back-projection within 2x of memcpy | {:.1}x | {} |", t / c, yes(t / c <= 2.0))?;
