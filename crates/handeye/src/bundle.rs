@@ -22,20 +22,13 @@
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector6};
 
-use crate::model::{Obs, perturb};
+use crate::model::{Obs, perturb, vec6};
 use crate::refine::Noise;
 
 type M12 = SMatrix<f64, 12, 12>;
 type M6 = SMatrix<f64, 6, 6>;
 type M6x12 = SMatrix<f64, 6, 12>;
 type R12 = SVector<f64, 12>;
-
-/// `[rotation vector; translation]` of a pose.
-fn vec6(p: &Isometry3<f64>) -> Vector6<f64> {
-    let w = p.rotation.scaled_axis();
-    let t = p.translation.vector;
-    Vector6::new(w.x, w.y, w.z, t.x, t.y, t.z)
-}
 
 /// Per-component standard deviations of the two sides, `[robot; detector]`.
 /// Translation noise from either side reaches the data the same way to

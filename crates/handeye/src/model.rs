@@ -27,9 +27,13 @@ pub(crate) struct Obs {
 
 /// `[rotation vector; translation]` of `Z⁻¹ a X b`.
 pub(crate) fn residual(o: &Obs, x: &Isometry3<f64>, z: &Isometry3<f64>) -> Vector6<f64> {
-    let e = z.inverse() * o.a * x * o.b;
-    let w = e.rotation.scaled_axis();
-    let t = e.translation.vector;
+    vec6(&(z.inverse() * o.a * x * o.b))
+}
+
+/// `[rotation vector (radians); translation (metres)]` of a pose: how residuals are written.
+pub(crate) fn vec6(p: &Isometry3<f64>) -> Vector6<f64> {
+    let w = p.rotation.scaled_axis();
+    let t = p.translation.vector;
     Vector6::new(w.x, w.y, w.z, t.x, t.y, t.z)
 }
 
