@@ -6,6 +6,11 @@
 //! "latest pose" error of velocity times the camera's latency (5 mm per 8 ms) into every
 //! target. `lookup = "latest"` exists to measure exactly that, not to be used.
 //!
+//! Detections wait for their frame's depth: ingest sends it first, so it is normally queued
+//! already, but a depth frame delivered late must not turn a frame's points `invalid_depth`.
+//! They wait until a depth frame of their `seq` or newer arrives, at most 100 ms or two frames
+//! (`detections_waited_for_depth` and `depth_wait_expired` in the stage's exit counts).
+//!
 //! Config (`config/stages/backproject.toml`):
 //!
 //! ```toml
@@ -128,6 +133,27 @@ const WORLD: &str = "world";
 const BODY: &str = "base_link";
 const OPTICAL: &str = "camera_optical";
 
+/// Detections wait for their frame's depth at most this long (ingest sends depth first, so
+/// normally they wait not at all; the bound keeps a lost depth frame from stalling targets).
+const DEPTH_WAIT_NS: i64 = 100_000_000;
+/// Frames of detections that may wait for depth at once; the oldest goes on without it.
+const MAX_WAITING: usize = 2;
+
+/// Whether detections of frame `seq`, received `waited_ns` ago with `waiting` frames queued,
+/// go on now: their depth came (`depth_seen`, the newest depth frame received, valid or not,
+/// is at least `seq`: if it is not held, it never will be), the depth stream ended, or the
+/// wait is over.
+fn depth_settled(seq: u64, depth_seen: Option<u64>, depth_ended: bool, waiting: usize, waited_ns: i64) -> bool {
+    depth_seen.is_some_and(|s| s >= seq) || depth_ended || waiting > MAX_WAITING || waited_ns >= DEPTH_WAIT_NS
+}
+
+/// Detections received, waiting for their frame's depth.
+struct Waiting {
+    detections: Detections,
+    woke_ns: i64,
+    recv_ns: i64,
+}
+
 /// Runs backproject until its inputs end or a signal arrives.
 pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
     let depth_in = ports.image_input(DEPTH)?;
@@ -135,148 +161,211 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     let state_in = ports.input::<RobotState>(STATE)?;
     let extrinsic_in = ports.input::<Extrinsic>(EXTRINSIC)?;
     let points_out = ports.output::<Points>(POINTS)?;
-    let body = FrameName::new(BODY)?;
-    let mut tree = FrameTree::new(config.state_tolerance_ns);
-    tree.add_dynamic(WORLD, BODY, 4096, Provenance::si("robot state stream"))
-        .map_err(|e| StageError::Other(e.to_string()))?;
-    let mut extrinsic_version = 0u32;
-    let mut latest_state: Option<i64> = None;
-    let mut held: VecDeque<Sample<ipc::Service, [u8], ImageHeader>> = VecDeque::new();
+    let mut frames = Frames::new(config)?;
+    let mut waiting: VecDeque<Waiting> = VecDeque::new();
     let mut stats = Stats::default();
     // The extrinsic is needed for every point: wait (up to 10 s) for refine to serve one before
     // saying ready, so the first frames are not all unresolved.
     let deadline = clock.now_ns() + 10_000_000_000;
-    while extrinsic_version == 0 && clock.now_ns() < deadline {
+    while frames.extrinsic_version == 0 && clock.now_ns() < deadline {
         extrinsic_in
             .listener()
             .timed_wait(|_| {}, core::time::Duration::from_millis(100))
             .map_err(|e| reachline_wire::WireError::transport("wait for the first extrinsic", e))?;
         while let Some(sample) = extrinsic_in.receive()? {
-            apply_extrinsic(sample.payload(), &mut tree, &mut extrinsic_version, &mut stats)?;
+            frames.apply_extrinsic(sample.payload(), &mut stats)?;
         }
     }
-    if extrinsic_version == 0 {
+    if frames.extrinsic_version == 0 {
         eprintln!("backproject: no extrinsic after 10 s; points stay unresolved until one arrives");
     }
     ready();
 
+    let place_and_send = |w: Waiting, stats: &mut Stats, frames: &Frames| -> Result<(), StageError> {
+        let _span = tracing::info_span!("backproject", seq = w.detections.header.seq).entered();
+        let mut points = frames.place(config, &w.detections, stats)?;
+        points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, w.recv_ns, clock.now_ns())?;
+        points_out.send(points)?;
+        stats.count("frames", 1);
+        Ok(())
+    };
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
-    run_until_end(clock, &inputs, |woke| {
+    run_until_end(clock, &inputs, |woke_ns| {
         while let Some(sample) = extrinsic_in.receive()? {
-            apply_extrinsic(sample.payload(), &mut tree, &mut extrinsic_version, &mut stats)?;
+            frames.apply_extrinsic(sample.payload(), &mut stats)?;
         }
         while let Some(sample) = state_in.receive()? {
-            let s = sample.payload();
-            match s.validate() {
-                Ok(()) if s.header.frame.as_str() == Ok(WORLD) && s.child.as_str() == Ok(BODY) => {
-                    let stamp = Stamp::from_nanos(s.header.capture_ns);
-                    match tree.push_sample(WORLD, BODY, stamp, isometry(&s.X_PC)) {
-                        Ok(_) => latest_state = latest_state.max(Some(s.header.capture_ns)),
-                        Err(_) => stats.label("rejected_state", "not_finite"),
-                    }
-                }
-                Ok(()) => stats.label("rejected_state", "wrong_frames"),
-                Err(err) => stats.label("rejected_state", err.label()),
-            }
+            frames.apply_state(sample.payload(), &mut stats);
         }
         while let Some(sample) = depth_in.receive()? {
-            let image = sample.user_header();
-            let ok = image.validate(sample.payload().len()).map_err(|e| e.label()).and_then(|()| {
-                let packed = image.stride_bytes == image.width * 2;
-                match image.encoding() {
-                    Ok(Encoding::DepthU16) if packed => Ok(()),
-                    Ok(Encoding::DepthU16) => Err("padded_rows"),
-                    _ => Err("not_depth_u16"),
-                }
-            });
-            match ok {
-                Ok(()) if image.width == config.camera.width() && image.height == config.camera.height() => {
-                    held.push_back(sample);
-                    while held.len() > 3 {
-                        held.pop_front(); // the borrowed-sample limit is 4; old frames are worth nothing
-                    }
-                }
-                Ok(()) => stats.label("rejected_depth", "resolution_differs_from_camera_file"),
-                Err(label) => stats.label("rejected_depth", label),
-            }
+            frames.hold_depth(config, sample, clock.now_ns(), &mut stats);
         }
         while let Some(sample) = detections_in.receive()? {
-            let _span = tracing::info_span!("backproject", seq = sample.payload().header.seq).entered();
-            let recv = clock.now_ns();
-            let d = sample.payload();
-            if let Err(e) = d.validate() {
-                stats.label("rejected_detections", e.label());
-                continue;
+            let recv_ns = clock.now_ns();
+            match sample.payload().validate() {
+                Ok(()) => waiting.push_back(Waiting { detections: *sample.payload(), woke_ns, recv_ns }),
+                Err(e) => stats.label("rejected_detections", e.label()),
             }
-            let depth = held.iter().find(|s| s.user_header().header.seq == d.header.seq);
-            let mut points = Points::new(d.header);
-            points.header.frame = body;
-            points.extrinsic_version = extrinsic_version;
-            let capture = Stamp::from_nanos(d.header.capture_ns);
-            let at = match config.lookup {
-                Lookup::CaptureTime => Some(capture),
-                Lookup::Latest => latest_state.map(Stamp::from_nanos),
-            };
-            let X_WB = at.and_then(|t| tree.lookup(WORLD, BODY, t).ok()).map(|l| l.pose);
-            let X_BC = tree.lookup(BODY, OPTICAL, capture).ok().map(|l| l.pose);
-            if let Some(X_WB) = &X_WB {
-                points.X_WB = pose(X_WB);
+        }
+        while let Some(w) = waiting.pop_front() {
+            let waited_ns = clock.now_ns() - w.recv_ns;
+            let seq = w.detections.header.seq;
+            if !depth_settled(seq, frames.depth_seen, depth_in.ended(), waiting.len() + 1, waited_ns) {
+                waiting.push_front(w);
+                break;
             }
-            let image = match depth {
-                Some(s) => {
-                    let px: &[u16] = bytemuck::try_cast_slice(s.payload()).unwrap_or(&[]);
-                    let scale = DepthScale::new(s.user_header().depth_units_per_metre).ok();
-                    scale.and_then(|scale| {
-                        DepthImage::new(config.camera.width(), config.camera.height(), DepthPixels::U16(px, scale)).ok()
-                    })
-                }
-                None => None,
-            };
-            if image.is_none() {
-                stats.count("frames_without_depth", 1);
+            if frames.depth_seen.is_none_or(|s| s < seq) {
+                stats.count("depth_wait_expired", 1);
+            } else if frames.depth_arrived_after(seq, w.recv_ns) {
+                stats.count("detections_waited_for_depth", 1);
             }
-            for (i, det) in d.as_slice().iter().enumerate() {
-                let status = place(config, image.as_ref(), det.u, det.v, X_WB.as_ref().zip(X_BC.as_ref()));
-                let point = match status {
-                    Ok((p, covariance)) => {
-                        CameraPoint { p, covariance, status: PointStatus::Ok.code(), ..CameraPoint::default() }
-                    }
-                    Err(s) => CameraPoint { status: s.code(), ..CameraPoint::default() },
-                };
-                let point = CameraPoint { detection_index: i as u32, score: det.score, class: det.class, ..point };
-                stats.label("points", status.map_or_else(PointStatus::as_str, |_| "ok"));
-                points.push(point)?;
-            }
-            points.header.trail.push_woken_hop(StageId::BACKPROJECT, woke, recv, clock.now_ns())?;
-            points_out.send(points)?;
-            stats.count("frames", 1);
+            place_and_send(w, &mut stats, &frames)?;
         }
         Ok(())
     })?;
+    // A signal stops the loop with detections maybe still waiting: they go on with what there is.
+    while let Some(w) = waiting.pop_front() {
+        place_and_send(w, &mut stats, &frames)?;
+    }
     points_out.end()?;
     Ok(stats)
 }
 
-/// Uses a new extrinsic version from refine (a re-send of the current one changes nothing).
-fn apply_extrinsic(
-    e: &Extrinsic,
-    tree: &mut FrameTree,
-    version: &mut u32,
-    stats: &mut Stats,
-) -> Result<(), StageError> {
-    match e.validate() {
-        Ok(()) if e.version == *version => {}
-        Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
-            let provenance = Provenance::si(format!("extrinsic v{}", e.version));
-            tree.set_static(BODY, OPTICAL, isometry(&e.X_BC), None, provenance)
-                .map_err(|e| StageError::Other(e.to_string()))?;
-            *version = e.version;
-            stats.count("extrinsic_updates", 1);
-        }
-        Ok(()) => stats.label("rejected_extrinsic", "wrong_frames"),
-        Err(err) => stats.label("rejected_extrinsic", err.label()),
+/// A depth frame borrowed from shared memory.
+type DepthSample = Sample<ipc::Service, [u8], ImageHeader>;
+
+/// What backproject knows between messages: the frame tree (robot state and extrinsic) and the
+/// last few depth frames, borrowed from shared memory.
+struct Frames {
+    tree: FrameTree,
+    body: FrameName,
+    extrinsic_version: u32,
+    latest_state: Option<i64>,
+    /// The newest depth frames with the time each arrived.
+    held: VecDeque<(DepthSample, i64)>,
+    depth_seen: Option<u64>,
+}
+
+impl Frames {
+    fn new(config: &Config) -> Result<Frames, StageError> {
+        let mut tree = FrameTree::new(config.state_tolerance_ns);
+        tree.add_dynamic(WORLD, BODY, 4096, Provenance::si("robot state stream"))
+            .map_err(|e| StageError::Other(e.to_string()))?;
+        Ok(Frames {
+            tree,
+            body: FrameName::new(BODY)?,
+            extrinsic_version: 0,
+            latest_state: None,
+            held: VecDeque::new(),
+            depth_seen: None,
+        })
     }
-    Ok(())
+
+    fn apply_state(&mut self, s: &RobotState, stats: &mut Stats) {
+        match s.validate() {
+            Ok(()) if s.header.frame.as_str() == Ok(WORLD) && s.child.as_str() == Ok(BODY) => {
+                let stamp = Stamp::from_nanos(s.header.capture_ns);
+                match self.tree.push_sample(WORLD, BODY, stamp, isometry(&s.X_PC)) {
+                    Ok(_) => self.latest_state = self.latest_state.max(Some(s.header.capture_ns)),
+                    Err(_) => stats.label("rejected_state", "not_finite"),
+                }
+            }
+            Ok(()) => stats.label("rejected_state", "wrong_frames"),
+            Err(err) => stats.label("rejected_state", err.label()),
+        }
+    }
+    /// Holds a valid depth frame for the detections to come (the newest 3: the borrowed-sample
+    /// limit is 4, and old frames are worth nothing), received at `clock` time `now_ns`.
+    fn hold_depth(
+        &mut self,
+        config: &Config,
+        sample: Sample<ipc::Service, [u8], ImageHeader>,
+        now_ns: i64,
+        stats: &mut Stats,
+    ) {
+        let image = sample.user_header();
+        self.depth_seen = self.depth_seen.max(Some(image.header.seq));
+        let ok = image.validate(sample.payload().len()).map_err(|e| e.label()).and_then(|()| {
+            let packed = image.stride_bytes == image.width * 2;
+            match image.encoding() {
+                Ok(Encoding::DepthU16) if packed => Ok(()),
+                Ok(Encoding::DepthU16) => Err("padded_rows"),
+                _ => Err("not_depth_u16"),
+            }
+        });
+        match ok {
+            Ok(()) if image.width == config.camera.width() && image.height == config.camera.height() => {
+                self.held.push_back((sample, now_ns));
+                while self.held.len() > 3 {
+                    self.held.pop_front();
+                }
+            }
+            Ok(()) => stats.label("rejected_depth", "resolution_differs_from_camera_file"),
+            Err(label) => stats.label("rejected_depth", label),
+        }
+    }
+
+    /// True if frame `seq`'s depth is held and arrived after `ns`.
+    fn depth_arrived_after(&self, seq: u64, ns: i64) -> bool {
+        self.held.iter().any(|(s, at)| s.user_header().header.seq == seq && *at > ns)
+    }
+
+    /// Uses a new extrinsic version from refine (a re-send of the current one changes nothing).
+    fn apply_extrinsic(&mut self, e: &Extrinsic, stats: &mut Stats) -> Result<(), StageError> {
+        match e.validate() {
+            Ok(()) if e.version == self.extrinsic_version => {}
+            Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
+                let provenance = Provenance::si(format!("extrinsic v{}", e.version));
+                self.tree
+                    .set_static(BODY, OPTICAL, isometry(&e.X_BC), None, provenance)
+                    .map_err(|e| StageError::Other(e.to_string()))?;
+                self.extrinsic_version = e.version;
+                stats.count("extrinsic_updates", 1);
+            }
+            Ok(()) => stats.label("rejected_extrinsic", "wrong_frames"),
+            Err(err) => stats.label("rejected_extrinsic", err.label()),
+        }
+        Ok(())
+    }
+
+    /// One frame's points in the body frame, from its (validated) detections.
+    fn place(&self, config: &Config, d: &Detections, stats: &mut Stats) -> Result<Points, StageError> {
+        let mut points = Points::new(d.header);
+        points.header.frame = self.body;
+        points.extrinsic_version = self.extrinsic_version;
+        let capture = Stamp::from_nanos(d.header.capture_ns);
+        let at = match config.lookup {
+            Lookup::CaptureTime => Some(capture),
+            Lookup::Latest => self.latest_state.map(Stamp::from_nanos),
+        };
+        let X_WB = at.and_then(|t| self.tree.lookup(WORLD, BODY, t).ok()).map(|l| l.pose);
+        let X_BC = self.tree.lookup(BODY, OPTICAL, capture).ok().map(|l| l.pose);
+        if let Some(X_WB) = &X_WB {
+            points.X_WB = pose(X_WB);
+        }
+        let depth = self.held.iter().find(|(s, _)| s.user_header().header.seq == d.header.seq);
+        let image = depth.and_then(|(s, _)| {
+            let px: &[u16] = bytemuck::try_cast_slice(s.payload()).ok()?;
+            let scale = DepthScale::new(s.user_header().depth_units_per_metre).ok()?;
+            DepthImage::new(config.camera.width(), config.camera.height(), DepthPixels::U16(px, scale)).ok()
+        });
+        if image.is_none() {
+            stats.count("frames_without_depth", 1);
+        }
+        for (i, det) in d.as_slice().iter().enumerate() {
+            let status = place(config, image.as_ref(), det.u, det.v, X_WB.as_ref().zip(X_BC.as_ref()));
+            let point = match status {
+                Ok((p, covariance)) => {
+                    CameraPoint { p, covariance, status: PointStatus::Ok.code(), ..CameraPoint::default() }
+                }
+                Err(s) => CameraPoint { status: s.code(), ..CameraPoint::default() },
+            };
+            let point = CameraPoint { detection_index: i as u32, score: det.score, class: det.class, ..point };
+            stats.label("points", status.map_or_else(PointStatus::as_str, |_| "ok"));
+            points.push(point)?;
+        }
+        Ok(points)
+    }
 }
 
 type Placed = ([f64; 3], [f64; 9]);
@@ -318,4 +407,27 @@ fn place(
         }
     }
     Ok(([p_B.x, p_B.y, p_B.z], c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detections_wait_for_their_depth_and_no_longer() {
+        let ms = 1_000_000;
+        // Depth of frame 5 not yet received: wait.
+        assert!(!depth_settled(5, None, false, 1, 0));
+        assert!(!depth_settled(5, Some(4), false, 1, 10 * ms));
+        // Received (held or rejected), or a newer one received: go on.
+        assert!(depth_settled(5, Some(5), false, 1, 0));
+        assert!(depth_settled(5, Some(6), false, 1, 0));
+        // The depth stream ended: nothing more will come.
+        assert!(depth_settled(5, Some(4), true, 1, 0));
+        // Too many frames waiting, or waited too long: go on without it.
+        assert!(!depth_settled(5, Some(4), false, MAX_WAITING, 0));
+        assert!(depth_settled(5, Some(4), false, MAX_WAITING + 1, 0));
+        assert!(!depth_settled(5, Some(4), false, 1, DEPTH_WAIT_NS - 1));
+        assert!(depth_settled(5, Some(4), false, 1, DEPTH_WAIT_NS));
+    }
 }
