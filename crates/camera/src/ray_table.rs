@@ -6,8 +6,13 @@
 //! three multiplies per pixel. Values are `f32`: at 10 m that is still
 //! sub-micrometre resolution, and it halves the memory traffic.
 
+mod metres;
+#[cfg(target_arch = "x86_64")]
+mod sse2;
+
 use crate::depth::{DepthError, DepthRange, DepthScale};
 use crate::{Camera, Pixel};
+use metres::{FromF32, FromU16, Metres};
 use reachline_frames::CameraOptical;
 
 /// Per-pixel plane coordinates of a camera; NaN where a pixel has no valid
@@ -78,10 +83,9 @@ impl RayTable {
         out: &mut [[f32; 3]],
     ) -> Result<usize, DepthError> {
         let inv = (1.0 / scale.units_per_metre()) as f32;
-        // Bounds in raw units: an integer test is exact and cheaper than float compares.
         let lo = (range.min_m() * scale.units_per_metre()).ceil().clamp(1.0, 65536.0) as u32;
         let hi = (range.max_m() * scale.units_per_metre()).floor().min(65535.0) as u32;
-        self.fill(depth, out, |d| if (d as u32) >= lo && (d as u32) <= hi { d as f32 * inv } else { f32::NAN })
+        self.fill(depth, out, FromU16 { lo, hi, inv })
     }
 
     /// Back-projects an `f32` metres depth image (NaN or 0 for no return).
@@ -92,50 +96,42 @@ impl RayTable {
         out: &mut [[f32; 3]],
     ) -> Result<usize, DepthError> {
         let (lo, hi) = (range.min_m() as f32, range.max_m().min(f32::MAX as f64) as f32);
-        // `d > 0.0` is false for NaN.
-        self.fill(depth, out, |d| if d > 0.0 && d >= lo && d <= hi { d } else { f32::NAN })
+        self.fill(depth, out, FromF32 { lo, hi })
     }
 
-    /// The shared loop: `z_of` maps a raw depth to metres, or NaN when invalid.
+    /// The shared loop: whole groups of four pixels in SSE2 on x86-64, the rest one at a time.
     #[inline(always)]
-    fn fill<D: Copy>(&self, depth: &[D], out: &mut [[f32; 3]], z_of: impl Fn(D) -> f32) -> Result<usize, DepthError> {
+    fn fill<D: Copy>(&self, depth: &[D], out: &mut [[f32; 3]], metres: impl Metres<D>) -> Result<usize, DepthError> {
         let (width, height) = (self.width, self.height);
         for len in [depth.len(), out.len()] {
             if len != self.x.len() {
                 return Err(DepthError::BufferSize { len, width, height });
             }
         }
-        // Eight pixels at a time into one flat run of 24 floats, with the invalid depths selected
-        // to NaN without a branch, so the compiler keeps the lanes in SIMD registers (the plain
-        // per-pixel loop stayed scalar: 2.7x a memcpy of the cloud, against 2.2x with 4 lanes).
-        const LANES: usize = 8;
-        let mut valid = 0usize;
-        let flat = out.as_flattened_mut();
-        let (mut p, mut d) = (flat.chunks_exact_mut(3 * LANES), depth.chunks_exact(LANES));
-        let (mut x, mut y) = (self.x.chunks_exact(LANES), self.y.chunks_exact(LANES));
-        for (((p, d), x), y) in (&mut p).zip(&mut d).zip(&mut x).zip(&mut y) {
-            let mut z = [0f32; LANES];
-            let mut run = [0f32; 3 * LANES];
-            for i in 0..LANES {
-                z[i] = z_of(d[i]);
-            }
-            for i in 0..LANES {
-                run[3 * i] = x[i] * z[i];
-                run[3 * i + 1] = y[i] * z[i];
-                run[3 * i + 2] = z[i];
-            }
-            p.copy_from_slice(&run);
-            for i in 0..LANES {
-                valid += !(x[i] * z[i]).is_nan() as usize;
-            }
-        }
-        let rest = p.into_remainder().chunks_exact_mut(3).zip(d.remainder()).zip(x.remainder()).zip(y.remainder());
+        #[cfg(target_arch = "x86_64")]
+        let (done, mut valid) = sse2::fill(&self.x, &self.y, depth, out.as_flattened_mut(), metres);
+        #[cfg(not(target_arch = "x86_64"))]
+        let (done, mut valid) = (0, 0);
+        let rest = out[done..].iter_mut().zip(&depth[done..]).zip(&self.x[done..]).zip(&self.y[done..]);
         for (((p, &d), &x), &y) in rest {
-            let z = z_of(d);
-            p.copy_from_slice(&[x * z, y * z, z]);
+            let z = metres.one(d);
+            *p = [x * z, y * z, z];
             valid += !(x * z).is_nan() as usize;
         }
         Ok(valid)
+    }
+
+    /// [`RayTable::backproject_u16`] one pixel at a time, without SSE2: the reference the
+    /// vector loop is tested against.
+    #[cfg(test)]
+    fn backproject_u16_scalar(&self, depth: &[u16], metres: FromU16, out: &mut [[f32; 3]]) -> usize {
+        let mut valid = 0;
+        for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
+            let z = metres.one(d);
+            *p = [x * z, y * z, z];
+            valid += !(x * z).is_nan() as usize;
+        }
+        valid
     }
 }
 
@@ -150,6 +146,45 @@ mod tests {
         for (w, h) in [(64, 48), (13, 7)] {
             matches_at(w, h);
         }
+    }
+
+    #[test]
+    fn the_vector_loop_gives_the_bits_of_the_scalar_one() {
+        // Every u16 value once, at 256x256 (whole groups of four), against range bounds that
+        // cut inside it, through a distorted camera with some pixels' rays marked invalid.
+        let cam = Camera::new(
+            256,
+            256,
+            Intrinsics::new(200.0, 200.0, 127.5, 127.5),
+            Distortion::PlumbBob([0.1, -0.05, 0.001, 0.001, 0.0]),
+        )
+        .unwrap();
+        let mut table = RayTable::new(&cam);
+        for i in (0..256 * 256).step_by(37) {
+            (table.x[i], table.y[i]) = (f32::NAN, f32::NAN);
+        }
+        let depth: Vec<u16> = (0..=u16::MAX).map(|d| d.rotate_left(7)).collect();
+        let range = DepthRange::new(0.5, 10.0).unwrap();
+        let (mut fast, mut slow) = (vec![[0.0f32; 3]; depth.len()], vec![[0.0f32; 3]; depth.len()]);
+        let valid = table.backproject_u16(&depth, DepthScale::TUM, &range, &mut fast).unwrap();
+        let metres = FromU16 { lo: 2500, hi: 50000, inv: 1.0 / 5000.0 };
+        assert_eq!(valid, table.backproject_u16_scalar(&depth, metres, &mut slow));
+        let bits = |c: &[[f32; 3]]| c.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&fast), bits(&slow));
+        assert!(valid > 10_000 && valid < 50_000, "{valid} valid: the range cuts inside the data");
+
+        // f32 depth: the same values in metres, with NaN, 0, negative and infinite ones.
+        let mut depth_m: Vec<f32> = depth.iter().map(|&d| d as f32 / 5000.0).collect();
+        depth_m[..4].copy_from_slice(&[f32::NAN, 0.0, -1.0, f32::INFINITY]);
+        let valid = table.backproject_f32(&depth_m, &range, &mut fast).unwrap();
+        let metres = FromF32 { lo: 0.5, hi: 10.0 };
+        let mut expect = 0;
+        for (((p, &d), &x), &y) in slow.iter_mut().zip(&depth_m).zip(&table.x).zip(&table.y) {
+            let z = metres.one(d);
+            *p = [x * z, y * z, z];
+            expect += !(x * z).is_nan() as usize;
+        }
+        assert_eq!((valid, bits(&fast)), (expect, bits(&slow)));
     }
 
     fn matches_at(w: u32, h: u32) {
