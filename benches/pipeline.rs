@@ -3,7 +3,8 @@
 //! prints what it measured and writes `target/bench/pipeline.json`; nothing here asserts a time.
 //! `tools/bench` runs it with the micro benchmarks and writes the README's performance section.
 //!
-//! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 150 frames per run;
+//! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 450 frames per run, 15 s at
+//! 30 Hz;
 //! `REACHLINE_BENCH_ROUNDS`, default 3 interleaved rounds of the end-to-end matrix: an odd count,
 //! so the median over the rounds is one of them; a 30 Hz run's p99 rests on its 2 or 3 worst
 //! targets, and moves by tens of per cent from round to round on this VM).
@@ -20,8 +21,9 @@
 //! - **end to end**: 320x240, 640x480 and 1280x720 at 30 Hz and at the size's maximum
 //!   sustainable rate, with and without the recorder; latency from ingest's send to publish's
 //!   send, and per hop (each split at the stage's wake-up), and CPU per frame; and at 30 Hz with
-//!   the detector sampling 320 across at every size (`samples_across = 320`), its work per frame
-//!   held constant as a network's with a fixed input size is;
+//!   the detector at a fixed stride 2, its work growing with the pixels, beside the shipped one
+//!   (`samples_across = 320`), whose work per frame is held about constant as a network's with a
+//!   fixed input size is;
 //! - **maximum sustainable rate**: the fastest replay (doubling, then bisecting) at which every
 //!   frame is processed and no stage's queue loses or skips a message;
 //! - **detections per frame**: a fixed camera over a grid of 1 to 100 balls, at 30 Hz;
@@ -53,9 +55,9 @@ struct Setup {
     record: Option<u32>,
     /// A fixed camera over a grid of this many balls instead of the default world's lap.
     balls: Option<u32>,
-    /// The detector samples 320 across at every frame size (`samples_across = 320`) instead of
-    /// the shipped fixed stride 2: the same work per frame whatever the camera.
-    fixed_detector: bool,
+    /// The detector samples every 2nd pixel of every 2nd row (`stride = 2`) at every frame size
+    /// instead of the shipped 320 across: its work grows with the pixels.
+    stride_2_detector: bool,
 }
 
 /// Writes the default pipeline's files for `setup` into `dir` and returns the pipeline file.
@@ -81,8 +83,8 @@ fn pipeline_for(dir: &Path, setup: &Setup) -> PathBuf {
     world = replace(world, "frame_rate_hz = 30.0", &format!("frame_rate_hz = {RECORDED_HZ:.1}"));
     world = replace(world, "state_rate_hz = 200.0", &format!("state_rate_hz = {:.2}", 200.0 * RECORDED_HZ / 30.0));
     let mut detector = read("detectors/colour_blobs.toml");
-    if setup.fixed_detector {
-        detector = replace(detector, "stride = 2 ", "samples_across = 320 ");
+    if setup.stride_2_detector {
+        detector = replace(detector, "samples_across = 320 ", "stride = 2 ");
     }
     if let Some(n) = setup.balls {
         world = ball_grid(&world, n);
@@ -335,7 +337,7 @@ fn machine() -> Value {
 
 fn main() {
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-    let frames = env("REACHLINE_BENCH_FRAMES", 150);
+    let frames = env("REACHLINE_BENCH_FRAMES", 450);
     let rounds = env("REACHLINE_BENCH_ROUNDS", 3).max(1);
     let out = root().join("target/bench/pipeline");
     std::fs::create_dir_all(&out).unwrap();
@@ -345,22 +347,22 @@ fn main() {
     results.insert("frames_per_run".into(), json!(frames));
     results.insert("rounds".into(), json!(rounds));
 
-    let setup = |w, h, record: Option<u32>| Setup { w, h, record, balls: None, fixed_detector: false };
+    let setup = |w, h, record: Option<u32>| Setup { w, h, record, balls: None, stride_2_detector: false };
     let recordings: Vec<PathBuf> =
         sizes.iter().map(|&(w, h)| record(&out, &format!("{w}x{h}"), &setup(w, h, None), frames)).collect();
-    // Per size: without the recorder, with it, and without it with the detector at 320 across.
+    // Per size: without the recorder, with it, and without it with the detector at stride 2.
     let pipelines: Vec<[PathBuf; 3]> = sizes
         .iter()
         .map(|&(w, h)| {
-            [(false, false), (true, false), (false, true)].map(|(rec, fixed_detector)| {
+            [(false, false), (true, false), (false, true)].map(|(rec, stride_2_detector)| {
                 let name = format!(
                     "{w}x{h}{}{}",
                     if rec { "-recording" } else { "" },
-                    if fixed_detector { "-detector-320-across" } else { "" }
+                    if stride_2_detector { "-detector-stride-2" } else { "" }
                 );
                 pipeline_for(
                     &out.join("config").join(name),
-                    &Setup { fixed_detector, ..setup(w, h, rec.then_some(10)) },
+                    &Setup { stride_2_detector, ..setup(w, h, rec.then_some(10)) },
                 )
             })
         })
@@ -377,25 +379,25 @@ fn main() {
     }
 
     // End to end: every size at 30 Hz and at its maximum, with and without the recorder, and at
-    // 30 Hz with the detector's work held at 320 samples across, in interleaved rounds so a noisy
-    // minute hits every variant alike.
+    // 30 Hz with the detector at stride 2, in interleaved rounds so a noisy minute hits every
+    // variant alike.
     let mut e2e: Vec<(String, Value, Vec<Value>)> = Vec::new();
     for (k, &(w, h)) in sizes.iter().enumerate() {
         for rate in [30.0, max_rates[k]] {
             for rec in [false, true] {
                 let name = format!("{w}x{h}-{rate:.0}hz{}", if rec { "-recording" } else { "" });
-                let key = json!({ "width": w, "height": h, "rate_hz": rate, "recording": rec, "size_index": k, "fixed_detector": false });
+                let key = json!({ "width": w, "height": h, "rate_hz": rate, "recording": rec, "size_index": k, "stride_2_detector": false });
                 e2e.push((name, key, Vec::new()));
             }
         }
-        let key = json!({ "width": w, "height": h, "rate_hz": 30.0, "recording": false, "size_index": k, "fixed_detector": true });
-        e2e.push((format!("{w}x{h}-30hz-detector-320-across"), key, Vec::new()));
+        let key = json!({ "width": w, "height": h, "rate_hz": 30.0, "recording": false, "size_index": k, "stride_2_detector": true });
+        e2e.push((format!("{w}x{h}-30hz-detector-stride-2"), key, Vec::new()));
     }
     for round in 0..rounds {
         for (name, key, runs) in &mut e2e {
             let k = key["size_index"].as_u64().unwrap() as usize;
             let variant =
-                if key["fixed_detector"] == json!(true) { 2 } else { usize::from(key["recording"] == json!(true)) };
+                if key["stride_2_detector"] == json!(true) { 2 } else { usize::from(key["recording"] == json!(true)) };
             let s = replay(&recordings[k], &pipelines[k][variant], &out.join(&*name), num(&key["rate_hz"]), 0);
             runs.push(figures(&s));
             eprintln!(
@@ -416,7 +418,7 @@ fn main() {
     let mut detections = Vec::new();
     for n in [1u32, 10, 30, 100] {
         let name = format!("balls-{n}");
-        let grid = Setup { w: 640, h: 480, record: None, balls: Some(n), fixed_detector: false };
+        let grid = Setup { w: 640, h: 480, record: None, balls: Some(n), stride_2_detector: false };
         let recording = record(&out, &name, &grid, frames.min(60));
         let pipeline = pipeline_for(&out.join("config").join(format!("{name}-replay")), &grid);
         let s = replay(&recording, &pipeline, &out.join(&name), 30.0, 0);

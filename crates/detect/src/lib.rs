@@ -30,7 +30,8 @@
 //! let mut blobs: Vec<Blob> = Vec::new();
 //! detector.detect(&rgb, width, height, width * 3, &mut blobs)?;
 //! assert_eq!(blobs.len(), 1);
-//! assert_eq!((blobs[0].class, blobs[0].u, blobs[0].v), (1, 24.0, 14.0)); // stride 2: samples 20, 22, .., 28
+//! // 64 px across is under the file's samples_across = 320: stride 1, every pixel of 20..=29.
+//! assert_eq!((blobs[0].class, blobs[0].u, blobs[0].v), (1, 24.5, 14.5));
 //! # Ok::<(), reachline_detect::DetectError>(())
 //! ```
 //!

@@ -15,8 +15,12 @@ fn shipped_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/detectors/colour_blobs.toml")
 }
 
+/// The shipped file at a fixed stride 2, what its `samples_across = 320` gives at 640x480: the
+/// images here are far narrower, and their answers are worked out for stride 2.
 fn shipped() -> ColourBlobsSpec {
-    reachline_detect::file::load(&shipped_path()).unwrap()
+    let spec = reachline_detect::file::load(&shipped_path()).unwrap();
+    assert_eq!(spec.stride_for(640), 2);
+    ColourBlobsSpec { stride: 2, samples_across: None, ..spec }
 }
 
 fn detector(edit: impl FnOnce(&mut ColourBlobsSpec)) -> ColourBlobs {

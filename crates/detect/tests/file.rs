@@ -37,13 +37,17 @@ fn the_shipped_classes_are_the_default_worlds_objects_in_order() {
     for (k, (c, o)) in spec.classes.iter().zip(objects).enumerate() {
         assert_eq!((c.name.as_str(), c.id, c.rgb), (o.name.as_str(), k as u16 + 1, o.rgb));
     }
-    assert_eq!((spec.stride, spec.max_detections, spec.connectivity), (2, 32, Connectivity::Eight));
+    assert_eq!((spec.samples_across, spec.max_detections, spec.connectivity), (Some(320), 32, Connectivity::Eight));
+    // The default world's 640x480 camera is sampled at stride 2.
+    assert_eq!(spec.stride_for(640), 2);
 }
 
 #[test]
 fn defaults_apply_when_keys_are_left_out() {
-    let text =
-        shipped_text().replace("stride = 2 ", "").replace("max_detections = 32", "").replace("connectivity = 8", "");
+    let text = shipped_text()
+        .replace("samples_across = 320 ", "")
+        .replace("max_detections = 32", "")
+        .replace("connectivity = 8", "");
     let spec = file::parse(&text, Path::new("d.toml")).unwrap();
     assert_eq!((spec.stride, spec.max_detections, spec.connectivity), (2, 32, Connectivity::Eight));
     let four = file::parse(&shipped_text().replace("connectivity = 8", "connectivity = 4"), Path::new("d.toml"));
@@ -52,13 +56,13 @@ fn defaults_apply_when_keys_are_left_out() {
 
 #[test]
 fn samples_across_derives_the_stride_from_the_frame_width() {
-    let spec =
-        file::parse(&shipped_text().replace("stride = 2 ", "samples_across = 320 "), Path::new("d.toml")).unwrap();
+    let spec = file::parse(&shipped_text(), Path::new("d.toml")).unwrap();
     assert_eq!(spec.samples_across, Some(320));
     let strides: Vec<u32> = [160, 320, 640, 1000, 1280, 1920].map(|w| spec.stride_for(w)).to_vec();
     assert_eq!(strides, [1, 1, 2, 3, 4, 6]);
     // Without it, the stride is the file's whatever the width.
-    assert_eq!(file::parse(&shipped_text(), Path::new("d.toml")).unwrap().stride_for(1280), 2);
+    let fixed = shipped_text().replace("samples_across = 320 ", "stride = 2 ");
+    assert_eq!(file::parse(&fixed, Path::new("d.toml")).unwrap().stride_for(1280), 2);
 }
 
 /// Replaces `from` (which must occur) in the shipped file and parses the result as `bad.toml`.
@@ -71,7 +75,7 @@ fn parse_with(from: &str, to: &str) -> DetectError {
 #[test]
 fn every_bad_value_names_the_file_entry_and_key() {
     let cases = [
-        ("stride = 2", "stride = 0", "top level", "stride"),
+        ("samples_across = 320", "stride = 0", "top level", "stride"),
         ("min_pixels = 8", "min_pixels = 0", "top level", "min_pixels"),
         ("tolerance = 0.05", "tolerance = 0.0", "top level", "tolerance"),
         ("tolerance = 0.05", "tolerance = -0.1", "top level", "tolerance"),
@@ -83,8 +87,8 @@ fn every_bad_value_names_the_file_entry_and_key() {
         ("max_detections = 32", "max_detections = 0", "top level", "max_detections"),
         ("max_detections = 32", "max_detections = 129", "top level", "max_detections"),
         ("connectivity = 8", "connectivity = 6", "top level", "connectivity"),
-        ("stride = 2", "samples_across = 0", "top level", "samples_across"),
-        ("stride = 2", "stride = 2\nsamples_across = 320", "top level", "samples_across"),
+        ("samples_across = 320", "samples_across = 0", "top level", "samples_across"),
+        ("samples_across = 320", "stride = 2\nsamples_across = 320", "top level", "samples_across"),
         ("name = \"green_ball\"", "name = \"red_ball\"", "class[1] (red_ball)", "name"),
         ("name = \"green_ball\"", "name = \"\"", "class[1] ()", "name"),
         ("id = 3", "id = 1", "class[2] (blue_box)", "id"),
@@ -123,7 +127,7 @@ fn unknown_missing_and_mistyped_keys_are_syntax_errors_naming_the_key() {
         ("min_chroma = 40", "min_chroma = 40\nmin_saturation = 0.3", "min_saturation"),
         ("id = 2", "id = 2\ncolour = [1, 2, 3]", "colour"),
         ("min_pixels = 8", "", "min_pixels"),
-        ("stride = 2", "stride = -2", "stride"),
+        ("samples_across = 320", "stride = -2", "stride"),
         ("id = 5", "id = 70000", "id"),
         ("rgb = [220, 30, 30]", "rgb = [220, 30]", "rgb"),
         ("rgb = [220, 30, 30]", "rgb = [300, 30, 30]", "rgb"),

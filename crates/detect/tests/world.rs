@@ -126,7 +126,7 @@ fn expected_centre(
     }
 }
 
-/// Sixteen frames around the lap at the shipped stride 2 and, for a few,
+/// Sixteen frames around the lap at stride 2 (the shipped file's at 640x480) and, for a few,
 /// other strides: 1 (its own compiled copy), 3 (the generic one) and 9
 /// (sample by sample, no prefilter).
 fn cases(world: &World) -> Vec<(u64, u32)> {
@@ -153,7 +153,9 @@ fn default_world_objects_are_found_at_their_true_centres() {
     let class_of = |object: usize| u16::try_from(object + 1).unwrap();
     let mut checked = vec![0usize; objects.len()];
     for (n, stride) in cases(&world) {
-        let mut detector = ColourBlobs::new(reachline_detect::ColourBlobsSpec { stride, ..shipped.clone() }).unwrap();
+        let mut detector =
+            ColourBlobs::new(reachline_detect::ColourBlobsSpec { stride, samples_across: None, ..shipped.clone() })
+                .unwrap();
         let min_pixels = detector.spec().min_pixels;
         let t = world.frame_time(n);
         world.render(t, &mut rgb, &mut depth).unwrap();

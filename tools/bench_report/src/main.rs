@@ -185,7 +185,7 @@ fn main() -> Result<()> {
             md,
             "| {w}x{h} | {rate:.0} Hz | {} | {} | {:.0} of {:.0} | {} | {} | {} | {} | {} | {} | {:.1}x | {} |",
             if s["recording"] == true { "on" } else { "off" },
-            if s["fixed_detector"] == true { "320 across" } else { "stride 2" },
+            if s["stride_2_detector"] == true { "stride 2" } else { "320 across" },
             over_runs(e, |r| num(&r["processed"])).0,
             over_runs(e, |r| num(&r["frames"])).0,
             spread(over_runs(e, |r| num(&r["pipeline_us"]["p50"]))),
@@ -204,13 +204,13 @@ fn main() -> Result<()> {
     )?;
 
     // Where the hop time goes.
-    // The shipped detector (stride 2), or with `fixed` the one sampling 320 across at every size.
-    let at_with = |w: f64, rate: f64, rec: bool, fixed: bool| {
+    // The shipped detector (320 across), or with `stride_2` the one at a fixed stride 2.
+    let at_with = |w: f64, rate: f64, rec: bool, stride_2: bool| {
         e2e.iter().copied().find(|e| {
             num(&e["setup"]["width"]) == w
                 && (num(&e["setup"]["rate_hz"]) - rate).abs() < 0.5
                 && (e["setup"]["recording"] == true) == rec
-                && (e["setup"]["fixed_detector"] == true) == fixed
+                && (e["setup"]["stride_2_detector"] == true) == stride_2
         })
     };
     let at = |w: f64, rate: f64, rec: bool| at_with(w, rate, rec, false);
@@ -404,7 +404,7 @@ fn main() -> Result<()> {
         writeln!(md, "{}", growth_row(aim, (hops99(a), hops99(b)), Some((work(a), work(b)))))?;
     }
     if let (Some(a), Some(b)) = (at_with(320.0, 30.0, false, true), at_with(1280.0, 30.0, false, true)) {
-        let aim = "(the same with the detector's work held constant: 320 samples across at every size, as a network's fixed input)";
+        let aim = "(for reference: the detector at a fixed stride 2, its work growing with the pixels)";
         writeln!(md, "{}", growth_row(aim, (p99(a), p99(b)), Some((work(a), work(b)))))?;
     }
     if let (Some(t), Some(c)) = (criterion(&crit, "unproject_image_640x480", "u16_tum_scale"), copy) {

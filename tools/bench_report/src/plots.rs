@@ -47,7 +47,7 @@ pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
         num(&e["setup"]["width"]) == 640.0
             && num(&e["setup"]["rate_hz"]) == 30.0
             && e["setup"]["recording"] == false
-            && e["setup"]["fixed_detector"] != true
+            && e["setup"]["stride_2_detector"] != true
     }) else {
         return Ok(());
     };
