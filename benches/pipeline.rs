@@ -3,7 +3,7 @@
 //! prints what it measured and writes `target/bench/pipeline.json`; nothing here asserts a time.
 //! `tools/bench` runs it with the micro benchmarks and writes the README's performance section.
 //!
-//! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 450 frames per run, 15 s at
+//! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 300 frames per run, 10 s at
 //! 30 Hz;
 //! `REACHLINE_BENCH_ROUNDS`, default 3 interleaved rounds of the end-to-end matrix: an odd count,
 //! so the median over the rounds is one of them; a 30 Hz run's p99 rests on its 2 or 3 worst
@@ -337,7 +337,7 @@ fn machine() -> Value {
 
 fn main() {
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-    let frames = env("REACHLINE_BENCH_FRAMES", 450);
+    let frames = env("REACHLINE_BENCH_FRAMES", 300);
     let rounds = env("REACHLINE_BENCH_ROUNDS", 3).max(1);
     let out = root().join("target/bench/pipeline");
     std::fs::create_dir_all(&out).unwrap();

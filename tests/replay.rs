@@ -59,6 +59,8 @@ fn a_replayed_run_places_the_same_targets() {
     // The recorded pipeline was rebuilt from the recording's metadata, ingest swapped.
     let pipeline = std::fs::read_to_string(replay.join("replay_pipeline.toml")).unwrap();
     assert!(pipeline.contains("replay_ingest.toml") && pipeline.contains("inputs"), "{pipeline}");
+    // ... without the live run's length (`frames = 300`), so a longer recording plays to its end.
+    assert!(!pipeline.lines().any(|l| l.trim_start().starts_with("frames")), "{pipeline}");
 
     // Detection by detection, the same verdicts at the same places.
     let diff = json(replay.join("replay_diff.json"));

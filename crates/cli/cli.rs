@@ -139,7 +139,7 @@ enum Command {
         /// Replay pace: 1 = as recorded, 0.5 = half speed.
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
-        /// Replay at most this many recorded frames.
+        /// Replay at most this many recorded frames (default: all of them).
         #[arg(long)]
         frames: Option<u64>,
         /// Print nothing but errors.

@@ -110,6 +110,9 @@ pub fn run(args: ReplayArgs, stdout: &mut impl Write) -> Result<ExitCode> {
     let text = std::fs::read_to_string(&pipeline_file)?;
     let mut table: toml::Table =
         text.parse().with_context(|| format!("{}: not a TOML file", pipeline_file.display()))?;
+    // A replay runs to the recording's end unless --frames says otherwise: the pipeline's own
+    // `frames` is the length of a live run, and would cut a longer recording short.
+    table.remove("frames");
     let stages = table
         .get_mut("stage")
         .and_then(|s| s.as_array_mut())
