@@ -151,7 +151,7 @@ fn depth_settled(seq: u64, depth_seen: Option<u64>, depth_ended: bool, waiting: 
 struct Waiting {
     detections: Detections,
     woke_ns: i64,
-    recv_ns: i64,
+    received_ns: i64,
 }
 
 /// Runs backproject until its inputs end or a signal arrives.
@@ -181,10 +181,13 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     }
     ready();
 
+    // The hop's receive is when the work on the frame starts: a wait for depth lies between the
+    // wake-up and the receive, apart from the stage's work.
     let place_and_send = |w: Waiting, stats: &mut Stats, frames: &Frames| -> Result<(), StageError> {
         let _span = tracing::info_span!("backproject", seq = w.detections.header.seq).entered();
+        let start_ns = clock.now_ns();
         let mut points = frames.place(config, &w.detections, stats)?;
-        points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, w.recv_ns, clock.now_ns())?;
+        points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, start_ns, clock.now_ns())?;
         points_out.send(points)?;
         stats.count("frames", 1);
         Ok(())
@@ -201,14 +204,14 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             frames.hold_depth(config, sample, clock.now_ns(), &mut stats);
         }
         while let Some(sample) = detections_in.receive()? {
-            let recv_ns = clock.now_ns();
+            let received_ns = clock.now_ns();
             match sample.payload().validate() {
-                Ok(()) => waiting.push_back(Waiting { detections: *sample.payload(), woke_ns, recv_ns }),
+                Ok(()) => waiting.push_back(Waiting { detections: *sample.payload(), woke_ns, received_ns }),
                 Err(e) => stats.label("rejected_detections", e.label()),
             }
         }
         while let Some(w) = waiting.pop_front() {
-            let waited_ns = clock.now_ns() - w.recv_ns;
+            let waited_ns = clock.now_ns() - w.received_ns;
             let seq = w.detections.header.seq;
             if !depth_settled(seq, frames.depth_seen, depth_in.ended(), waiting.len() + 1, waited_ns) {
                 waiting.push_front(w);
@@ -216,7 +219,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             }
             if frames.depth_seen.is_none_or(|s| s < seq) {
                 stats.count("depth_wait_expired", 1);
-            } else if frames.depth_arrived_after(seq, w.recv_ns) {
+            } else if frames.depth_arrived_after(seq, w.received_ns) {
                 stats.count("detections_waited_for_depth", 1);
             }
             place_and_send(w, &mut stats, &frames)?;
