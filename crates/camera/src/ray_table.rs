@@ -112,27 +112,21 @@ impl RayTable {
         let (done, mut valid) = sse2::fill(&self.x, &self.y, depth, out.as_flattened_mut(), metres);
         #[cfg(not(target_arch = "x86_64"))]
         let (done, mut valid) = (0, 0);
-        let rest = out[done..].iter_mut().zip(&depth[done..]).zip(&self.x[done..]).zip(&self.y[done..]);
-        for (((p, &d), &x), &y) in rest {
-            let z = metres.one(d);
-            *p = [x * z, y * z, z];
-            valid += !(x * z).is_nan() as usize;
-        }
+        valid += fill_scalar(&self.x[done..], &self.y[done..], &depth[done..], &mut out[done..], metres);
         Ok(valid)
     }
+}
 
-    /// [`RayTable::backproject_u16`] one pixel at a time, without SSE2: the reference the
-    /// vector loop is tested against.
-    #[cfg(test)]
-    fn backproject_u16_scalar(&self, depth: &[u16], metres: FromU16, out: &mut [[f32; 3]]) -> usize {
-        let mut valid = 0;
-        for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(&self.x).zip(&self.y) {
-            let z = metres.one(d);
-            *p = [x * z, y * z, z];
-            valid += !(x * z).is_nan() as usize;
-        }
-        valid
+/// One pixel at a time; returns the valid points. The pixels the vector loop leaves, every
+/// pixel off x86-64, and the reference the vector loop is tested against.
+fn fill_scalar<D: Copy>(x: &[f32], y: &[f32], depth: &[D], out: &mut [[f32; 3]], metres: impl Metres<D>) -> usize {
+    let mut valid = 0;
+    for (((p, &d), &x), &y) in out.iter_mut().zip(depth).zip(x).zip(y) {
+        let z = metres.one(d);
+        *p = [x * z, y * z, z];
+        valid += !(x * z).is_nan() as usize;
     }
+    valid
 }
 
 #[cfg(test)]
@@ -168,7 +162,7 @@ mod tests {
         let (mut fast, mut slow) = (vec![[0.0f32; 3]; depth.len()], vec![[0.0f32; 3]; depth.len()]);
         let valid = table.backproject_u16(&depth, DepthScale::TUM, &range, &mut fast).unwrap();
         let metres = FromU16 { lo: 2500, hi: 50000, inv: 1.0 / 5000.0 };
-        assert_eq!(valid, table.backproject_u16_scalar(&depth, metres, &mut slow));
+        assert_eq!(valid, fill_scalar(&table.x, &table.y, &depth, &mut slow, metres));
         let bits = |c: &[[f32; 3]]| c.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&fast), bits(&slow));
         assert!(valid > 10_000 && valid < 50_000, "{valid} valid: the range cuts inside the data");
@@ -177,13 +171,7 @@ mod tests {
         let mut depth_m: Vec<f32> = depth.iter().map(|&d| d as f32 / 5000.0).collect();
         depth_m[..4].copy_from_slice(&[f32::NAN, 0.0, -1.0, f32::INFINITY]);
         let valid = table.backproject_f32(&depth_m, &range, &mut fast).unwrap();
-        let metres = FromF32 { lo: 0.5, hi: 10.0 };
-        let mut expect = 0;
-        for (((p, &d), &x), &y) in slow.iter_mut().zip(&depth_m).zip(&table.x).zip(&table.y) {
-            let z = metres.one(d);
-            *p = [x * z, y * z, z];
-            expect += !(x * z).is_nan() as usize;
-        }
+        let expect = fill_scalar(&table.x, &table.y, &depth_m, &mut slow, FromF32 { lo: 0.5, hi: 10.0 });
         assert_eq!((valid, bits(&fast)), (expect, bits(&slow)));
     }
 
