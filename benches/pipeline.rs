@@ -4,10 +4,12 @@
 //! `tools/bench` runs it with the micro benchmarks and writes the README's performance section.
 //!
 //! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 300 frames per run, 10 s at
-//! 30 Hz;
-//! `REACHLINE_BENCH_ROUNDS`, default 3 interleaved rounds of the end-to-end matrix: an odd count,
-//! so the median over the rounds is one of them; a 30 Hz run's p99 rests on its 2 or 3 worst
-//! targets, and moves by tens of per cent from round to round on this VM).
+//! 30 Hz; `REACHLINE_BENCH_ROUNDS`, default 5 interleaved rounds of the end-to-end matrix).
+//!
+//! A 30 Hz run's p99 is its fifth worst target of about 400, and moves by tens of per cent from
+//! round to round on this VM. So besides each round's own figures, the end-to-end entries carry
+//! `pooled`: the percentiles of all rounds' targets together, from the histogram bins publish
+//! writes ([`Distribution`]), with the p99's 95 % rank interval.
 //!
 //! The frames come from recordings, not from the synthetic camera live: a 1280x720 frame takes
 //! about 55 ms to ray-cast, more than a 30 Hz period, and the renderer would compete with the
@@ -33,6 +35,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
+use reachline_stages::distribution::Distribution;
 use serde_json::{Map, Value, json};
 
 fn root() -> PathBuf {
@@ -228,6 +231,58 @@ fn replay(recording: &Path, pipeline: &Path, out: &Path, rate_hz: f64, subscribe
     summary
 }
 
+/// The run's latency distributions from publish's report, to pool over rounds: ingest's send to
+/// publish's send, and each hop into `HOPS`.
+struct Latencies {
+    pipeline: Distribution,
+    hops: [Distribution; 4],
+}
+
+const HOPS: [&str; 4] = ["detect", "backproject", "reach", "publish"];
+
+impl Latencies {
+    fn of(summary: &Value) -> Latencies {
+        let path = summary["stage_exits"]["publish"]["report"].as_str().expect("publish's report is in the summary");
+        let report = read_json(Path::new(path));
+        let series = |name: &str| {
+            Distribution::from_json(&report["samples"][name]["distribution"])
+                .unwrap_or_else(|e| panic!("{path}: {name}: {e}"))
+        };
+        Latencies { pipeline: series("pipeline_us"), hops: HOPS.map(|st| series(&format!("transit_us.{st}"))) }
+    }
+
+    fn merge(&mut self, other: &Latencies) {
+        self.pipeline.merge(&other.pipeline);
+        for (a, b) in self.hops.iter_mut().zip(&other.hops) {
+            a.merge(b);
+        }
+    }
+
+    /// The pooled figures: pipeline p50 and p99 with the p99's rank interval, each hop's p99, and
+    /// the pipeline's tail, `[share of targets slower, µs]` from a half down to one target in
+    /// ten steps a decade, then the slowest (share 0).
+    fn figures(&self) -> Value {
+        let q = |d: &Distribution, q: f64| json!(d.quantile(q));
+        let interval = self.pipeline.quantile_interval(0.99).map(|(lo, hi)| json!([lo, hi]));
+        let n = self.pipeline.len() as f64;
+        let mut tail: Vec<Value> = (0..)
+            .map(|k| 0.5 * 10f64.powf(-f64::from(k) / 10.0))
+            .take_while(|p| p * n >= 1.0)
+            .map(|p| json!([p, self.pipeline.quantile(1.0 - p)]))
+            .collect();
+        tail.push(json!([0.0, self.pipeline.quantile(1.0)]));
+        let hops: Map<String, Value> =
+            HOPS.iter().zip(&self.hops).map(|(st, d)| (st.to_string(), json!({ "p99": q(d, 0.99) }))).collect();
+        json!({
+            "pipeline_us": {
+                "n": self.pipeline.len(), "p50": q(&self.pipeline, 0.5), "p99": q(&self.pipeline, 0.99),
+                "p99_interval": interval, "tail": tail,
+            },
+            "hops": hops,
+        })
+    }
+}
+
 /// Whether a run kept up: every frame processed, and no consumer but the recorder lost or
 /// skipped a message on any boundary.
 fn sustained(s: &Value) -> bool {
@@ -338,7 +393,7 @@ fn machine() -> Value {
 fn main() {
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
     let frames = env("REACHLINE_BENCH_FRAMES", 300);
-    let rounds = env("REACHLINE_BENCH_ROUNDS", 3).max(1);
+    let rounds = env("REACHLINE_BENCH_ROUNDS", 5).max(1);
     let out = root().join("target/bench/pipeline");
     std::fs::create_dir_all(&out).unwrap();
     let sizes = [(320, 240), (640, 480), (1280, 720)];
@@ -381,25 +436,30 @@ fn main() {
     // End to end: every size at 30 Hz and at its maximum, with and without the recorder, and at
     // 30 Hz with the detector at stride 2, in interleaved rounds so a noisy minute hits every
     // variant alike.
-    let mut e2e: Vec<(String, Value, Vec<Value>)> = Vec::new();
+    let mut e2e: Vec<(String, Value, Vec<Value>, Option<Latencies>)> = Vec::new();
     for (k, &(w, h)) in sizes.iter().enumerate() {
         for rate in [30.0, max_rates[k]] {
             for rec in [false, true] {
                 let name = format!("{w}x{h}-{rate:.0}hz{}", if rec { "-recording" } else { "" });
                 let key = json!({ "width": w, "height": h, "rate_hz": rate, "recording": rec, "size_index": k, "stride_2_detector": false });
-                e2e.push((name, key, Vec::new()));
+                e2e.push((name, key, Vec::new(), None));
             }
         }
         let key = json!({ "width": w, "height": h, "rate_hz": 30.0, "recording": false, "size_index": k, "stride_2_detector": true });
-        e2e.push((format!("{w}x{h}-30hz-detector-stride-2"), key, Vec::new()));
+        e2e.push((format!("{w}x{h}-30hz-detector-stride-2"), key, Vec::new(), None));
     }
     for round in 0..rounds {
-        for (name, key, runs) in &mut e2e {
+        for (name, key, runs, pooled) in &mut e2e {
             let k = key["size_index"].as_u64().unwrap() as usize;
             let variant =
                 if key["stride_2_detector"] == json!(true) { 2 } else { usize::from(key["recording"] == json!(true)) };
             let s = replay(&recordings[k], &pipelines[k][variant], &out.join(&*name), num(&key["rate_hz"]), 0);
             runs.push(figures(&s));
+            let latencies = Latencies::of(&s);
+            match pooled {
+                Some(p) => p.merge(&latencies),
+                None => *pooled = Some(latencies),
+            }
             eprintln!(
                 "round {}/{rounds}: {name}: pipeline p50 {:.0} us",
                 round + 1,
@@ -410,7 +470,11 @@ fn main() {
     results.insert(
         "e2e".into(),
         Value::Array(
-            e2e.into_iter().map(|(name, key, runs)| json!({ "name": name, "setup": key, "runs": runs })).collect(),
+            e2e.into_iter()
+                .map(|(name, key, runs, pooled)| {
+                    json!({ "name": name, "setup": key, "runs": runs, "pooled": pooled.map(|p| p.figures()) })
+                })
+                .collect(),
         ),
     );
 

@@ -26,6 +26,7 @@
 pub mod backproject;
 mod clock;
 pub mod detect;
+pub mod distribution;
 mod error;
 pub mod heartbeat;
 pub mod ingest;

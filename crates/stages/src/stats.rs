@@ -3,12 +3,15 @@
 //! Samples (latencies, errors) go into an HDR histogram per series, not a list: a stage on a
 //! robot runs for days, and a histogram holds a fixed few hundred kilobytes however many
 //! values it has seen, with every percentile to three significant digits (the exact per-target
-//! values are in the recording, where `reachline report` computes exact percentiles).
+//! values are in the recording, where `reachline report` computes exact percentiles). Its bins
+//! are written too, so that a benchmark can pool runs.
 
 use std::collections::BTreeMap;
 
 use hdrhistogram::Histogram;
 use serde_json::{Map, Value, json};
+
+use crate::distribution::Distribution;
 
 /// Values are stored as integers in millionths of their unit (ps for µs, µm for m).
 const SCALE: f64 = 1e6;
@@ -57,6 +60,16 @@ impl Series {
     /// the top of the value's bucket, capped at the exact maximum).
     pub fn quantile(&self, q: f64) -> f64 {
         (self.histogram.value_at_quantile(q) as f64 / SCALE).min(self.max)
+    }
+
+    /// The histogram's non-empty bins, each at the value [`Series::quantile`] would give for it,
+    /// so that runs can be pooled ([`Distribution::merge`]).
+    pub fn distribution(&self) -> Distribution {
+        Distribution::from_bins(
+            self.histogram
+                .iter_recorded()
+                .map(|v| ((v.value_iterated_to() as f64 / SCALE).min(self.max), v.count_at_value())),
+        )
     }
 
     /// Count, p50, p90, p95, p99, p99.9 and max (exact), and how many values were rejected;
@@ -111,10 +124,13 @@ impl Stats {
     }
 
     /// The JSON a stage writes when it stops: counters, labelled counts, and for each sample
-    /// series its [`Series::summary`].
+    /// series its [`Series::summary`] and [`Series::distribution`].
     pub fn to_json(&self) -> Value {
-        let samples: Map<String, Value> =
-            self.samples.iter().map(|(k, v)| (k.clone(), json!({ "summary": v.summary() }))).collect();
+        let samples: Map<String, Value> = self
+            .samples
+            .iter()
+            .map(|(k, v)| (k.clone(), json!({ "summary": v.summary(), "distribution": v.distribution().to_json() })))
+            .collect();
         json!({
             "counters": self.counters,
             "labelled": self.labelled,

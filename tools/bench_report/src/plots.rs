@@ -1,5 +1,6 @@
-//! The two pictures of the performance section: where each hop's time goes, and how latency
-//! grows with detections per frame and with subscribers.
+//! The pictures of the performance section: the latency tail at each frame size, with and
+//! without the recorder; where each hop's time goes; and how latency grows with detections per
+//! frame and with subscribers.
 
 use std::path::Path;
 
@@ -191,6 +192,102 @@ pub fn scaling(path: &Path, pipeline: &Value) -> Result<()> {
                 .draw()
                 .map_err(draw_err)?;
         }
+        Ok(())
+    })
+}
+
+/// The pooled tail of ingest's send to publish's send at 30 Hz: the share of targets slower than
+/// each latency, on a log scale, per frame size; thin with rings with the recorder on.
+pub fn tail(path: &Path, pipeline: &Value) -> Result<()> {
+    const SIZES: [(f64, RGBColor); 3] =
+        [(320.0, RGBColor(44, 160, 44)), (640.0, WAKE), (1280.0, RGBColor(148, 103, 189))];
+    let mut lines = Vec::new();
+    for e in pipeline["e2e"].as_array().into_iter().flatten() {
+        let s = &e["setup"];
+        let Some(&(w, colour)) = SIZES.iter().find(|(w, _)| num(&s["width"]) == *w) else { continue };
+        if num(&s["rate_hz"]) != 30.0 || s["stride_2_detector"] == true {
+            continue;
+        }
+        let points: Vec<(f64, f64)> = e["pooled"]["pipeline_us"]["tail"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|p| (num(&p[1]), num(&p[0])))
+            .filter(|(us, share)| us.is_finite() && *share > 0.0)
+            .collect();
+        if !points.is_empty() {
+            let n = num(&e["pooled"]["pipeline_us"]["n"]);
+            lines.push((w, s["recording"] == true, colour, n, points));
+        }
+    }
+    if lines.is_empty() {
+        return Ok(());
+    }
+    let x_max = lines.iter().flat_map(|l| l.4.iter().map(|p| p.0)).fold(1.0, f64::max) * 1.05;
+    let x_min = lines.iter().flat_map(|l| l.4.iter().map(|p| p.0)).fold(x_max, f64::min) * 0.9;
+    let y_min = lines.iter().flat_map(|l| l.4.iter().map(|p| p.1)).fold(0.5, f64::min) * 0.8;
+    png(path, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(14)
+            .caption(
+                "30 Hz, all rounds pooled: share of targets slower than x (ingest's send to publish's send)",
+                ("sans-serif", 17),
+            )
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x_min..x_max, (y_min..0.6).log_scale())
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("µs")
+            .y_desc("share slower")
+            .y_label_formatter(&|y| {
+                let percent = y * 100.0;
+                let digits = if percent >= 1.0 {
+                    0
+                } else if percent >= 0.1 {
+                    1
+                } else {
+                    2
+                };
+                format!("{percent:.digits$} %")
+            })
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+        // The p99: where a line crosses this, it reads the p99 off the x axis.
+        if y_min < 0.01 {
+            chart
+                .draw_series([PathElement::new(vec![(x_min, 0.01), (x_max, 0.01)], BLACK.mix(0.6).stroke_width(1))])
+                .map_err(draw_err)?;
+            chart
+                .draw_series([Text::new("p99", (x_min + (x_max - x_min) * 0.005, 0.0115), ("sans-serif", 13))])
+                .map_err(draw_err)?;
+        }
+        for (w, recording, colour, n, points) in &lines {
+            let label =
+                format!("{w:.0} wide, {}, {n:.0} targets", if *recording { "recording" } else { "no recorder" });
+            let width = if *recording { 1 } else { 2 };
+            let style = colour.stroke_width(width);
+            let ring = if *recording { 3 } else { 0 };
+            let legend = move |(x, y): (i32, i32)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (18, 0)], style)
+                    + Circle::new((9, 0), ring, style)
+            };
+            chart.draw_series([PathElement::new(points.clone(), style)]).map_err(draw_err)?.label(label).legend(legend);
+            if *recording {
+                chart.draw_series(points.iter().map(|p| Circle::new(*p, 3, style))).map_err(draw_err)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
         Ok(())
     })
 }
