@@ -197,7 +197,7 @@ pub fn scaling(path: &Path, pipeline: &Value) -> Result<()> {
 }
 
 /// The pooled tail of ingest's send to publish's send at 30 Hz: the share of targets slower than
-/// each latency, on a log scale, per frame size; thin with rings with the recorder on.
+/// each latency, both axes on a log scale, per frame size; thin with rings with the recorder on.
 pub fn tail(path: &Path, pipeline: &Value) -> Result<()> {
     const SIZES: [(f64, RGBColor); 3] =
         [(320.0, RGBColor(44, 160, 44)), (640.0, WAKE), (1280.0, RGBColor(148, 103, 189))];
@@ -226,6 +226,11 @@ pub fn tail(path: &Path, pipeline: &Value) -> Result<()> {
     let x_max = lines.iter().flat_map(|l| l.4.iter().map(|p| p.0)).fold(1.0, f64::max) * 1.05;
     let x_min = lines.iter().flat_map(|l| l.4.iter().map(|p| p.0)).fold(x_max, f64::min) * 0.9;
     let y_min = lines.iter().flat_map(|l| l.4.iter().map(|p| p.1)).fold(0.5, f64::min) * 0.8;
+    // 1, 1.5, 2, 3, 5, 7 in every decade the axis spans.
+    let ticks: Vec<f64> = (0..6)
+        .flat_map(|d| [1.0, 1.5, 2.0, 3.0, 5.0, 7.0].map(|m| m * 10f64.powi(d)))
+        .filter(|t| (x_min..=x_max).contains(t))
+        .collect();
     png(path, |root| {
         let mut chart = ChartBuilder::on(root)
             .margin(14)
@@ -235,11 +240,12 @@ pub fn tail(path: &Path, pipeline: &Value) -> Result<()> {
             )
             .x_label_area_size(36)
             .y_label_area_size(56)
-            .build_cartesian_2d(x_min..x_max, (y_min..0.6).log_scale())
+            .build_cartesian_2d((x_min..x_max).log_scale().with_key_points(ticks), (y_min..0.6).log_scale())
             .map_err(draw_err)?;
         chart
             .configure_mesh()
-            .x_desc("µs")
+            .x_desc("µs (log scale)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .y_desc("share slower")
             .y_label_formatter(&|y| {
                 let percent = y * 100.0;
