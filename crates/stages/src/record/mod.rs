@@ -7,6 +7,8 @@
 //! recorded count is in the stage's counters to compare with what its producer sent. On a
 //! small machine its CPU is the pipeline's CPU, so it wakes in batches (`batch_ms`) rather than
 //! for each of the few hundred messages a second, and records one RGB-D frame in `frames_every`.
+//! It times those wake-ups to fall `after_frame_ms` after a frame was sent, once the pipeline is
+//! through it, and not while the stages work on the next ([`pace`]).
 //! Each wake-up takes at most a queue's worth of frames, and when a small message's queue
 //! filled to half its depth since the last one, the batch pause is skipped
 //! (`batches_skipped_behind`): a burst costs frames, not the small messages.
@@ -40,6 +42,7 @@
 //! downscale = 1              # 1, 2 or 4: recorded frames (and camera_info) at 1/N of their size
 //! chunk_ms = 1000.0          # a chunk closes after this long: what a crash can lose
 //! batch_ms = 50.0            # wake at most this often (the queues hold the rest meanwhile)
+//! after_frame_ms = 3.0       # and then this long after a frame was sent (0: whenever the batch is due)
 //! compression = "lz4"        # or "none"
 //! camera = "../cameras/realsense_d435i_ir_left.yaml"   # optional: a camera_info channel
 //! logs = true                # record the stages' log lines (what a stage writes after the recorder ends is not)
@@ -49,6 +52,7 @@ mod convert;
 mod downscale;
 mod logs;
 mod metadata;
+mod pace;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -92,6 +96,8 @@ pub struct Config {
     pub compression: Compression,
     /// The shortest time between two wake-ups.
     pub batch: Duration,
+    /// How long after a frame's send a wake-up falls (zero: not aligned to frames).
+    pub after_frame: Duration,
     /// The camera, for the `camera_info` channel.
     pub camera: Option<Camera>,
     /// The camera's file.
@@ -108,6 +114,7 @@ struct Doc {
     downscale: Option<u32>,
     chunk_ms: Option<f64>,
     batch_ms: Option<f64>,
+    after_frame_ms: Option<f64>,
     compression: Option<String>,
     camera: Option<PathBuf>,
     logs: Option<bool>,
@@ -137,6 +144,10 @@ impl Config {
                 format!("{batch_ms}: expected 0 to 500 ms (the boundaries queue about 0.4 s)"),
             ));
         }
+        let after_frame_ms = doc.after_frame_ms.unwrap_or(3.0);
+        if !(after_frame_ms.is_finite() && (0.0..=1000.0).contains(&after_frame_ms)) {
+            return Err(bad("after_frame_ms", format!("{after_frame_ms}: expected 0 to 1000 ms")));
+        }
         let compression = match doc.compression.as_deref() {
             None | Some("lz4") => Compression::Lz4,
             Some("none") => Compression::None,
@@ -158,6 +169,7 @@ impl Config {
             chunk: Duration::from_secs_f64(chunk_ms * 1e-3),
             compression,
             batch: Duration::from_secs_f64(batch_ms * 1e-3),
+            after_frame: Duration::from_secs_f64(after_frame_ms * 1e-3),
             camera,
             camera_file,
             logs: doc.logs.unwrap_or(true),
@@ -360,6 +372,7 @@ pub fn run(
     let (mut images_seen, mut decided) = (0u64, std::collections::VecDeque::<(u64, bool)>::new());
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     let mut wrote_frames_metadata = false;
+    let mut pace = pace::Pace::default();
     run_until_end(clock, &inputs, |_| {
         let received_before: Vec<u64> = inputs.iter().map(|i| i.received()).collect();
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
@@ -385,6 +398,12 @@ pub fn run(
                 if h.encoding() != Ok(expected) {
                     stats.label("rejected", "unexpected_encoding");
                     continue;
+                }
+                if let Some(sent) = h.header.trail.last_send_ns() {
+                    pace.frame(sent);
+                    // How long after its send the recorder took the frame: `after_frame_ms` plus
+                    // whole periods when its wake-ups are timed to the frames.
+                    stats.sample("frame_taken_after_send_ms", (recv - sent) as f64 * 1e-6);
                 }
                 let seq = h.header.seq;
                 let keep = match decided.iter().find(|(s, _)| *s == seq) {
@@ -549,7 +568,8 @@ pub fn run(
         if behind {
             stats.count("batches_skipped_behind", 1);
         } else {
-            clock.sleep_until(clock.now_ns() + config.batch.as_nanos() as i64);
+            let earliest = clock.now_ns() + config.batch.as_nanos() as i64;
+            clock.sleep_until(pace.wake_at(earliest, config.after_frame.as_nanos() as i64));
         }
         Ok(())
     })?;
@@ -587,4 +607,32 @@ fn drain<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static, M: Enc
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> Result<Config, StageError> {
+        let dir = std::env::temp_dir().join(format!("reachline_record_config_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        static FILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let path = dir.join(format!("record_{}.toml", FILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)));
+        std::fs::write(&path, text).unwrap();
+        let config = Config::load(&path);
+        let _ = std::fs::remove_file(&path);
+        config
+    }
+
+    #[test]
+    fn wake_up_timing_keys_are_checked() {
+        let c = load("").unwrap();
+        assert_eq!((c.batch, c.after_frame), (Duration::from_millis(50), Duration::from_millis(3)));
+        assert_eq!(load("after_frame_ms = 0.0").unwrap().after_frame, Duration::ZERO);
+        for bad in ["after_frame_ms = -1.0", "after_frame_ms = 2000.0", "after_frame_ms = nan", "batch_ms = 600.0"] {
+            let e = load(bad).unwrap_err().to_string();
+            let key = bad.split(' ').next().unwrap();
+            assert!(e.contains(key), "{bad}: {e}");
+        }
+    }
 }
