@@ -23,6 +23,11 @@ pub(crate) struct Pace {
 /// Intervals the period is taken over.
 const INTERVALS: usize = 8;
 
+/// The longest period wake-ups are timed to (a camera at 5 Hz): waiting for a slower camera's
+/// gap could hold the small messages' queues past their depth, and its frames are seldom in the
+/// pipeline anyway.
+const MAX_PERIOD_NS: i64 = 200_000_000;
+
 impl Pace {
     /// Notes a frame that ingest sent at `send_ns` (in any order; an older one is ignored).
     pub(crate) fn frame(&mut self, send_ns: i64) {
@@ -48,11 +53,11 @@ impl Pace {
 
     /// The first time at or after `earliest` that lies `after_ns` past a frame's send, by the
     /// frames seen and their period; `earliest` itself while the period is unknown, when the
-    /// gap between frames is too short to fit in (under twice `after_ns`), or when the frames
-    /// have stopped (none for four periods).
+    /// gap between frames is too short to fit in (under twice `after_ns`), when it is longer
+    /// than [`MAX_PERIOD_NS`], or when the frames have stopped (none for four periods).
     pub(crate) fn wake_at(&self, earliest: i64, after_ns: i64) -> i64 {
         let (Some(last), Some(period)) = (self.last_send_ns, self.period_ns()) else { return earliest };
-        if after_ns <= 0 || period < 2 * after_ns || earliest - last > 4 * period {
+        if after_ns <= 0 || period < 2 * after_ns || period > MAX_PERIOD_NS || earliest - last > 4 * period {
             return earliest;
         }
         let first = last + after_ns;
@@ -101,5 +106,9 @@ mod tests {
         p.frame(0);
         p.frame(33 * MS);
         assert_eq!(p.wake_at(33 * MS + 200 * MS, 3 * MS), 233 * MS, "the camera stopped");
+        let mut p = Pace::default();
+        p.frame(0);
+        p.frame(500 * MS);
+        assert_eq!(p.wake_at(550 * MS, 3 * MS), 550 * MS, "a 2 Hz camera");
     }
 }
