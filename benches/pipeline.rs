@@ -342,15 +342,23 @@ fn figures(s: &Value) -> Value {
 }
 
 /// The fastest rate (Hz) at which `recording` replays through `pipeline` sustained: doubling
-/// from 30 Hz, then three bisections between the last rate that kept up and the first that did not.
+/// from 30 Hz (halving instead if 30 Hz falls behind), then three bisections between the last
+/// rate that kept up and the first that did not. A rate that falls behind is run once more and
+/// counts as fallen behind only if it does again: one hiccup of this VM (a stale target when
+/// ingest was descheduled) must not set the figure.
 fn max_rate(recording: &Path, pipeline: &Path, out: &Path) -> (f64, Vec<Value>) {
     let mut tried = Vec::new();
     let mut attempt = |rate: f64| -> bool {
-        let s = replay(recording, pipeline, &out.join(format!("{rate:.0}hz")), rate, 0);
-        let ok = sustained(&s);
-        eprintln!("  {rate:.0} Hz: {}", if ok { "sustained" } else { "fell behind" });
-        tried.push(json!({ "rate_hz": rate, "sustained": ok, "figures": figures(&s) }));
-        ok
+        for run in 0..2 {
+            let s = replay(recording, pipeline, &out.join(format!("{rate:.0}hz-{run}")), rate, 0);
+            let ok = sustained(&s);
+            eprintln!("  {rate:.0} Hz: {}", if ok { "sustained" } else { "fell behind" });
+            tried.push(json!({ "rate_hz": rate, "sustained": ok, "figures": figures(&s) }));
+            if ok {
+                return true;
+            }
+        }
+        false
     };
     let (mut good, mut bad) = (0.0, f64::NAN);
     let mut rate: f64 = 30.0;
@@ -363,11 +371,17 @@ fn max_rate(recording: &Path, pipeline: &Path, out: &Path) -> (f64, Vec<Value>) 
             break;
         }
     }
-    if bad.is_finite() && good > 0.0 {
-        for _ in 0..3 {
-            let mid = ((good + bad) / 2.0).round();
-            if attempt(mid) { good = mid } else { bad = mid }
+    while good == 0.0 {
+        rate = (bad / 2.0).round();
+        assert!(rate >= 1.0, "{} fell behind at every rate down to {bad} Hz", recording.display());
+        if attempt(rate) { good = rate } else { bad = rate }
+    }
+    for _ in 0..3 {
+        let mid = ((good + bad) / 2.0).round();
+        if !bad.is_finite() || mid == good || mid == bad {
+            break;
         }
+        if attempt(mid) { good = mid } else { bad = mid }
     }
     (good, tried)
 }
@@ -438,7 +452,8 @@ fn main() {
     // variant alike.
     let mut e2e: Vec<(String, Value, Vec<Value>, Option<Latencies>)> = Vec::new();
     for (k, &(w, h)) in sizes.iter().enumerate() {
-        for rate in [30.0, max_rates[k]] {
+        let rates = if max_rates[k] == 30.0 { vec![30.0] } else { vec![30.0, max_rates[k]] };
+        for rate in rates {
             for rec in [false, true] {
                 let name = format!("{w}x{h}-{rate:.0}hz{}", if rec { "-recording" } else { "" });
                 let key = json!({ "width": w, "height": h, "rate_hz": rate, "recording": rec, "size_index": k, "stride_2_detector": false });

@@ -293,7 +293,7 @@ fn main() -> Result<()> {
     // Maximum rate.
     writeln!(
         md,
-        "**Maximum sustainable rate** without the recorder: the fastest replay at which every frame was processed and no stage's queue lost or skipped a message (doubling from 30 Hz, then three bisections; the replay tops out at 1000 Hz):\n"
+        "**Maximum sustainable rate** without the recorder: the fastest replay at which every frame was processed, no stage's queue lost or skipped a message and no target went stale (doubling from 30 Hz, then three bisections; a rate that fell behind is run once more and counts only if it falls behind again; the replay tops out at 1000 Hz):\n"
     )?;
     writeln!(md, "| frame | max rate | rates tried (sustained ✓ / fell behind ✗) | CPU per frame at the max, µs |")?;
     writeln!(md, "|---|---|---|---|")?;
@@ -305,7 +305,11 @@ fn main() -> Result<()> {
             .flatten()
             .map(|t| format!("{:.0} {}", num(&t["rate_hz"]), if t["sustained"] == true { "✓" } else { "✗" }))
             .collect();
-        let best = r["tried"].as_array().into_iter().flatten().find(|t| num(&t["rate_hz"]) == num(&r["rate_hz"]));
+        let best = r["tried"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|t| num(&t["rate_hz"]) == num(&r["rate_hz"]) && t["sustained"] == true);
         let cpu = best.map_or(f64::NAN, |t| num(&t["figures"]["cpu_us_per_frame"]["pipeline"]));
         writeln!(md, "| {w}x{h} | {:.0} Hz | {} | {} |", num(&r["rate_hz"]), tried.join(", "), us(cpu))?;
     }
