@@ -39,6 +39,28 @@ fn us(x: f64) -> String {
 
 /// The median of the finite values; of an even count, the mean of the middle two (with two
 /// rounds, taking the lower one would quote the better round as "the median").
+/// Each round's p99 change from variant `a` to `b`, %: the two run minutes apart within a
+/// round, so a slow minute of the machine tends to fall on both, where pooling lets it weigh on one.
+fn round_changes(a: &Value, b: &Value) -> Vec<f64> {
+    let runs = |e: &Value| e["runs"].as_array().cloned().unwrap_or_default();
+    runs(a)
+        .iter()
+        .zip(&runs(b))
+        .map(|(x, y)| change_pct(num(&x["pipeline_us"]["p99"]), num(&y["pipeline_us"]["p99"])))
+        .collect()
+}
+
+fn change_pct(from: f64, to: f64) -> f64 {
+    to / from * 100.0 - 100.0
+}
+
+/// "+5 % (rounds: +9, −3, …)": the median of [`round_changes`] and the rounds' own.
+fn paired(changes: &[f64]) -> (f64, String) {
+    let m = median(changes.to_vec());
+    let list: Vec<String> = changes.iter().map(|c| format!("{c:+.0}")).collect();
+    (m, format!("{m:+.0} % (rounds: {})", list.join(", ")))
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
     v.sort_by(f64::total_cmp);
@@ -453,6 +475,12 @@ fn main() -> Result<()> {
     if let (Some(a), Some(b)) = (at(320.0, 30.0, false), at(1280.0, 30.0, false)) {
         let aim = "end-to-end p99 within 20 % from 320x240 to 1280x720 (30 Hz; pooled over the rounds)";
         writeln!(md, "{}", growth_row(aim, (a, b)))?;
+        let (m, text) = paired(&round_changes(a, b));
+        writeln!(
+            md,
+            "| (the same paired by round: the median of each round's p99 change) | {text} | {} |",
+            yes(m.abs() <= 20.0)
+        )?;
         // What of it is the graph and what the detector: the hops' pooled p99s summed.
         let hops99 = |e: &Value| HOPS.iter().map(|st| pooled_hop_p99(e, st)).sum::<f64>();
         let c = hops99(b) / hops99(a) * 100.0 - 100.0;
@@ -496,11 +524,29 @@ fn main() -> Result<()> {
             "| recording costs under 10 % of end-to-end p99 (30 Hz, by frame width; pooled over the rounds) | {} | {all} |",
             parts.join("; "),
         )?;
+        let mut texts = Vec::new();
+        let mut ok = true;
+        for w in [320.0, 640.0, 1280.0] {
+            if let (Some(off), Some(on)) = (at(w, 30.0, false), at(w, 30.0, true)) {
+                let (m, text) = paired(&round_changes(off, on));
+                ok &= m < 10.0;
+                texts.push(format!("{w}: {text}"));
+            }
+        }
+        writeln!(
+            md,
+            "| (the same paired by round: the median of each round's p99 change) | {} | {} |",
+            texts.join("; "),
+            yes(ok)
+        )?;
     }
     writeln!(
         md,
         "\nThe intervals are the pooled p99s' 95 % rank intervals combined; they take the targets as independent, and \
-         targets of one frame, or of one slow second, are not, so the truth is somewhat wider.\n"
+         targets of one frame, or of one slow second, are not, so the truth is somewhat wider. The paired rows \
+         compare the two variants within each round, where they ran seconds (recording) or about two minutes \
+         (frame sizes) apart, so a slow minute of the machine weighs on both; their median sets one bad round \
+         aside. The verdict in the aims' own rows stays the pooled p99's.\n"
     )?;
 
     plots::tail(&results.join("tail.png"), &pipeline)?;
