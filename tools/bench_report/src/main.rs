@@ -631,3 +631,22 @@ fn regressions(before: &[(String, f64, bool)], after: &[(String, f64, bool)]) ->
     }
     md
 }
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+
+    #[test]
+    fn paired_rounds_take_the_median_of_each_rounds_change() {
+        let runs = |p99s: &[f64]| json!({ "runs": p99s.iter().map(|p| json!({ "pipeline_us": { "p99": p } })).collect::<Vec<_>>() });
+        // One slow round (the third) doubles both variants; the median sets the 4000 aside.
+        let (off, on) = (runs(&[1000.0, 800.0, 2000.0]), runs(&[1100.0, 760.0, 4000.0]));
+        let changes = round_changes(&off, &on);
+        assert_eq!(changes.len(), 3);
+        let (m, text) = paired(&changes);
+        assert!((m - 10.0).abs() < 1e-9, "{m}");
+        assert_eq!(text, "+10 % (rounds: +10, -5, +100)");
+    }
+}
