@@ -18,19 +18,12 @@ fn detect(c: &mut Criterion) {
     let world = World::load(&root.join("config/worlds/default.toml")).expect("shipped world");
     let mut detector = ColourBlobs::load(&root.join("config/detectors/colour_blobs.toml")).expect("shipped detector");
     let (width, height) = (world.camera().width(), world.camera().height());
-    // Eight views evenly around the lap, rendered once.
     let lap_s = match world.spec().trajectory {
         Trajectory::Circle { period_s, .. } => period_s,
         _ => 24.0,
     };
     let lap = (lap_s * world.spec().frame_rate_hz).round() as u64;
-    let frames: Vec<Vec<u8>> = (0..8)
-        .map(|k| {
-            let (mut rgb, mut depth) = (vec![0u8; world.rgb_len()], vec![0u16; world.depth_len()]);
-            world.render(world.frame_time(k * lap / 8), &mut rgb, &mut depth).unwrap();
-            rgb
-        })
-        .collect();
+    let frames = eight_views(&world, lap);
     let mut out: Vec<Blob> = Vec::with_capacity(32);
     let mut g = c.benchmark_group("detect");
     g.throughput(Throughput::Elements(u64::from(width) * u64::from(height)));
@@ -77,13 +70,7 @@ fn detect(c: &mut Criterion) {
         .unwrap();
         let text = text.replace("\"../cameras/realsense_d435i_ir_left.yaml\"", &format!("{camera:?}"));
         let world = World::parse(&text, &root.join("config/worlds/default.toml")).expect("the scaled world");
-        let frames: Vec<Vec<u8>> = (0..8)
-            .map(|k| {
-                let (mut rgb, mut depth) = (vec![0u8; world.rgb_len()], vec![0u16; world.depth_len()]);
-                world.render(world.frame_time(k * lap / 8), &mut rgb, &mut depth).unwrap();
-                rgb
-            })
-            .collect();
+        let frames = eight_views(&world, lap);
         g.throughput(Throughput::Elements(u64::from(w) * u64::from(h)));
         let mut n = 0;
         g.bench_function(format!("{w}x{h}"), |b| {
@@ -95,6 +82,17 @@ fn detect(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+/// The RGB of eight views evenly around a lap of `lap` frames, rendered once.
+fn eight_views(world: &World, lap: u64) -> Vec<Vec<u8>> {
+    (0..8)
+        .map(|k| {
+            let (mut rgb, mut depth) = (vec![0u8; world.rgb_len()], vec![0u16; world.depth_len()]);
+            world.render(world.frame_time(k * lap / 8), &mut rgb, &mut depth).unwrap();
+            rgb
+        })
+        .collect()
 }
 
 criterion_group!(benches, detect);

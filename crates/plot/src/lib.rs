@@ -6,6 +6,9 @@
 
 use std::sync::OnceLock;
 
+use plotters::chart::{ChartContext, SeriesLabelPosition};
+use plotters::coord::CoordTranslate;
+use plotters::prelude::{BLACK, Color, DrawingBackend, WHITE};
 use plotters::style::FontStyle;
 use thiserror::Error;
 
@@ -51,4 +54,20 @@ pub fn encode_png(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, PlotEr
 /// Turns a plotters error into a [`PlotError`].
 pub fn draw_error(e: impl std::fmt::Display) -> PlotError {
     PlotError::Draw(e.to_string())
+}
+
+/// Draws a chart's legend as every reachline plot does: a framed, nearly opaque box at
+/// `position`, 13 px labels.
+pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(draw_error)
 }

@@ -102,14 +102,7 @@ pub fn cdf(report: &Report) -> Result<Vec<u8>, ReportError> {
                 .label(name.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(reachline_plot::draw_error)?;
+        reachline_plot::legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         Ok(())
     })
 }
@@ -168,14 +161,7 @@ pub fn accuracy(acc: &crate::Accuracy) -> Result<Vec<u8>, ReportError> {
                 .label(format!("extrinsic v{version}: p50 {:.2} mm (n {})", p.p50, p.n))
                 .legend(move |(x, y)| Circle::new((x + 8, y), 3, colour.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(reachline_plot::draw_error)?;
+        reachline_plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }

@@ -109,14 +109,7 @@ pub fn hops(path: &Path, pipeline: &Value, transport: &Value) -> Result<()> {
             .map_err(draw_err)?
             .label("after waking, before the receive")
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], AFTER.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(draw_err)?;
+        reachline_plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
@@ -183,14 +176,7 @@ pub fn scaling(path: &Path, pipeline: &Value) -> Result<()> {
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
                 chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, colour.filled()))).map_err(draw_err)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(draw_err)?;
+            reachline_plot::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
         Ok(())
     })
@@ -286,14 +272,7 @@ pub fn tail(path: &Path, pipeline: &Value) -> Result<()> {
                 chart.draw_series(points.iter().map(|p| Circle::new(*p, 3, style))).map_err(draw_err)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(draw_err)?;
+        reachline_plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
