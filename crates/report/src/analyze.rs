@@ -65,6 +65,23 @@ pub struct Violation {
     pub worst_us: f64,
 }
 
+/// One of the run's slowest targets by the pipeline's own time, with every part of its trail:
+/// where a tail sample's microseconds went.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Slow {
+    /// The frame.
+    pub seq: u64,
+    /// Seconds since the first capture.
+    pub at_s: f64,
+    /// Ingest's send to publish's send, µs.
+    pub pipeline_us: f64,
+    /// Each transit and each stage's work, µs, in trail order (the names of [`Component`]).
+    pub parts: Vec<(String, f64)>,
+}
+
+/// How many of the slowest targets a report lists.
+pub const SLOWEST: usize = 8;
+
 /// Capture to publish over one minute of the run (a soak's stability, minute by minute).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Window {
@@ -110,6 +127,8 @@ pub struct Report {
     pub components: Vec<Component>,
     /// Every target over budget, in capture order.
     pub violations: Vec<Violation>,
+    /// The [`SLOWEST`] targets by ingest's send to publish's send, slowest first.
+    pub slowest: Vec<Slow>,
     /// Each stage that has a `budget_ms` in the pipeline file, in pipeline order.
     pub stage_budgets: Vec<StageBudget>,
     /// Capture to publish minute by minute (empty for a run shorter than two minutes).
@@ -175,6 +194,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
     let mut raw: Vec<Vec<f64>> = Vec::new();
     let (mut e2e, mut pipeline, mut timeline, mut violations) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let t0 = records[0].capture_ns;
+    let mut slowest: Vec<Slow> = Vec::new();
     for r in &records {
         let mut parts: Vec<(String, f64)> = Vec::new();
         let mut prev_send = r.capture_ns;
@@ -196,8 +216,15 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         let last = r.hops[r.hops.len() - 1].send_ns;
         let total_us = (last - r.capture_ns) as f64 * 1e-3;
         e2e.push(total_us);
-        pipeline.push((last - r.hops[0].send_ns) as f64 * 1e-3);
-        timeline.push(((r.capture_ns - t0) as f64 * 1e-9, total_us * 1e-3));
+        let pipeline_us = (last - r.hops[0].send_ns) as f64 * 1e-3;
+        pipeline.push(pipeline_us);
+        let at_s = (r.capture_ns - t0) as f64 * 1e-9;
+        timeline.push((at_s, total_us * 1e-3));
+        if slowest.len() < SLOWEST || pipeline_us > slowest[SLOWEST - 1].pipeline_us {
+            let at = slowest.partition_point(|s| s.pipeline_us >= pipeline_us);
+            slowest.insert(at, Slow { seq: r.seq, at_s, pipeline_us, parts: parts.clone() });
+            slowest.truncate(SLOWEST);
+        }
         for (name, us) in &parts {
             let k = match names.iter().position(|n| n == name) {
                 Some(k) => k,
@@ -250,6 +277,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         pipeline_us: Percentiles::of(&pipeline),
         components,
         violations,
+        slowest,
         stage_budgets,
         minutes,
         accuracy,
@@ -282,6 +310,45 @@ mod tests {
         std::fs::remove_file(&path).unwrap();
         let got: Vec<(u64, usize, f64)> = report.minutes.iter().map(|w| (w.minute, w.e2e_us.n, w.e2e_us.p50)).collect();
         assert_eq!(got, [(0, 60, 1000.0), (1, 60, 1001.0), (2, 10, 1002.0)]);
+    }
+
+    /// Twenty targets, target k taking 100 + k µs from ingest's send, one the slowest at 5 ms.
+    #[test]
+    fn the_slowest_targets_are_listed_slowest_first_with_their_parts() {
+        use reachline_record::reachline::HopRecord;
+        use reachline_record::{RecordWriter, WriterOptions};
+        let path = std::env::temp_dir().join(format!("report-slowest-{}.mcap", std::process::id()));
+        let mut w = RecordWriter::create(&path, WriterOptions::default()).unwrap();
+        let ch = w.add_typed_channel::<LatencyRecord>("reachline/x/targets/latency").unwrap();
+        for s in 0..20u64 {
+            let capture = s as i64 * 33_000_000;
+            let sent = capture + 8_000_000;
+            let took = if s == 7 { 5_000_000 } else { 100_000 + s as i64 * 1000 };
+            let hop = |stage: u16, name: &str, recv: i64, send: i64| HopRecord {
+                stage,
+                stage_name: name.into(),
+                recv_ns: recv,
+                send_ns: send,
+            };
+            let hops = vec![hop(1, "ingest", sent, sent), hop(6, "publish", sent + took - 2000, sent + took)];
+            let r = LatencyRecord { boundary: "targets".into(), seq: s, capture_ns: capture, hops };
+            w.write_message(ch, s + 1, &r).unwrap();
+        }
+        w.finish().unwrap();
+        let report = analyze(&reachline_record::read(&path).unwrap()).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let seqs: Vec<u64> = report.slowest.iter().map(|s| s.seq).collect();
+        assert_eq!(seqs, [7, 19, 18, 17, 16, 15, 14, 13]);
+        let first = &report.slowest[0];
+        assert_eq!((first.pipeline_us, first.at_s), (5000.0, 7.0 * 0.033));
+        let parts: Vec<(&str, f64)> = first.parts.iter().map(|(n, us)| (n.as_str(), *us)).collect();
+        assert_eq!(
+            parts,
+            [("into ingest", 8000.0), ("work ingest", 0.0), ("into publish", 4998.0), ("work publish", 2.0)]
+        );
+        let md = crate::write::slowest_section(&report);
+        assert!(md.contains("| into publish | work publish |"), "{md}");
+        assert!(md.contains("| 7 | 0.23 | 5000.0 | 4998.0 | 2.0 |"), "{md}");
     }
 
     #[test]

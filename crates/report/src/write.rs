@@ -90,6 +90,7 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
         None => md += "## Budget\n\nThe recording does not name its pipeline's budget.\n\n",
     }
     md += "![capture to publish over the run](e2e_timeline.png)\n";
+    md += &slowest_section(report);
     if !report.minutes.is_empty() {
         md += "\n## Minute by minute\n\nCapture to publish of the targets captured in each minute of the run.\n\n| minute | targets | p50 µs | p99 | max |\n|---|---|---|---|---|\n";
         for w in &report.minutes {
@@ -115,6 +116,33 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
     }
     put("report.md", md.as_bytes())?;
     Ok(dir.join("report.md"))
+}
+
+/// The slowest targets, one row each, every part of the trail a column: the tail, hop by hop.
+pub fn slowest_section(report: &Report) -> String {
+    let Some(first) = report.slowest.first() else { return String::new() };
+    // The first hop is ingest's: the camera's latency and ingest's work, before its send.
+    let names: Vec<&str> = first.parts.iter().skip(2).map(|(n, _)| n.as_str()).collect();
+    let mut md = format!(
+        "\n## The slowest targets\n\nThe {} slowest targets by ingest's send to publish's send, and where their time went, µs (medians in the last row).\n\n| seq | s since the first capture | ingest's send to publish's send | {} |\n|---|---|---|{}\n",
+        report.slowest.len(),
+        names.join(" | "),
+        "---|".repeat(names.len())
+    );
+    for s in &report.slowest {
+        // A trail through other stages than the slowest's (another pipeline) gets its own names.
+        let parts = s.parts.iter().skip(2);
+        let same = parts.clone().map(|(n, _)| n.as_str()).eq(names.iter().copied());
+        let cells: Vec<String> =
+            parts.map(|(n, us)| if same { format!("{us:.1}") } else { format!("{n} {us:.1}") }).collect();
+        md += &format!("| {} | {:.2} | {:.1} | {} |\n", s.seq, s.at_s, s.pipeline_us, cells.join(" | "));
+    }
+    let median = |name: &str| {
+        report.components.iter().find(|c| c.name == name).map_or(String::new(), |c| format!("{:.1}", c.latency_us.p50))
+    };
+    let medians: Vec<String> = names.iter().map(|n| median(n)).collect();
+    md += &format!("| median | | {:.1} | {} |\n", report.pipeline_us.p50, medians.join(" | "));
+    md
 }
 
 /// The accuracy section of `report.md`.

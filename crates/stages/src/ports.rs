@@ -174,6 +174,14 @@ pub struct Output<T: Debug + ZeroCopySend + 'static> {
 impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     /// Writes `value` once into shared memory, sends it and notifies.
     pub fn send(&self, value: T) -> Result<(), StageError> {
+        self.send_unnotified(value)?;
+        self.notify()
+    }
+
+    /// Writes `value` once into shared memory and sends it, without waking the subscribers:
+    /// a stage sending several messages at once wakes them once, with [`Output::notify`], and
+    /// does not pay a notification (a system call) between one message and the next.
+    pub fn send_unnotified(&self, value: T) -> Result<(), StageError> {
         let _span = tracing::trace_span!("send", boundary = self.boundary.as_str()).entered();
         let sample =
             self.publisher.loan_uninit().map_err(|e| WireError::transport(format!("loan on {}", self.boundary), e))?;
@@ -182,6 +190,11 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
             .send()
             .map_err(|e| WireError::transport(format!("send on {}", self.boundary), e))?;
         bump(&self.traffic.sent);
+        Ok(())
+    }
+
+    /// Wakes the subscribers to what was sent.
+    pub fn notify(&self) -> Result<(), StageError> {
         self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }

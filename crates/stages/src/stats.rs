@@ -107,12 +107,23 @@ pub struct Stats {
 impl Stats {
     /// Adds `n` to a counter.
     pub fn count(&mut self, name: &str, n: u64) {
-        *self.counters.entry(name.to_string()).or_default() += n;
+        // Stages count on their hot path: allocate the key only the first time.
+        match self.counters.get_mut(name) {
+            Some(c) => *c += n,
+            None => _ = self.counters.insert(name.to_string(), n),
+        }
     }
 
     /// Adds one to `group`'s `label`.
     pub fn label(&mut self, group: &str, label: &str) {
-        *self.labelled.entry(group.to_string()).or_default().entry(label.to_string()).or_default() += 1;
+        let labels = match self.labelled.get_mut(group) {
+            Some(labels) => labels,
+            None => self.labelled.entry(group.to_string()).or_default(),
+        };
+        match labels.get_mut(label) {
+            Some(c) => *c += 1,
+            None => _ = labels.insert(label.to_string(), 1),
+        }
     }
 
     /// Records one sample of `name`.

@@ -10,7 +10,10 @@
 //! same targets. A recorder that kept one frame in N replays those frames only; one that
 //! downscaled them cannot be replayed (the camera files no longer match), and says so.
 //!
-//! The recording is read into memory when the config is loaded.
+//! The recording is read into memory when the config is loaded. Each frame is copied into its
+//! loaned shared memory well before its delivery time (3 ms after the previous frame's send), so
+//! the copy (4.6 MB at 1280x720) never delays a delivery; `late_by_ms` in ingest's report says
+//! by how much a delivery came after its time, `copy_ahead_ms` how early the copy finished.
 //!
 //! Config (written by `reachline replay`, with the keys every source takes, in [`super`]):
 //!
@@ -20,6 +23,7 @@
 //! speed = 1.0                            # 1 = as recorded, 0.5 = half speed
 //! ```
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -34,7 +38,7 @@ use reachline_wire::{
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 
-use super::{CameraOutputs, Timing};
+use super::{CameraOutputs, Frame, Timing};
 use crate::ports::{Input, Output, Wake};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -280,9 +284,31 @@ pub(crate) fn run(
     let mut answered = 0u64;
     let mut sent_frames = 0usize;
     let mut state_seq = 0u64;
-    for (deliver_ns, _, k) in order {
+    // Frames are copied into shared memory ahead of their delivery, as the synthetic camera
+    // renders ahead: `COPY_QUIET_NS` after the previous frame's send, so the stages have that
+    // frame to themselves first, or sooner when the next delivery is nearer than twice the last
+    // copy took. Copied at their turn among the states instead, 1280x720 frames came late.
+    let frame_at: Vec<usize> = (0..order.len()).filter(|&i| order[i].1 == 1).collect();
+    let mut next_frame = 0; // the next entry of `frame_at` to copy
+    let mut copied: Option<(usize, Frame, Frame)> = None;
+    let (mut last_send_ns, mut last_copy_ns) = (i64::MIN / 4, 0i64);
+    for &(deliver_ns, _, k) in &order {
         if sent_frames >= frames || iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
             break;
+        }
+        if copied.is_none()
+            && let Some(&at) = frame_at.get(next_frame)
+        {
+            let (frame_deliver_ns, _, frame_k) = order[at];
+            let copy_at = (last_send_ns + COPY_QUIET_NS).min(frame_deliver_ns - 2 * last_copy_ns);
+            if copy_at <= deliver_ns {
+                clock.sleep_until(copy_at);
+                let start = clock.now_ns();
+                copied = Some(copy_frame(plan, &camera, frame_k, replay(plan.items[frame_k].0))?);
+                last_copy_ns = clock.now_ns() - start;
+                stats.sample("copy_ahead_ms", (frame_deliver_ns - clock.now_ns()) as f64 * 1e-6);
+                next_frame += 1;
+            }
         }
         let (capture, item) = &plan.items[k];
         let capture_ns = replay(*capture);
@@ -301,20 +327,25 @@ pub(crate) fn run(
                 state_seq += 1;
                 stats.count("states", 1);
             }
-            Item::Frame { seq, rgb, depth } => {
-                let optical = FrameName::new("camera_optical")?;
-                let (mut rgb_out, mut depth_out) =
-                    camera.loan(Header::new(*seq, capture_ns, optical), plan.depth_units_per_metre)?;
-                copy_image(&plan.recording.messages[*rgb].data, rgb_out.payload_mut())?;
-                copy_image(&plan.recording.messages[*depth].data, depth_out.payload_mut())?;
-                if clock.now_ns() > deliver_ns {
+            Item::Frame { seq, .. } => {
+                let (rgb_out, depth_out) = match copied.take() {
+                    Some((copied_k, rgb, depth)) if copied_k == k => (rgb, depth),
+                    _ => {
+                        let m = format!("frame {seq} was not copied ahead of its delivery");
+                        return Err(StageError::Other(m));
+                    }
+                };
+                let late_ns = clock.now_ns() - deliver_ns;
+                if late_ns > 0 {
                     stats.count("late_frames", 1);
+                    stats.sample("late_by_ms", late_ns as f64 * 1e-6);
                 }
                 clock.sleep_until(deliver_ns);
                 {
                     let _span = tracing::info_span!("ingest", seq = *seq).entered();
                     camera.send(rgb_out, depth_out, clock.now_ns(), clock)?;
                 }
+                last_send_ns = clock.now_ns();
                 sent_frames += 1;
                 stats.count("frames", 1);
             }
@@ -357,22 +388,48 @@ pub(crate) fn run(
     Ok(stats)
 }
 
-/// The recorded pixels into a loaned frame of the same size (checked when planning).
-fn copy_image(message: &[u8], into: &mut [u8]) -> Result<(), StageError> {
-    let image = RawImage::decode(message).map_err(|e| StageError::Other(e.to_string()))?;
+/// How long after a frame's send the next frame's copy starts, unless its delivery is nearer.
+const COPY_QUIET_NS: i64 = 3_000_000;
+
+/// Loans frame `k` of the plan (an [`Item::Frame`]) captured at `capture_ns`, its recorded
+/// pixels copied in.
+fn copy_frame(
+    plan: &Plan,
+    camera: &CameraOutputs,
+    k: usize,
+    capture_ns: i64,
+) -> Result<(usize, Frame, Frame), StageError> {
+    let Item::Frame { seq, rgb, depth } = &plan.items[k].1 else {
+        return Err(StageError::Other(format!("item {k} of the recording is not a frame")));
+    };
+    let (rgb_image, depth_image) =
+        (image(&plan.recording.messages[*rgb].data)?, image(&plan.recording.messages[*depth].data)?);
+    let header = Header::new(*seq, capture_ns, FrameName::new("camera_optical")?);
+    let (rgb_out, depth_out) =
+        camera.loan_copied(header, plan.depth_units_per_metre, &packed(&rgb_image)?, &packed(&depth_image)?)?;
+    Ok((k, rgb_out, depth_out))
+}
+
+fn image(message: &[u8]) -> Result<RawImage<'_>, StageError> {
+    RawImage::decode(message).map_err(|e| StageError::Other(e.to_string()))
+}
+
+/// A recorded image's pixels without the padding at the end of each row (borrowed when it has none).
+fn packed<'a>(image: &RawImage<'a>) -> Result<Cow<'a, [u8]>, StageError> {
     let row = (image.width * image.encoding.bytes_per_pixel()) as usize;
-    if into.len() != row * image.height as usize {
+    let (step, rows) = (image.step as usize, image.height as usize);
+    if step < row || image.data.len() < step * rows {
         return Err(StageError::Other(format!(
-            "a {} B frame into a {} B loan",
-            row * image.height as usize,
-            into.len()
+            "a recorded {}x{} image with {step} B rows in {} B",
+            image.width,
+            image.height,
+            image.data.len()
         )));
     }
-    for (y, out) in into.chunks_exact_mut(row).enumerate() {
-        let at = y * image.step as usize;
-        out.copy_from_slice(&image.data[at..at + row]);
+    if step == row {
+        return Ok(Cow::Borrowed(&image.data[..row * rows]));
     }
-    Ok(())
+    Ok(Cow::Owned(image.data.chunks(step).take(rows).flat_map(|r| &r[..row]).copied().collect()))
 }
 
 /// Answers every queued detections message with its frame's recorded truth; returns how many.
@@ -407,4 +464,40 @@ fn answer(
         stats.count("truth", 1);
     }
     Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use reachline_record::foxglove::ImageEncoding;
+
+    fn image(width: u32, height: u32, step: u32, data: &[u8]) -> RawImage<'_> {
+        RawImage {
+            timestamp_ns: 0,
+            frame_id: "camera_optical",
+            width,
+            height,
+            encoding: ImageEncoding::Rgb8,
+            step,
+            data,
+        }
+    }
+
+    #[test]
+    fn packed_rows_are_borrowed_and_padded_rows_are_stripped() {
+        let data: Vec<u8> = (0..24).collect();
+        assert!(matches!(packed(&image(2, 4, 6, &data)).unwrap(), Cow::Borrowed(b) if b == &data[..]));
+        // Two rows of one pixel (3 B) in 8 B steps.
+        let rows = packed(&image(1, 2, 8, &data[..16])).unwrap();
+        assert_eq!(&rows[..], [0, 1, 2, 8, 9, 10]);
+    }
+
+    #[test]
+    fn an_image_shorter_than_its_rows_is_refused() {
+        let data = [0u8; 10];
+        let e = packed(&image(2, 2, 6, &data)).unwrap_err().to_string();
+        assert!(e.contains("2x2") && e.contains("6 B rows in 10 B"), "{e}");
+        let e = packed(&image(4, 1, 6, &data)).unwrap_err().to_string();
+        assert!(e.contains("6 B rows"), "{e}");
+    }
 }

@@ -180,6 +180,35 @@ impl CameraOutputs {
         Ok((rgb, depth))
     }
 
+    /// Loans the next RGB and depth frames, headers written, pixels copied from `rgb` and
+    /// `depth` (packed rows): one write of each byte, where [`CameraOutputs::loan`] zeroes first.
+    pub(crate) fn loan_copied(
+        &self,
+        header: Header,
+        depth_units_per_m: f64,
+        rgb: &[u8],
+        depth: &[u8],
+    ) -> Result<(Frame, Frame), StageError> {
+        let px = self.width as usize * self.height as usize;
+        let loan = |out: &ImageOutput, bytes: &[u8], per_px: usize, what: &str| {
+            if bytes.len() != px * per_px {
+                let m = format!("a {} B {what} frame into a {}x{} loan", bytes.len(), self.width, self.height);
+                return Err(StageError::Other(m));
+            }
+            let sample = out
+                .publisher
+                .loan_slice_uninit(bytes.len())
+                .map_err(|e| WireError::transport(format!("loan a {what} frame"), e))?;
+            Ok(sample.write_from_slice(bytes))
+        };
+        let mut rgb = loan(&self.rgb, rgb, 3, "RGB")?;
+        *rgb.user_header_mut() = ImageHeader::packed(header, self.width, self.height, Encoding::Rgb8, 0.0);
+        let mut depth = loan(&self.depth, depth, 2, "depth")?;
+        *depth.user_header_mut() =
+            ImageHeader::packed(header, self.width, self.height, Encoding::DepthU16, depth_units_per_m);
+        Ok((rgb, depth))
+    }
+
     /// Stamps ingest's hop (received at `recv_ns`, the delivery) and sends depth, then RGB: the
     /// detector wakes on RGB, and backproject must already hold the depth when its detections come.
     pub(crate) fn send(
