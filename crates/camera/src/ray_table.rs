@@ -6,6 +6,8 @@
 //! three multiplies per pixel. Values are `f32`: at 10 m that is still
 //! sub-micrometre resolution, and it halves the memory traffic.
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 mod metres;
 #[cfg(target_arch = "x86_64")]
 mod sse2;
@@ -99,7 +101,8 @@ impl RayTable {
         self.fill(depth, out, FromF32 { lo, hi })
     }
 
-    /// The shared loop: whole groups of four pixels in SSE2 on x86-64, the rest one at a time.
+    /// The shared loop: on x86-64 whole groups of eight pixels in AVX2 where the CPU has it,
+    /// else of four in SSE2; the rest one at a time.
     #[inline(always)]
     fn fill<D: Copy>(&self, depth: &[D], out: &mut [[f32; 3]], metres: impl Metres<D>) -> Result<usize, DepthError> {
         let (width, height) = (self.width, self.height);
@@ -109,7 +112,9 @@ impl RayTable {
             }
         }
         #[cfg(target_arch = "x86_64")]
-        let (done, mut valid) = sse2::fill(&self.x, &self.y, depth, out.as_flattened_mut(), metres);
+        let (done, mut valid) = metres
+            .eight(&self.x, &self.y, depth, out.as_flattened_mut())
+            .unwrap_or_else(|| sse2::fill(&self.x, &self.y, depth, out.as_flattened_mut(), metres));
         #[cfg(not(target_arch = "x86_64"))]
         let (done, mut valid) = (0, 0);
         valid += fill_scalar(&self.x[done..], &self.y[done..], &depth[done..], &mut out[done..], metres);
@@ -166,13 +171,40 @@ mod tests {
         let bits = |c: &[[f32; 3]]| c.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&fast), bits(&slow));
         assert!(valid > 10_000 && valid < 50_000, "{valid} valid: the range cuts inside the data");
+        // The public call took one of the two x86-64 loops: check each against the scalar one.
+        #[cfg(target_arch = "x86_64")]
+        {
+            let (scalar, expect) = (slow.clone(), valid);
+            type Loop<'a> = &'a dyn Fn(&mut [f32]) -> Option<(usize, usize)>;
+            let mut each = |fill: Loop, name: &str| {
+                fast.fill([0.0; 3]);
+                let Some((done, mut n)) = fill(fast.as_flattened_mut()) else {
+                    eprintln!("{name}: not on this CPU");
+                    return;
+                };
+                assert_eq!(done, depth.len(), "{name}: 256 x 256 is whole groups");
+                n += fill_scalar(&table.x[done..], &table.y[done..], &depth[done..], &mut fast[done..], metres);
+                assert_eq!((n, bits(&fast)), (expect, bits(&scalar)), "{name}");
+            };
+            each(&|out| Some(sse2::fill(&table.x, &table.y, &depth, out, metres)), "SSE2");
+            each(&|out| avx2::try_u16(&table.x, &table.y, &depth, out, metres), "AVX2");
+        }
 
         // f32 depth: the same values in metres, with NaN, 0, negative and infinite ones.
         let mut depth_m: Vec<f32> = depth.iter().map(|&d| d as f32 / 5000.0).collect();
         depth_m[..4].copy_from_slice(&[f32::NAN, 0.0, -1.0, f32::INFINITY]);
         let valid = table.backproject_f32(&depth_m, &range, &mut fast).unwrap();
-        let expect = fill_scalar(&table.x, &table.y, &depth_m, &mut slow, FromF32 { lo: 0.5, hi: 10.0 });
+        let metres_f32 = FromF32 { lo: 0.5, hi: 10.0 };
+        let expect = fill_scalar(&table.x, &table.y, &depth_m, &mut slow, metres_f32);
         assert_eq!((valid, bits(&fast)), (expect, bits(&slow)));
+        #[cfg(target_arch = "x86_64")]
+        {
+            let (_, n) = sse2::fill(&table.x, &table.y, &depth_m, fast.as_flattened_mut(), metres_f32);
+            assert_eq!((n, bits(&fast)), (expect, bits(&slow)), "SSE2, f32 depth");
+            if let Some(wide) = avx2::try_f32(&table.x, &table.y, &depth_m, fast.as_flattened_mut(), metres_f32) {
+                assert_eq!((wide.1, bits(&fast)), (expect, bits(&slow)), "AVX2, f32 depth");
+            }
+        }
     }
 
     fn matches_at(w: u32, h: u32) {

@@ -16,6 +16,10 @@ pub(super) trait Metres<D>: Copy {
     /// Four pixels.
     #[cfg(target_arch = "x86_64")]
     fn four(&self, d: [D; 4]) -> m128;
+    /// The whole groups of eight pixels in AVX2 (`super::avx2`), when the CPU has it: the
+    /// pixels done and the valid points among them.
+    #[cfg(target_arch = "x86_64")]
+    fn eight(&self, x: &[f32], y: &[f32], depth: &[D], out: &mut [f32]) -> Option<(usize, usize)>;
 }
 
 /// `u16` depth: valid in `lo..=hi` raw units (1 ≤ lo, hi ≤ 65535; an integer test is exact and
@@ -56,6 +60,11 @@ impl Metres<u16> for FromU16 {
         let valid = cast_to_m128_from_m128i(bitand_m128i(above, below));
         or_nan(valid, mul_m128(convert_to_m128_from_i32_m128i(raw), set_splat_m128(self.inv)))
     }
+
+    #[cfg(target_arch = "x86_64")]
+    fn eight(&self, x: &[f32], y: &[f32], depth: &[u16], out: &mut [f32]) -> Option<(usize, usize)> {
+        super::avx2::try_u16(x, y, depth, out, *self)
+    }
 }
 
 impl Metres<f32> for FromF32 {
@@ -72,5 +81,10 @@ impl Metres<f32> for FromF32 {
         let inside =
             bitand_m128(cmp_ge_mask_m128(d, set_splat_m128(self.lo)), cmp_le_mask_m128(d, set_splat_m128(self.hi)));
         or_nan(bitand_m128(positive, inside), d)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn eight(&self, x: &[f32], y: &[f32], depth: &[f32], out: &mut [f32]) -> Option<(usize, usize)> {
+        super::avx2::try_f32(x, y, depth, out, *self)
     }
 }

@@ -1,5 +1,5 @@
 //! The x86-64 inner loop of whole-image back-projection, four pixels a step in SSE2 (every
-//! x86-64 has it, so nothing is detected at run time).
+//! x86-64 has it): the loop for CPUs without AVX2 (`super::avx2` is taken where there is).
 //!
 //! The point is the stores. The compiler vectorises the multiplies of a plain loop but writes
 //! the interleaved `[x, y, z]` points one float at a time, three stores a pixel, and that bound
