@@ -383,20 +383,36 @@ pub fn run_until_end(
     let waitset = WaitSetBuilder::new()
         .create::<ipc::Service>()
         .map_err(|e| WireError::transport("create wait set", format!("{e:?}")))?;
-    let _guards = inputs
+    let guards = inputs
         .iter()
         .map(|i| waitset.attach_notification(i.listener()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| WireError::transport("attach listener to wait set", format!("{e:?}")))?;
+    let mut fired = vec![false; inputs.len()];
     loop {
         crate::heartbeat::beat();
         // A timeout only as a safety net against a lost wake-up; an idle stage sleeps.
+        fired.fill(false);
         let result = waitset
-            .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(500))
+            .wait_and_process_once_with_timeout(
+                |id| {
+                    for (f, g) in fired.iter_mut().zip(&guards) {
+                        *f |= id.has_event_from(g);
+                    }
+                    CallbackProgression::Continue
+                },
+                Duration::from_millis(500),
+            )
             .map_err(|e| WireError::transport("wait", format!("{e:?}")))?;
         let woke_ns = clock.now_ns();
-        for input in inputs {
-            input.take_events()?;
+        // Only the inputs that woke the stage have events to take (a system call each, one
+        // more per event): backproject, woken by one of its four, no longer asks the other
+        // three. After a timeout every input is asked, in case a wake-up was lost.
+        let timed_out = !fired.contains(&true);
+        for (input, &f) in inputs.iter().zip(&fired) {
+            if f || timed_out {
+                input.take_events()?;
+            }
         }
         // Drain after taking the events: a sample is queued before its producer's end of
         // stream is notified, so this step sees everything an ended input will ever send.
