@@ -209,8 +209,9 @@ impl CameraOutputs {
         Ok((rgb, depth))
     }
 
-    /// Stamps ingest's hop (received at `recv_ns`, the delivery) and sends depth, then RGB: the
-    /// detector wakes on RGB, and backproject must already hold the depth when its detections come.
+    /// Stamps ingest's hop (received at `recv_ns`, the delivery) and sends RGB, then depth: the
+    /// detector, first on the frame's path, gets a core first, and backproject has the depth
+    /// long before the detections (it waits for a frame's depth if they ever come first).
     pub(crate) fn send(
         &self,
         mut rgb: Frame,
@@ -227,13 +228,13 @@ impl CameraOutputs {
             )?;
         }
         {
-            let _span = tracing::trace_span!("send", boundary = self.depth.boundary()).entered();
-            depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
-            self.depth.sent()?;
+            let _span = tracing::trace_span!("send", boundary = self.rgb.boundary()).entered();
+            rgb.send().map_err(|e| WireError::transport("send an RGB frame", e))?;
+            self.rgb.sent()?;
         }
-        let _span = tracing::trace_span!("send", boundary = self.rgb.boundary()).entered();
-        rgb.send().map_err(|e| WireError::transport("send an RGB frame", e))?;
-        self.rgb.sent()
+        let _span = tracing::trace_span!("send", boundary = self.depth.boundary()).entered();
+        depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
+        self.depth.sent()
     }
 
     /// Ends both streams.
