@@ -13,7 +13,8 @@
 //! Messages go back to back: the next is sent once the answer to the last has arrived. A fourth
 //! column sends event-driven messages 33 ms apart, as a 30 Hz camera does
 //! (`REACHLINE_TRANSPORT_PACED`, default 150 per cell): the receiver has gone to sleep, its CPU
-//! idle, before each one. That is the floor a pipeline hop at 30 Hz stands on.
+//! idle, before each one. That is the floor a pipeline hop at 30 Hz stands on. Its five sizes
+//! take turns, a message each, so they are measured over the same 27 s.
 //!
 //! The iceoryx2 services here are the smallest that work (one publisher, one subscriber, a
 //! queue of one): the floor under every hop of the pipeline, whose services are larger.
@@ -26,6 +27,8 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use reachline_wire::{FrameName, Header, StageId, create_node, monotonic_ns, service};
 
@@ -82,48 +85,36 @@ fn percentile(sorted: &[i64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize] as f64 * 1e-3
 }
 
-/// One cell: `n` one-way latencies (ns) of `len`-byte payloads, busy-polling or event-driven,
-/// back to back or `gap` apart.
-fn iceoryx2_cell(len: usize, poll: bool, n: usize, gap: Option<Duration>) -> Vec<i64> {
-    let instance = format!("bench-transport-{}", std::process::id());
-    let mut out = Vec::with_capacity(n);
-    {
+/// The sender's end of a ping-pong with a receiver process: `len`-byte payloads over iceoryx2,
+/// on an instance of its own (so several can run at once).
+struct Link {
+    instance: String,
+    len: usize,
+    poll: bool,
+    publisher: Publisher<ipc::Service, [u8], Header>,
+    subscriber: Subscriber<ipc::Service, Header, ()>,
+    ping: Notifier<ipc::Service>,
+    pong: Listener<ipc::Service>,
+    child: Child,
+    _node: Node<ipc::Service>, // last: dropped after the ports
+}
+
+impl Link {
+    /// Starts the receiver and waits until it has answered a first ping.
+    fn new(len: usize, poll: bool, tag: usize) -> Link {
+        let instance = format!("bench-transport-{}-{tag}", std::process::id());
         let node = create_node(&instance, "sender").unwrap();
         let (pings, pongs) = services(&node, &instance);
         let publisher = pings.publisher_builder().initial_max_slice_len(len).create().unwrap();
         let subscriber = pongs.subscriber_builder().create().unwrap();
-        let (ping_notifier, _) = events(&node, &instance, "ping_event");
-        let (_, pong_listener) = events(&node, &instance, "pong_event");
-        let mut child = spawn(&format!("{}:{instance}:{len}", if poll { "poll" } else { "event" }));
-        let wait_pong = |seq: u64| -> Header {
-            let start = Instant::now();
-            loop {
-                if let Some(s) = subscriber.receive().unwrap()
-                    && s.payload().seq == seq
-                {
-                    return *s.payload();
-                }
-                assert!(start.elapsed() < WATCHDOG, "no pong {seq}");
-                if poll {
-                    core::hint::spin_loop();
-                } else {
-                    pong_listener.timed_wait(|_| {}, Duration::from_millis(100)).unwrap();
-                }
-            }
-        };
-        // The receiver says it is ready by answering a first ping.
-        let send = |seq: u64| -> i64 {
-            let mut sample = publisher.loan_slice_uninit(len).unwrap().write_from_fn(|i| (i as u64 ^ seq) as u8);
-            let ns = monotonic_ns();
-            *sample.user_header_mut() = header(seq, ns);
-            sample.send().unwrap();
-            ping_notifier.notify().unwrap();
-            ns
-        };
+        let (ping, _) = events(&node, &instance, "ping_event");
+        let (_, pong) = events(&node, &instance, "pong_event");
+        let child = spawn(&format!("{}:{instance}:{len}", if poll { "poll" } else { "event" }));
+        let link = Link { instance, len, poll, publisher, subscriber, ping, pong, child, _node: node };
         let start = Instant::now();
         loop {
-            send(0);
-            if let Some(s) = subscriber.receive().unwrap()
+            link.send(0);
+            if let Some(s) = link.subscriber.receive().unwrap()
                 && s.payload().seq == 0
             {
                 break;
@@ -131,20 +122,74 @@ fn iceoryx2_cell(len: usize, poll: bool, n: usize, gap: Option<Duration>) -> Vec
             assert!(start.elapsed() < WATCHDOG, "the receiver never answered");
             std::thread::sleep(Duration::from_millis(5));
         }
-        for seq in 1..=(n as u64 + n as u64 / 10) {
-            if let Some(gap) = gap {
-                std::thread::sleep(gap);
+        link
+    }
+
+    /// Fills a payload in shared memory, stamps it and sends it; returns the stamp.
+    fn send(&self, seq: u64) -> i64 {
+        let mut sample = self.publisher.loan_slice_uninit(self.len).unwrap().write_from_fn(|i| (i as u64 ^ seq) as u8);
+        let ns = monotonic_ns();
+        *sample.user_header_mut() = header(seq, ns);
+        sample.send().unwrap();
+        self.ping.notify().unwrap();
+        ns
+    }
+
+    /// Message `seq`'s one-way latency, ns: sent, then the receiver's stamp from its answer.
+    fn one_way(&self, seq: u64) -> i64 {
+        let sent = self.send(seq);
+        let start = Instant::now();
+        loop {
+            if let Some(s) = self.subscriber.receive().unwrap()
+                && s.payload().seq == seq
+            {
+                return s.payload().trail.hops()[0].recv_ns - sent;
             }
-            let sent = send(seq);
-            let pong = wait_pong(seq);
-            if seq > n as u64 / 10 {
-                out.push(pong.trail.hops()[0].recv_ns - sent);
+            assert!(start.elapsed() < WATCHDOG, "no pong {seq}");
+            if self.poll {
+                core::hint::spin_loop();
+            } else {
+                self.pong.timed_wait(|_| {}, Duration::from_millis(100)).unwrap();
             }
         }
-        send(STOP);
-        reap(&mut child);
     }
-    service::remove_instance_leftovers(&instance).unwrap();
+
+    /// Stops the receiver and removes the instance's shared memory.
+    fn finish(mut self) {
+        self.send(STOP);
+        reap(&mut self.child);
+        let instance = self.instance.clone();
+        drop(self);
+        service::remove_instance_leftovers(&instance).unwrap();
+    }
+}
+
+/// One cell: `n` one-way latencies (ns) of `len`-byte payloads back to back, busy-polling or
+/// event-driven, after `n / 10` to warm up.
+fn iceoryx2_cell(len: usize, poll: bool, n: usize) -> Vec<i64> {
+    let link = Link::new(len, poll, 0);
+    let out = (1..=(n + n / 10) as u64).map(|seq| link.one_way(seq)).skip(n / 10).collect();
+    link.finish();
+    out
+}
+
+/// The paced column, every size at once: round after round one event-driven message of each
+/// size, each `gap` after the one before (of any size), so that all sizes sample the same
+/// seconds of the machine. Measured one size after another, a few seconds each, one size's
+/// floor once came out at a third of the others' (a quiet stretch of this VM).
+fn paced_cells(lens: &[usize], n: usize, gap: Duration) -> Vec<Vec<i64>> {
+    let links: Vec<Link> = lens.iter().enumerate().map(|(k, &len)| Link::new(len, false, k)).collect();
+    let mut out = vec![Vec::with_capacity(n); links.len()];
+    for seq in 1..=(n + n / 10) as u64 {
+        for (link, out) in links.iter().zip(&mut out) {
+            std::thread::sleep(gap);
+            let ns = link.one_way(seq);
+            if seq > (n / 10) as u64 {
+                out.push(ns);
+            }
+        }
+    }
+    links.into_iter().for_each(Link::finish);
     out
 }
 
@@ -250,14 +295,15 @@ fn main() {
     println!("one-way latency, {n} messages per cell back to back, {paced} paced (p50 / p99, us)\n");
     println!("| payload | {} | socket / iceoryx2 event-driven (p50) |", MODES.join(" | "));
     println!("|---|---|---|---|---|---|");
+    let mut paced_ns = paced_cells(&SIZES.map(|(_, len)| len), paced, PACE).into_iter();
     for (name, len) in SIZES {
         let mut cells = Vec::new();
         for (k, mode) in MODES.iter().enumerate() {
             let mut ns = match k {
-                0 => iceoryx2_cell(len, false, n, None),
-                1 => iceoryx2_cell(len, true, n, None),
+                0 => iceoryx2_cell(len, false, n),
+                1 => iceoryx2_cell(len, true, n),
                 2 => socket_cell(len, n),
-                _ => iceoryx2_cell(len, false, paced, Some(PACE)),
+                _ => paced_ns.next().unwrap(),
             };
             ns.sort_unstable();
             let (p50, p99) = (percentile(&ns, 0.5), percentile(&ns, 0.99));
