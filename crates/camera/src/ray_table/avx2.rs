@@ -1,8 +1,8 @@
 //! The AVX2 inner loop of whole-image back-projection, eight pixels a step, taken at run time
-//! when the CPU has AVX2 (x86-64 CPUs since 2013; the SSE2 loop stays for the rest).
+//! when the CPU has AVX2 (Intel's since 2013, AMD's since 2015; the SSE2 loop stays for the rest).
 //!
-//! The SSE2 loop was bound by its instructions, not by memory: 0.68 ns a pixel whether the
-//! image fitted L1 or filled L3, twice a memcpy of the cloud. Eight lanes halve the
+//! The SSE2 loop was bound by its instructions, not by memory: 0.68–0.73 ns a pixel whether
+//! the image fitted L2 or filled L3, twice a memcpy of the cloud. Eight lanes halve the
 //! instructions a pixel. The interleave is the SSE2 one within each 128-bit half, then three
 //! half swaps put the eight points in order.
 //!

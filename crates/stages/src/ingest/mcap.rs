@@ -12,7 +12,7 @@
 //!
 //! The recording is read into memory when the config is loaded. Each frame is copied into its
 //! loaned shared memory well before its delivery time (3 ms after the previous frame's send), so
-//! the copy (4.6 MB at 1280x720) never delays a delivery; `late_by_ms` in ingest's report says
+//! the copy (4.6 MB at 1280x720) no longer delays a delivery; `late_by_ms` in ingest's report says
 //! by how much a delivery came after its time, `copy_ahead_ms` how early the copy finished.
 //!
 //! Config (written by `reachline replay`, with the keys every source takes, in [`super`]):

@@ -26,7 +26,10 @@ pub mod tum;
 use std::path::Path;
 
 use iceoryx2::prelude::ipc;
+use std::mem::MaybeUninit;
+
 use iceoryx2::sample_mut::SampleMut;
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
 use reachline_wire::service::{DEPTH, FRAMES};
@@ -169,15 +172,9 @@ impl CameraOutputs {
     /// Loans the next RGB and depth frames from shared memory, headers written, pixels zeroed.
     pub(crate) fn loan(&self, header: Header, depth_units_per_m: f64) -> Result<(Frame, Frame), StageError> {
         let px = self.width as usize * self.height as usize;
-        let loan = |out: &ImageOutput, len: usize, what: &str| {
-            out.publisher.loan_slice_uninit(len).map_err(|e| WireError::transport(format!("loan a {what} frame"), e))
-        };
-        let mut rgb = loan(&self.rgb, px * 3, "RGB")?.write_from_fn(|_| 0);
-        *rgb.user_header_mut() = ImageHeader::packed(header, self.width, self.height, Encoding::Rgb8, 0.0);
-        let mut depth = loan(&self.depth, px * 2, "depth")?.write_from_fn(|_| 0);
-        *depth.user_header_mut() =
-            ImageHeader::packed(header, self.width, self.height, Encoding::DepthU16, depth_units_per_m);
-        Ok((rgb, depth))
+        let rgb = self.loan_one(&self.rgb, px * 3, "RGB")?.write_from_fn(|_| 0);
+        let depth = self.loan_one(&self.depth, px * 2, "depth")?.write_from_fn(|_| 0);
+        Ok(self.with_headers(rgb, depth, header, depth_units_per_m))
     }
 
     /// Loans the next RGB and depth frames, headers written, pixels copied from `rgb` and
@@ -190,23 +187,31 @@ impl CameraOutputs {
         depth: &[u8],
     ) -> Result<(Frame, Frame), StageError> {
         let px = self.width as usize * self.height as usize;
-        let loan = |out: &ImageOutput, bytes: &[u8], per_px: usize, what: &str| {
+        let copied = |out: &ImageOutput, bytes: &[u8], per_px: usize, what: &str| {
             if bytes.len() != px * per_px {
                 let m = format!("a {} B {what} frame into a {}x{} loan", bytes.len(), self.width, self.height);
                 return Err(StageError::Other(m));
             }
-            let sample = out
-                .publisher
-                .loan_slice_uninit(bytes.len())
-                .map_err(|e| WireError::transport(format!("loan a {what} frame"), e))?;
-            Ok(sample.write_from_slice(bytes))
+            Ok(self.loan_one(out, bytes.len(), what)?.write_from_slice(bytes))
         };
-        let mut rgb = loan(&self.rgb, rgb, 3, "RGB")?;
+        let (rgb, depth) = (copied(&self.rgb, rgb, 3, "RGB")?, copied(&self.depth, depth, 2, "depth")?);
+        Ok(self.with_headers(rgb, depth, header, depth_units_per_m))
+    }
+
+    fn loan_one(
+        &self,
+        out: &ImageOutput,
+        len: usize,
+        what: &str,
+    ) -> Result<SampleMutUninit<ipc::Service, [MaybeUninit<u8>], ImageHeader>, StageError> {
+        Ok(out.publisher.loan_slice_uninit(len).map_err(|e| WireError::transport(format!("loan a {what} frame"), e))?)
+    }
+
+    fn with_headers(&self, mut rgb: Frame, mut depth: Frame, header: Header, depth_units_per_m: f64) -> (Frame, Frame) {
         *rgb.user_header_mut() = ImageHeader::packed(header, self.width, self.height, Encoding::Rgb8, 0.0);
-        let mut depth = loan(&self.depth, depth, 2, "depth")?;
         *depth.user_header_mut() =
             ImageHeader::packed(header, self.width, self.height, Encoding::DepthU16, depth_units_per_m);
-        Ok((rgb, depth))
+        (rgb, depth)
     }
 
     /// Stamps ingest's hop (received at `recv_ns`, the delivery) and sends RGB, then depth: the
