@@ -1,11 +1,12 @@
-//! `reachline-bench-report RESULTS README`: the README's generated performance section.
+//! `reachline-bench-report RESULTS DOC`: the generated results of `docs/performance.md`.
 //!
 //! `tools/bench` runs the benchmarks, copies what they wrote (`target/bench/transport.json`,
 //! `target/bench/pipeline.json`, criterion's `estimates.json` of the component benches) into
-//! RESULTS (`tools/bench_report/results/`, committed, so every figure in the README can be traced
-//! to its raw numbers) and runs this. It writes RESULTS/performance.md and the plots beside it,
-//! and replaces the README between `<!-- bench:begin -->` and `<!-- bench:end -->` with the same
-//! text. Medians and ratios come from one run of the harness on one machine, which it names.
+//! RESULTS (`tools/bench_report/results/`, committed, so every figure in the docs can be traced
+//! to its raw numbers) and runs this with DOC `docs/performance.md`. It writes
+//! RESULTS/performance.md and the plots beside it, and replaces DOC between `<!-- bench:begin -->`
+//! and `<!-- bench:end -->` with the same text, its plot links made relative to DOC's folder.
+//! Medians and ratios come from one run of the harness on one machine, which it names.
 
 mod plots;
 
@@ -154,16 +155,9 @@ fn hop_bytes(w: f64, h: f64) -> [f64; 4] {
     [w * h * 3.0, 7424.0, 14656.0, 504.0]
 }
 
-fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let (results, readme, previous) = match args.as_slice() {
-        [r, m] => (r, m, None),
-        [r, m, p] => (r, m, Some(PathBuf::from(p))),
-        _ => bail!("usage: reachline-bench-report RESULTS_DIR README.md [PREVIOUS_RESULTS_DIR]"),
-    };
-    let results = PathBuf::from(results);
-    let transport = read(&results.join("transport.json"))?;
-    let pipeline = read(&results.join("pipeline.json"))?;
+/// The generated section, its plot links prefixed with `plots` (the results folder as seen from
+/// the file the section goes into, ending in `/`, or empty beside the plots).
+fn section(results: &Path, transport: &Value, pipeline: &Value, plots: &str) -> Result<String> {
     let crit = results.join("criterion");
     let mut md = String::new();
     let m = &pipeline["machine"];
@@ -242,7 +236,7 @@ fn main() -> Result<()> {
         let (w, h) = (num(&s["width"]), num(&s["height"]));
         let rate = num(&s["rate_hz"]);
         let column = if rate <= 30.0 { PACED } else { EVENT };
-        let floors: f64 = hop_bytes(w, h).iter().map(|b| floor(&transport, column, *b)).sum();
+        let floors: f64 = hop_bytes(w, h).iter().map(|b| floor(transport, column, *b)).sum();
         let hop = |st: &str| over_runs(e, |r| num(&r["hops"][st]["p50"]));
         let sum_hops: f64 = HOPS.iter().map(|st| hop(st).0).sum();
         writeln!(
@@ -269,7 +263,7 @@ fn main() -> Result<()> {
     if e2e.iter().any(|e| e["pooled"]["pipeline_us"]["tail"].is_array()) {
         writeln!(
             md,
-            "The tail at 30 Hz, every round's targets pooled: for each latency, the share of targets slower (log scale). Where the lines of the three frame sizes lie together, the p99 does not depend on the size:\n\n![latency tail](tools/bench_report/results/tail.png)\n"
+            "The tail at 30 Hz, every round's targets pooled: for each latency, the share of targets slower (log scale). Where the lines of the three frame sizes lie together, the p99 does not depend on the size:\n\n![latency tail]({plots}tail.png)\n"
         )?;
     }
 
@@ -296,7 +290,7 @@ fn main() -> Result<()> {
         writeln!(md, "|---|---|---|---|---|---|---|---|")?;
         for (st, bytes) in HOPS.iter().zip(hop_bytes(640.0, 480.0)) {
             let f = |k: &str| over_runs(e, |r| num(&r["hops"][*st][k])).0;
-            let paced = floor(&transport, PACED, bytes);
+            let paced = floor(transport, PACED, bytes);
             writeln!(
                 md,
                 "| into {st} | {} | {} | {} | {} | {} | {} | {:.1}x |",
@@ -305,11 +299,11 @@ fn main() -> Result<()> {
                 us(f("after_wake_p50")),
                 us(f("work_p50")),
                 us(paced),
-                us(floor(&transport, EVENT, bytes)),
+                us(floor(transport, EVENT, bytes)),
                 f("p50") / paced
             )?;
         }
-        writeln!(md, "\n![per hop](tools/bench_report/results/hops.png)\n")?;
+        writeln!(md, "\n![per hop]({plots}hops.png)\n")?;
     }
 
     // Maximum rate.
@@ -396,7 +390,7 @@ fn main() -> Result<()> {
             us(sub_cpu)
         )?;
     }
-    writeln!(md, "\n![scaling](tools/bench_report/results/scaling.png)\n")?;
+    writeln!(md, "\n![scaling]({plots}scaling.png)\n")?;
 
     // Components.
     writeln!(md, "**Components** (criterion medians):\n")?;
@@ -440,7 +434,7 @@ fn main() -> Result<()> {
         let ratios: Vec<f64> = HOPS
             .iter()
             .zip(hop_bytes(640.0, 480.0))
-            .map(|(st, b)| over_runs(e, |r| num(&r["hops"][*st]["p50"])).0 / floor(&transport, PACED, b))
+            .map(|(st, b)| over_runs(e, |r| num(&r["hops"][*st]["p50"])).0 / floor(transport, PACED, b))
             .collect();
         let worst = ratios.iter().copied().fold(0.0, f64::max);
         let list: Vec<String> = ratios.iter().map(|r| format!("{r:.1}x")).collect();
@@ -549,11 +543,53 @@ fn main() -> Result<()> {
          aside. The verdict in the aims' own rows stays the pooled p99's.\n"
     )?;
 
+    Ok(md)
+}
+
+/// `to` as a relative link from the folder `from`, ending in `/` (empty when they are the same).
+/// Both absolute, or both relative to the same folder.
+fn relative(from: &Path, to: &Path) -> String {
+    let (from, to): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+    let mut link = String::new();
+    for _ in common..from.len() {
+        link += "../";
+    }
+    for part in &to[common..] {
+        link += &part.as_os_str().to_string_lossy();
+        link += "/";
+    }
+    link
+}
+
+/// `text` with everything between the markers replaced by `md`.
+fn replace_section(text: &str, md: &str) -> Option<String> {
+    let b = text.find(BEGIN)?;
+    let e = b + text[b..].find(END)?;
+    Some(format!("{}{BEGIN}\n{md}{}", &text[..b], &text[e..]))
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (results, doc, previous) = match args.as_slice() {
+        [r, m] => (r, m, None),
+        [r, m, p] => (r, m, Some(PathBuf::from(p))),
+        _ => bail!("usage: reachline-bench-report RESULTS_DIR docs/performance.md [PREVIOUS_RESULTS_DIR]"),
+    };
+    let results = PathBuf::from(results);
+    let transport = read(&results.join("transport.json"))?;
+    let pipeline = read(&results.join("pipeline.json"))?;
+    // The plots as the doc's folder sees them: absolute paths, so `..` and symlinks resolve.
+    let doc_dir = Path::new(doc).parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let (Ok(from), Ok(to)) = (doc_dir.canonicalize(), results.canonicalize()) else {
+        bail!("cannot resolve {} or {}", doc_dir.display(), results.display());
+    };
+    let md = section(&results, &transport, &pipeline, &relative(&from, &to))?;
     plots::tail(&results.join("tail.png"), &pipeline)?;
     plots::hops(&results.join("hops.png"), &pipeline, &transport)?;
     plots::scaling(&results.join("scaling.png"), &pipeline)?;
     // Against the results this run replaces: what got slower, so a regression is seen in review.
-    let mut full = md.clone();
+    let mut full = section(&results, &transport, &pipeline, "")?;
     if let Some(previous) = previous.filter(|p| p.join("pipeline.json").is_file()) {
         let changes = regressions(&headline(&previous)?, &headline(&results)?);
         print!("{changes}");
@@ -561,13 +597,12 @@ fn main() -> Result<()> {
     }
     std::fs::write(results.join("performance.md"), &full)?;
 
-    let text = std::fs::read_to_string(readme).with_context(|| format!("cannot read {readme}"))?;
-    let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
-        bail!("{readme}: no {BEGIN} … {END} section to replace");
+    let text = std::fs::read_to_string(doc).with_context(|| format!("cannot read {doc}"))?;
+    let Some(updated) = replace_section(&text, &md) else {
+        bail!("{doc}: no {BEGIN} … {END} section to replace");
     };
-    let updated = format!("{}{BEGIN}\n{md}{}", &text[..b], &text[e..]);
-    std::fs::write(readme, updated).with_context(|| format!("cannot write {readme}"))?;
-    println!("written: {} and the section of {readme}", results.join("performance.md").display());
+    std::fs::write(doc, updated).with_context(|| format!("cannot write {doc}"))?;
+    println!("written: {} and the section of {doc}", results.join("performance.md").display());
     Ok(())
 }
 
@@ -648,5 +683,38 @@ mod tests {
         let (m, text) = paired(&changes);
         assert!((m - 10.0).abs() < 1e-9, "{m}");
         assert_eq!(text, "+10 % (rounds: +10, -5, +100)");
+    }
+
+    #[test]
+    fn plot_links_are_relative_to_the_doc() {
+        let results = Path::new("/repo/tools/bench_report/results");
+        assert_eq!(relative(Path::new("/repo/docs"), results), "../tools/bench_report/results/");
+        assert_eq!(relative(Path::new("/repo"), results), "tools/bench_report/results/");
+        assert_eq!(relative(results, results), "");
+    }
+
+    #[test]
+    fn only_the_text_between_the_markers_is_replaced() {
+        let doc = format!("# Performance\n\nby hand\n\n{BEGIN}\nold figures\n{END}\n\nalso by hand\n");
+        let updated = replace_section(&doc, "new figures\n").unwrap();
+        assert_eq!(updated, format!("# Performance\n\nby hand\n\n{BEGIN}\nnew figures\n{END}\n\nalso by hand\n"));
+        assert_eq!(replace_section(&updated, "new figures\n").unwrap(), updated);
+        assert!(replace_section("no markers", "x").is_none());
+        // An end marker before the begin marker is not a section.
+        assert!(replace_section(&format!("{END}\n{BEGIN}\n"), "x").is_none());
+    }
+
+    /// The committed doc has its markers, and its plot links resolve from `docs/`.
+    #[test]
+    fn the_performance_doc_has_the_section_and_its_plots() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let doc = std::fs::read_to_string(root.join("docs/performance.md")).unwrap();
+        assert!(replace_section(&doc, "").is_some(), "docs/performance.md has no {BEGIN} … {END}");
+        for plot in ["tail.png", "hops.png", "scaling.png"] {
+            let link = format!("](../tools/bench_report/results/{plot})");
+            if doc.contains(&link) {
+                assert!(root.join("tools/bench_report/results").join(plot).is_file(), "{plot}");
+            }
+        }
     }
 }
