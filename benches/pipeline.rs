@@ -1,7 +1,7 @@
 //! The whole pipeline as processes: `reachline run` and `reachline replay` of the real binaries,
 //! every stage its own process, frames loaned from shared memory. A benchmark, not a test: it
 //! prints what it measured and writes `target/bench/pipeline.json`; nothing here asserts a time.
-//! `tools/bench` runs it with the micro benchmarks and writes the README's performance section.
+//! `tools/bench` runs it with the micro benchmarks and writes the results in `docs/performance.md`.
 //!
 //! `cargo bench --bench pipeline` (`REACHLINE_BENCH_FRAMES`, default 300 frames per run, 10 s at
 //! 30 Hz; `REACHLINE_BENCH_ROUNDS`, default 5 interleaved rounds of the end-to-end matrix).

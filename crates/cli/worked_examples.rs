@@ -1,7 +1,7 @@
 //! The reference chapter's worked examples, computed with typed frames.
 //!
 //! `reachline demo` prints them and `tests/worked_examples.rs` checks them,
-//! so the numbers in the README and the chapter stay tied to the code.
+//! so the numbers in `docs/conventions.md` and the chapter stay tied to the code.
 
 use std::io::Write;
 

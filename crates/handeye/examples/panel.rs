@@ -1,4 +1,4 @@
-//! Prints the hand-eye benchmark panel as the README's markdown table.
+//! Prints the hand-eye benchmark panel as the markdown table in `docs/calibration.md`.
 //!
 //! `cargo run --release -p reachline-handeye --example panel [TRIALS]`
 

@@ -158,7 +158,7 @@ pub fn margin_markdown(cells: &[Cell], resamples: usize) -> String {
     s
 }
 
-/// The README's panel: 10 to 60 poses, noise 0.05° / 0.5 mm to 1° / 5 mm on
+/// The panel of `docs/calibration.md`: 10 to 60 poses, noise 0.05° / 0.5 mm to 1° / 5 mm on
 /// both sides, and 10 to 30 % gross outliers.
 pub fn standard_scenarios() -> Vec<Scenario> {
     let mut out = Vec::new();

@@ -1,4 +1,4 @@
-//! The benchmark panel's claims, on a smaller panel than the README's.
+//! The benchmark panel's claims, on a smaller panel than the one in `docs/calibration.md`.
 //!
 //! On clean data the default method's median errors beat every baseline's;
 //! with 20 % gross outliers it stays within 2x of its clean error while the

@@ -55,8 +55,8 @@
 //!   0.31 projected points onto a 5040-triangle mesh at 370 k points/s in
 //!   `f32` and 374 k in `f64`, onto a cuboid at 38.9 and 37.9 M points/s.
 //!   Its only cost is memory for meshes (a few thousand triangles:
-//!   negligible). The `query` benchmark measures whole verdicts (README,
-//!   "Performance").
+//!   negligible). The `query` benchmark measures whole verdicts
+//!   (`docs/reachability.md`, "Speed").
 //!
 //! No parry or glam type appears in this crate's public API: points are
 //! [`reachline_frames::Point`]s, poses nalgebra isometries.
