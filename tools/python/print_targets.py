@@ -15,7 +15,8 @@ it: shared memory is written by another process.
 
 Exit status: 0 after --count targets (or at the end of the stream without --count), 1 when no
 target arrived within --timeout or the stream ended before --count, 2 when the service could not
-be opened (e.g. an incompatible layout version). The layout tables are in crates/wire/src/lib.rs.
+be opened (e.g. an incompatible layout version). The layout reference, rendered from the Rust code,
+is docs/wire_layout.md.
 """
 
 import argparse
@@ -113,7 +114,7 @@ class Target(ctypes.Structure):
 
 
 def _check_layout():
-    """The layout table of crates/wire/src/lib.rs (and layout.rs's asserts), checked at start."""
+    """The layout of docs/wire_layout.md (rendered from the Rust code), checked at start."""
     for t, size in [(FrameName, 32), (Hop, 24), (LatencyTrail, 200), (Header, 248), (Target, 504)]:
         assert ctypes.sizeof(t) == size, (t.__name__, ctypes.sizeof(t))
         assert ctypes.alignment(t) == (1 if t is FrameName else 8), t.__name__
