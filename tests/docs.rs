@@ -131,10 +131,11 @@ fn broken_links(file: &Path) -> Vec<String> {
                 }
                 continue;
             }
-            if let Some(anchor) = anchor {
-                if resolved.extension().is_some_and(|e| e == "md") && !anchors(&read(&resolved)).contains(anchor) {
-                    broken.push(format!("{at}: no heading with that anchor"));
-                }
+            if let Some(anchor) = anchor
+                && resolved.extension().is_some_and(|e| e == "md")
+                && !anchors(&read(&resolved)).contains(anchor)
+            {
+                broken.push(format!("{at}: no heading with that anchor"));
             }
         }
     }
