@@ -11,9 +11,6 @@ use std::path::{Path, PathBuf};
 
 const README_MAX_LINES: usize = 250;
 
-/// Generated from the wire crate by its own tooling; until that lands, links to it may dangle.
-const GENERATED_ELSEWHERE: &str = "wire_layout.md";
-
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -125,10 +122,7 @@ fn broken_links(file: &Path) -> Vec<String> {
             let at = format!("{}:{n}: {target}", file.strip_prefix(root()).unwrap_or(file).display());
             let resolved = if path.is_empty() { file.to_path_buf() } else { dir.join(path) };
             if !resolved.exists() {
-                let generated = Path::new(path).file_name().is_some_and(|f| f == GENERATED_ELSEWHERE);
-                if !generated {
-                    broken.push(format!("{at}: no such file"));
-                }
+                broken.push(format!("{at}: no such file"));
                 continue;
             }
             if let Some(anchor) = anchor
