@@ -73,11 +73,11 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     }
 
     let ports = Ports::new(&instance, "rogue").expect("a rogue node joins the instance");
-    let verdicts = ports.output::<Target>(VERDICTS).unwrap();
-    let points = ports.output::<Points>(POINTS).unwrap();
-    let detections = ports.output::<Detections>(DETECTIONS).unwrap();
-    let state = ports.output::<RobotState>(STATE).unwrap();
-    let extrinsic = ports.output::<Extrinsic>(EXTRINSIC).unwrap();
+    let verdicts = ports.output(&VERDICTS).unwrap();
+    let points = ports.output(&POINTS).unwrap();
+    let detections = ports.output(&DETECTIONS).unwrap();
+    let state = ports.output(&STATE).unwrap();
+    let extrinsic = ports.output(&EXTRINSIC).unwrap();
     let now = || reachline_wire::monotonic_ns();
     let mut sent = 0u64;
     for k in 0..40u64 {
@@ -175,7 +175,7 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     assert!(labelled("backproject", "rejected_extrinsic") >= 40 * 2, "{:#}", s["stages"]["backproject"]);
     assert!(labelled("refine", "rejected_state") >= 40 * 2, "{:#}", s["stages"]["refine"]);
 
-    // What each stage said (the README's table of bad inputs quotes it).
+    // What each stage said (docs/reliability.md's table of bad inputs quotes it).
     for (stage, groups) in [
         ("publish", "labelled"),
         ("reach", "labelled"),

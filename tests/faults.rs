@@ -4,7 +4,7 @@
 //! it, the pipeline publishes targets of frames captured after the kill, nothing is published
 //! twice or from invalid data, the recording survives (a killed recorder leaves a readable file
 //! and its successor starts another), and no shared memory is left. The recovery time of each
-//! is printed (the README's fault table quotes them); it is not asserted.
+//! is printed (docs/reliability.md's fault table quotes them); it is not asserted.
 
 use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use reachline_wire::service::POINTS;
 use serde_json::Value;
 
 fn root() -> PathBuf {
@@ -122,6 +123,27 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
         assert!(rest.iter().any(|l| l.contains(&format!("{victim} exited"))), "{}", rest.join("\n"));
         assert_eq!(s["shm_leftovers"], Value::Array(vec![]), "{victim}: the dead process's files are cleaned");
 
+        // Counted across incarnations, exactly: what the victim's processes sent, all of them
+        // together, is what each stage downstream received (their queues are deep enough to
+        // lose nothing; the recorder, which may fall behind, is left out).
+        for (name, b) in s["boundaries"].as_object().unwrap() {
+            assert_eq!(b["exact"], true, "{victim}: {name} counted over every incarnation: {b:#}");
+            if !b["producers"].as_array().unwrap().iter().any(|p| p == victim) {
+                continue;
+            }
+            for (consumer, c) in b["consumers"].as_object().unwrap() {
+                if consumer != "record" {
+                    assert_eq!(c["received"], b["sent"], "{victim}: {name} -> {consumer}: {b:#}");
+                }
+            }
+        }
+        let points = &s["boundaries"][POINTS.name()];
+        assert_eq!(s["frames_processed"], points["sent"], "{victim}: a processed frame is one sent to reach");
+        if victim != "reach" {
+            let reach = &points["consumers"]["reach"];
+            assert_eq!(reach["received"], s["frames_processed"], "{victim}: every processed frame reached reach");
+        }
+
         // What was published, from the recording (a killed recorder's file and its successor's).
         let mut published = targets(&out.join("recording.mcap"));
         if victim == "record" {
@@ -148,7 +170,7 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
         ));
     }
     println!(
-        "\n| stage killed | first target after the kill | frames captured | frames processed (last backproject process) | targets published (last publish process) |"
+        "\n| stage killed | first target after the kill | frames captured | frames processed (every backproject process) | targets published (last publish process) |"
     );
     println!("|---|---|---|---|---|");
     for row in table {

@@ -77,7 +77,12 @@ fn recording() -> &'static [u8] {
         let mut w = RecordWriter::new(Cursor::new(Vec::new()), options).unwrap();
         let ch = w.add_typed_channel::<LatencyRecord>("reachline/x/targets/latency").unwrap();
         for seq in 0..20 {
-            let r = LatencyRecord { boundary: "targets".into(), seq, capture_ns: seq as i64 * 1000, hops: vec![] };
+            let r = LatencyRecord {
+                boundary: reachline_wire::service::TARGETS.name().into(),
+                seq,
+                capture_ns: seq as i64 * 1000,
+                hops: vec![],
+            };
             w.write_message(ch, seq * 1000, &r).unwrap();
         }
         w.finish().unwrap().into_inner()

@@ -18,8 +18,8 @@ use std::time::Duration;
 
 use reachline_stages::Ports;
 use reachline_stages::ports::Wake;
-use reachline_wire::Target;
-use reachline_wire::service::TARGETS;
+
+use reachline_wire::service::{DETECTIONS, FRAMES, TARGETS};
 use serde_json::Value;
 
 fn root() -> PathBuf {
@@ -61,7 +61,7 @@ type Received = Vec<(u64, u32, u32, [f64; 3], i64)>;
 fn controller(instance: String, joined: mpsc::Sender<()>) -> std::thread::JoinHandle<Received> {
     std::thread::spawn(move || {
         let ports = Ports::new(&instance, "controller").expect("the controller joins the replay's instance");
-        let targets = ports.input::<Target>(TARGETS).unwrap();
+        let targets = ports.input(&TARGETS).unwrap();
         joined.send(()).unwrap();
         let mut got = Vec::new();
         let give_up = std::time::Instant::now() + Duration::from_secs(120);
@@ -95,7 +95,7 @@ fn a_camera_at_1_khz_loses_the_oldest_frames_counts_every_loss_and_publishes_not
         .unwrap();
     assert!(status.success(), "reachline run: {status}");
     let recorded = json(&run.join("summary.json"));
-    let recorded_frames = n(&recorded["recording"]["recorded"]["frames"]);
+    let recorded_frames = n(&recorded["recording"]["recorded"][FRAMES.name()]);
     assert!(recorded_frames >= 80, "the recorder kept up at 30 Hz: {:#}", recorded["recording"]);
 
     let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
@@ -137,28 +137,28 @@ fn a_camera_at_1_khz_loses_the_oldest_frames_counts_every_loss_and_publishes_not
     }
     assert_eq!(s["shm_leftovers"], Value::Array(vec![]));
     assert_eq!(n(&s["frames_captured"]), recorded_frames, "the camera delivered every recorded frame");
-    assert_eq!(n(&b["frames"]["sent"]), recorded_frames);
+    assert_eq!(n(&b[FRAMES.name()]["sent"]), recorded_frames);
 
     // Bounded queues: 50 ms between the recorder's wake-ups is 50 frames at 1 kHz, and its
     // frame queue holds 4. It loses the oldest, and every loss is counted.
-    let to_record = &b["frames"]["consumers"]["record"];
+    let to_record = &b[FRAMES.name()]["consumers"]["record"];
     assert!(n(&to_record["lost"]) > recorded_frames / 2, "the recorder queued frames instead: {to_record:#}");
     let rec = &s["recording"];
     // Either count can be absent: behind the camera, every RGB frame the recorder got may be
     // one whose depth it lost (it keeps RGB only beside its depth).
-    let count = |group: &str| rec[group]["frames"].as_u64().unwrap_or(0);
+    let count = |group: &str| rec[group][FRAMES.name()].as_u64().unwrap_or(0);
     let seen = count("recorded") + count("subsampled");
     assert_eq!(seen, n(&to_record["received"]), "the recorder wrote what its port received: {rec:#}");
 
     // Detect works on the newest frame queued and skips the rest; what it received is what it
     // processed, refused or superseded, and what it sent is what it processed.
     let detect = &s["stages"]["detect"];
-    let to_detect = &b["frames"]["consumers"]["detect"];
+    let to_detect = &b[FRAMES.name()]["consumers"]["detect"];
     let refused: u64 = detect["labelled"]["rejected_frames"].as_object().into_iter().flatten().map(|(_, v)| n(v)).sum();
     let processed = n(&detect["counters"]["frames"]);
     assert_eq!(processed + refused + n(&to_detect["superseded"]), n(&to_detect["received"]), "{detect:#}");
-    assert_eq!(n(&b["detections"]["sent"]), processed);
-    assert_eq!(n(&b["frames"]["sent"]), n(&to_detect["received"]) + n(&to_detect["lost"]));
+    assert_eq!(n(&b[DETECTIONS.name()]["sent"]), processed);
+    assert_eq!(n(&b[FRAMES.name()]["sent"]), n(&to_detect["received"]) + n(&to_detect["lost"]));
     let skipped = n(&to_detect["superseded"]) + n(&to_detect["lost"]);
     println!("detect: {processed} of {recorded_frames} frames processed, {skipped} skipped for newer ones");
     assert!(n(&s["frames_processed"]) > 0 && n(&s["targets_published"]) > 0, "{s:#}");
@@ -168,7 +168,7 @@ fn a_camera_at_1_khz_loses_the_oldest_frames_counts_every_loss_and_publishes_not
     // What the controller received: every target the publisher sent, once each, reachable,
     // finite, and younger than the latency budget when publish let it through.
     assert_eq!(received.len() as u64, n(&s["targets_published"]), "the controller missed targets");
-    assert_eq!(n(&b["targets"]["sent"]), received.len() as u64);
+    assert_eq!(n(&b[TARGETS.name()]["sent"]), received.len() as u64);
     let unique: BTreeSet<(u64, u32)> = received.iter().map(|r| (r.0, r.1)).collect();
     assert_eq!(unique.len(), received.len(), "a target was published twice");
     let budget_ns = (s["latency_budget_ms"].as_f64().unwrap() * 1e6) as i64;

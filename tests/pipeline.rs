@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
+use reachline_wire::service::FRAMES;
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -32,6 +33,13 @@ fn run(pipeline: &Path, frames: u64, instance: &str) -> Value {
     let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json written");
     let summary: Value = serde_json::from_str(&text).expect("summary.json is JSON");
     assert!(status.success(), "reachline run failed: {status}\n{text}");
+    // The file matches its published schema, checked by an independent validator, and reads
+    // back as the type the launcher wrote it from.
+    let errors = schema_errors(&summary);
+    assert!(errors.is_empty(), "summary.json does not match {SUMMARY_SCHEMA}:\n{}\n{text}", errors.join("\n"));
+    let typed: reachline_launch::summary::Summary =
+        serde_json::from_str(&text).expect("summary.json reads as a Summary");
+    assert_eq!(serde_json::to_value(&typed).unwrap(), summary, "read back and written again, the summary is the same");
     // Nothing of the run is left: the launcher says so, and the file system agrees.
     assert_eq!(summary["shm_leftovers"], Value::Array(vec![]), "{text}");
     let left = reachline_wire::service::instance_files(instance).expect("list files");
@@ -40,6 +48,17 @@ fn run(pipeline: &Path, frames: u64, instance: &str) -> Value {
         assert_eq!(exit["code"], 0, "stage {name} did not exit cleanly: {exit}");
     }
     summary
+}
+
+const SUMMARY_SCHEMA: &str = "crates/report/schemas/summary.schema.json";
+
+/// What the JSON Schema validator (the `jsonschema` crate, draft 2020-12) finds wrong with a
+/// summary: one line per error, empty when it matches.
+fn schema_errors(summary: &Value) -> Vec<String> {
+    let text = std::fs::read_to_string(root().join(SUMMARY_SCHEMA)).expect("the summary schema");
+    let schema: Value = serde_json::from_str(&text).expect("the summary schema is JSON");
+    let validator = jsonschema::draft202012::new(&schema).expect("the summary schema is a valid draft 2020-12 schema");
+    validator.iter_errors(summary).map(|e| format!("{}: {e}", e.instance_path())).collect()
 }
 
 fn f(v: &Value) -> f64 {
@@ -69,6 +88,20 @@ fn the_default_pipeline_places_targets_at_the_true_points_and_shuts_down_cleanly
     assert!(e2e["n"].as_u64().unwrap() > 0 && f(&e2e["p50"]) >= 8000.0, "the camera's 8 ms is part of e2e: {e2e}");
     for stage in ["ingest", "detect", "backproject", "reach"] {
         assert!(s["latency_us"]["stages"][stage]["n"].as_u64().unwrap_or(0) > 0, "no {stage} hop in the trails: {s:#}");
+    }
+    // The schema check in `run` can fail: this run's summary, spoiled, is refused.
+    assert!(s["recording"].is_object(), "the default pipeline records: {s:#}");
+    for (what, spoil) in [
+        ("a count as a string", &(|s: &mut Value| s["frames_captured"] = "90".into()) as &dyn Fn(&mut Value)),
+        ("a negative count", &|s| s["boundaries"][FRAMES.name()]["consumers"]["detect"]["lost"] = (-1).into()),
+        ("a missing key", &|s| _ = s.as_object_mut().unwrap().remove("stage_exits")),
+        ("an unknown key", &|s| s["latency_us"]["e2e"]["p75"] = 1.0.into()),
+        ("a percentile that is not a number", &|s| s["accuracy"]["world_error_m"]["p50"] = "small".into()),
+    ] {
+        let mut bad = s.clone();
+        spoil(&mut bad);
+        assert_ne!(bad, s, "{what}: nothing changed");
+        assert!(!schema_errors(&bad).is_empty(), "{what}: accepted");
     }
 }
 

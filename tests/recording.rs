@@ -10,6 +10,7 @@ use std::process::{Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use reachline_wire::service::{DEPTH, DETECTIONS, EXTRINSIC, FRAMES, POINTS, STATE, TARGETS, TRUTH, VERDICTS};
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -57,20 +58,20 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     // What each producer says it sent is what the file holds.
     let captured = n(&s["frames_captured"]);
     assert_eq!(captured, 90);
-    for b in ["frames", "depth"] {
+    for b in [FRAMES.name(), DEPTH.name()] {
         assert_eq!(count(b) + n(&s["recording"]["subsampled"][b]), captured, "{b}: recorded + subsampled = captured");
         assert_eq!(count(b), captured.div_ceil(10), "{b}: one frame in 10 is recorded");
     }
-    assert_eq!(count("camera_info"), count("frames"));
-    assert_eq!(count("state"), stage("ingest", "counters", "states"));
-    assert_eq!(count("truth"), stage("ingest", "counters", "truth"));
-    assert_eq!(count("detections"), stage("detect", "counters", "frames"));
-    assert_eq!(count("points"), n(&s["frames_processed"]));
-    assert_eq!(count("verdicts"), n(&s["detections"]), "one verdict per detection");
-    assert_eq!(count("targets"), n(&s["targets_published"]));
-    assert_eq!(count("targets/latency"), count("targets"));
-    assert_eq!(count("targets/scene"), count("targets"));
-    assert!(count("extrinsic") >= 1 && count("extrinsic/tf") == count("extrinsic"));
+    assert_eq!(count("camera_info"), count(FRAMES.name()));
+    assert_eq!(count(STATE.name()), stage("ingest", "counters", "states"));
+    assert_eq!(count(TRUTH.name()), stage("ingest", "counters", "truth"));
+    assert_eq!(count(DETECTIONS.name()), stage("detect", "counters", "frames"));
+    assert_eq!(count(POINTS.name()), n(&s["frames_processed"]));
+    assert_eq!(count(VERDICTS.name()), n(&s["detections"]), "one verdict per detection");
+    assert_eq!(count(TARGETS.name()), n(&s["targets_published"]));
+    assert_eq!(count(&format!("{}/latency", TARGETS.name())), count(TARGETS.name()));
+    assert_eq!(count(&format!("{}/scene", TARGETS.name())), count(TARGETS.name()));
+    assert!(count(EXTRINSIC.name()) >= 1 && count(&format!("{}/tf", EXTRINSIC.name())) == count(EXTRINSIC.name()));
     // ... and what the recorder says it wrote.
     for (channel, recorded) in s["recording"]["recorded"].as_object().unwrap() {
         assert_eq!(count(channel), n(recorded), "{channel}");
@@ -79,10 +80,15 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     // Nothing was missed, and the summary says so per channel. (Refine's first extrinsic goes
     // out before the recorder subscribes; it re-sends every 100 ms.)
     let lost = s["recording"]["lost"].as_object().expect("lost per channel");
-    for b in ["frames", "depth", "state", "truth", "detections", "points", "verdicts", "targets"] {
+    for b in [FRAMES, DEPTH]
+        .map(|b| b.id())
+        .into_iter()
+        .chain([STATE.id(), TRUTH.id(), DETECTIONS.id(), POINTS.id(), VERDICTS.id(), TARGETS.id()])
+        .map(|b| b.name())
+    {
         assert_eq!(lost.get(b).and_then(Value::as_u64), Some(0), "{b}: {:#}", s["recording"]);
     }
-    assert!(lost["extrinsic"].as_u64().unwrap() <= 1, "{:#}", s["recording"]);
+    assert!(lost[EXTRINSIC.name()].as_u64().unwrap() <= 1, "{:#}", s["recording"]);
 
     // The run can be reproduced from the file: the pipeline and every config it loaded.
     let run = rec.run().unwrap().expect("reachline.run metadata");
@@ -101,8 +107,10 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
         assert!(out.join(f).is_file(), "{f} written");
     }
     let report: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let records: Vec<Value> =
-        rec.messages_on(&topic("targets/latency")).map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
+    let records: Vec<Value> = rec
+        .messages_on(&topic(&format!("{}/latency", TARGETS.name())))
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect();
     assert_eq!(records.len() as u64, n(&s["targets_published"]));
     assert_eq!(n(&report["targets"]), records.len() as u64);
     let nearest_rank = |mut v: Vec<f64>, q: f64| {

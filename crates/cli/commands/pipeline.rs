@@ -59,20 +59,24 @@ pub fn run(
     let meta = reachline_stages::record::run_metadata(pipeline)?;
     let started = reachline_wire::unix_ns();
     let summary = reachline_launch::run(&p, &options)?;
-    let evidence = reachline_report::Evidence::new(&meta, &summary, started, reachline_wire::unix_ns());
+    let summary_value = serde_json::to_value(&summary).context("summary as JSON")?;
+    let evidence = reachline_report::Evidence::new(&meta, &summary_value, started, reachline_wire::unix_ns());
     let evidence_path = out.join(reachline_report::evidence::FILE);
     evidence.write(&evidence_path)?;
     if !quiet {
         print!("{}", summary::table(&summary));
         println!("summary: {}", out.join("summary.json").display());
         println!("evidence: {}", evidence_path.display());
-        if let Some(file) = summary["trace"]["file"].as_str() {
-            println!("trace: {file} ({} spans; open it in ui.perfetto.dev)", summary["trace"]["spans"]);
-        } else if let Some(e) = summary["trace"]["error"].as_str() {
-            println!("trace: not merged: {e}");
+        if let Some(trace) = &summary.trace {
+            if let Some(file) = &trace.file {
+                let spans = trace.spans.map_or("null".into(), |n| n.to_string());
+                println!("trace: {} ({spans} spans; open it in ui.perfetto.dev)", file.display());
+            } else if let Some(e) = &trace.error {
+                println!("trace: not merged: {e}");
+            }
         }
     }
-    Ok(if summary["ok"] == serde_json::Value::Bool(true) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    Ok(if summary.ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
 /// Spans one stage process keeps for `--trace` (about 48 bytes each, stored as they close).
@@ -142,6 +146,7 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
         pipeline: pipeline.to_path_buf(),
         out_dir: out_dir.unwrap_or_else(|| PathBuf::from(".")),
         incarnation: incarnation.unwrap_or(0),
+        report: report.clone(),
     };
     // CPU time at READY, so a run's CPU per frame leaves out loading the configs (the ray table).
     let mut at_ready = None;

@@ -14,7 +14,6 @@ use anyhow::{Context, Result};
 use reachline_stages::ports::{Wake, run_until_end};
 use reachline_stages::stats::Series;
 use reachline_stages::{Clock, MonotonicClock, Ports};
-use reachline_wire::Target;
 use reachline_wire::service::TARGETS;
 use serde_json::json;
 
@@ -36,14 +35,15 @@ pub fn run(args: &TargetsArgs<'_>, out: &mut impl Write) -> Result<ExitCode> {
     // Node names need not be unique, but one per process keeps `iox2 node list` readable.
     let ports = Ports::new(args.instance, &format!("targets-{}", std::process::id()))
         .with_context(|| format!("cannot join instance {:?}", args.instance))?;
-    let targets = ports.input::<Target>(TARGETS)?;
+    let targets = ports.input(&TARGETS)?;
     let (mut received, mut refused) = (0u64, 0u64);
     let (mut delivery, mut age) = (Series::default(), Series::default());
     let joined_cpu = super::pipeline::main_thread_cpu_seconds();
     writeln!(out, "# joined {}; seq detection p_WT(m) capture->here(us) publish->here(us)", args.instance)?;
     out.flush()?;
     let inputs: [&dyn Wake; 1] = [&targets];
-    run_until_end(&clock, &inputs, |_| {
+    let mut stats = reachline_stages::Stats::default(); // a subscriber writes no report
+    run_until_end(&clock, &ports, &inputs, &mut stats, |_, _| {
         while let Some(sample) = targets.receive()? {
             let now = clock.now_ns();
             let t = sample.payload();

@@ -12,10 +12,11 @@ use iceoryx2::node::{Node, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
+use reachline_stages::live;
 use reachline_stages::pipeline::Restart;
 use reachline_stages::{Pipeline, StageSpec};
+use reachline_summary::{Summary, Trace};
 use reachline_wire::service;
-use serde_json::Value;
 
 use crate::summary::{self, StageExit};
 use crate::{LaunchError, RunOptions, is_source};
@@ -44,6 +45,8 @@ struct Running {
     hung: bool,
     /// Resident memory of its processes, KiB, sampled about once a second once ready.
     rss: Rss,
+    /// The traffic counts of each incarnation, oldest first, in shared memory the launcher owns.
+    boards: Vec<live::Board>,
 }
 
 /// Resident memory samples of one stage: the first and last once ready, and the largest.
@@ -89,6 +92,8 @@ struct Launch<'a> {
     instance: &'a str,
     frames: Option<u64>,
     tx: mpsc::Sender<Line>,
+    /// The launcher's own node, which creates each incarnation's traffic blackboard.
+    node: Node<ipc::Service>,
 }
 
 /// The first restart waits this long, each next one twice as long, up to [`MAX_BACKOFF`].
@@ -119,8 +124,9 @@ fn spawn(
     index: usize,
     log: &Path,
     restarts: &[String],
-) -> Result<Child, LaunchError> {
+) -> Result<(Child, live::Board), LaunchError> {
     let io = |what: String| move |source| LaunchError::Io { what, source };
+    let board = live::Board::create(&l.node, l.instance, spec, restarts.len() as u32)?;
     let stderr = if restarts.is_empty() {
         File::create(log).map_err(io(format!("create {}", log.display())))?
     } else {
@@ -153,7 +159,7 @@ fn spawn(
         .arg("--instance")
         .arg(l.instance)
         .arg("--report")
-        .arg(report_path(options, spec))
+        .arg(report_path(options, spec, restarts.len()))
         .arg("--out-dir")
         .arg(&options.out)
         .stdin(Stdio::null())
@@ -189,12 +195,12 @@ fn spawn(
     if options.verbose {
         eprintln!("reachline run: started {} (pid {})", spec.name, child.id());
     }
-    Ok(child)
+    Ok((child, board))
 }
 
 /// Runs `pipeline` to completion (or Ctrl-C) and returns the summary written to
 /// `<out>/summary.json`; the summary's `ok` is false when a stage failed or files were left.
-pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchError> {
+pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchError> {
     SignalHandler::termination_requested(); // installs the SIGINT/SIGTERM handlers now
     let instance = options.instance.clone().unwrap_or_else(|| pipeline.instance.clone());
     service::validate_name("instance", &instance)?;
@@ -207,7 +213,9 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
         std::fs::create_dir_all(&dir).map_err(io(format!("create {}", dir.display())))?;
     }
     for spec in &pipeline.stages {
-        let _ = std::fs::remove_file(report_path(options, spec));
+        for incarnation in 0..=spec.max_restarts as usize {
+            let _ = std::fs::remove_file(report_path(options, spec, incarnation));
+        }
         let _ = std::fs::remove_file(trace_path(options, spec));
     }
     if options.trace {
@@ -217,7 +225,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
     let frames = if options.duration.is_some() { options.frames } else { options.frames.or(pipeline.frames) };
 
     let (tx, rx) = mpsc::channel::<Line>();
-    let launch = Launch { pipeline, options, instance: &instance, frames, tx };
+    let node = service::create_node(&instance, "launcher")?;
+    let launch = Launch { pipeline, options, instance: &instance, frames, tx, node };
     let mut running: Vec<Running> = Vec::new();
     let order: Vec<&StageSpec> = pipeline
         .stages
@@ -238,7 +247,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             break;
         }
         let log = options.out.join("logs").join(format!("{}.log", spec.name));
-        let child = spawn(&launch, spec, i, &log, &[])?;
+        let (child, board) = spawn(&launch, spec, i, &log, &[])?;
         running.push(Running {
             spec: (*spec).clone(),
             index: i,
@@ -251,6 +260,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
             last_beat: Instant::now(),
             hung: false,
             rss: Rss::default(),
+            boards: vec![board],
         });
         ready.push(false);
     }
@@ -321,18 +331,28 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
         signal_all(&running, Signal::Kill, |r| r.exit.is_none());
         wait_all(&mut running, TERM_TIMEOUT);
     }
-    // Every process of the instance is gone: remove what iceoryx2 keeps and check nothing is left.
+    // Every stage process is gone: read what each incarnation counted, then let go of the
+    // launcher's own iceoryx2 resources before removing what iceoryx2 keeps.
+    let traffic: Vec<Vec<live::Counts>> =
+        running.iter().map(|r| r.boards.iter().map(live::Board::read).collect()).collect::<Result<_, _>>()?;
+    for r in &mut running {
+        r.boards.clear();
+    }
+    drop(launch);
     service::remove_instance_leftovers(&instance)?;
     let left = service::instance_files(&instance)?;
     let exits: Vec<StageExit> = running
         .iter()
-        .map(|r| StageExit {
+        .zip(traffic)
+        .map(|(r, traffic)| StageExit {
+            traffic,
             name: r.spec.name.clone(),
             kind: r.spec.kind,
             code: r.exit.and_then(|s| s.code()),
             signal: r.exit.and_then(|s| s.signal()),
             log: r.log.clone(),
-            report: report_path(options, &r.spec),
+            report: report_path(options, &r.spec, r.restarts.len()),
+            earlier_reports: (0..r.restarts.len()).map(|n| report_path(options, &r.spec, n)).collect(),
             restarts: r.restarts.clone(),
             rss_kib: (r.rss.samples > 0)
                 .then(|| [r.rss.first_kib.unwrap_or(0), r.rss.last_kib.unwrap_or(0), r.rss.max_kib]),
@@ -340,7 +360,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Value, LaunchErr
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
     if options.trace {
-        summary["trace"] = merge_traces(pipeline, options);
+        summary.trace = Some(merge_traces(pipeline, options));
     }
     let path = options.out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
@@ -423,7 +443,9 @@ fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), Launc
             }
             Some(at) if now >= at => {
                 r.restarts.push(if r.hung { Hung(status) } else { Exited(status) }.into());
-                r.child = spawn(launch, &r.spec, r.index, &r.log, &r.restarts)?;
+                let (child, board) = spawn(launch, &r.spec, r.index, &r.log, &r.restarts)?;
+                r.child = child;
+                r.boards.push(board);
                 r.exit = None;
                 r.restart_at = None;
                 (r.ready, r.hung) = (false, false);
@@ -434,8 +456,13 @@ fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), Launc
     Ok(())
 }
 
-fn report_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
-    options.out.join("stages").join(format!("{}.json", spec.name))
+/// `stages/<name>.json` for the first process of a stage, `stages/<name>.<n>.json` for its n-th restart.
+fn report_path(options: &RunOptions, spec: &StageSpec, incarnation: usize) -> std::path::PathBuf {
+    let file = match incarnation {
+        0 => format!("{}.json", spec.name),
+        n => format!("{}.{n}.json", spec.name),
+    };
+    options.out.join("stages").join(file)
 }
 
 fn trace_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
@@ -443,19 +470,20 @@ fn trace_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
 }
 
 /// Merges the stages' trace files (those that wrote one) into `trace.json`, for the summary.
-fn merge_traces(pipeline: &Pipeline, options: &RunOptions) -> Value {
+fn merge_traces(pipeline: &Pipeline, options: &RunOptions) -> Trace {
     let files: Vec<_> = pipeline.stages.iter().map(|s| trace_path(options, s)).filter(|p| p.is_file()).collect();
-    let missing: Vec<&str> =
-        pipeline.stages.iter().filter(|s| !trace_path(options, s).is_file()).map(|s| s.name.as_str()).collect();
+    let missing: Vec<String> =
+        pipeline.stages.iter().filter(|s| !trace_path(options, s).is_file()).map(|s| s.name.clone()).collect();
     let out = options.out.join("trace.json");
     match reachline_trace::merge(&files, &out) {
-        Ok(m) => serde_json::json!({
-            "file": out,
-            "spans": m.spans,
-            "dropped_spans": m.dropped,
-            "stages_without_trace": missing,
-        }),
-        Err(e) => serde_json::json!({ "error": e.to_string(), "stages_without_trace": missing }),
+        Ok(m) => Trace {
+            file: Some(out),
+            spans: Some(m.spans),
+            dropped_spans: Some(m.dropped),
+            error: None,
+            stages_without_trace: missing,
+        },
+        Err(e) => Trace { error: Some(e.to_string()), stages_without_trace: missing, ..Trace::default() },
     }
 }
 

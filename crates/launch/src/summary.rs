@@ -1,35 +1,23 @@
-//! `summary.json`: what a run did, merged from the stages' reports.
+//! `summary.json`: what a run did, merged from the stages' reports into a
+//! [`reachline_summary::Summary`] (its fields say what each key means; its JSON Schema is
+//! `crates/report/schemas/summary.schema.json`).
 //!
-//! | key | meaning |
-//! |---|---|
-//! | `ok` | every stage exited 0 and no iceoryx2 file of the run is left |
-//! | `frames_captured` | frames ingest published |
-//! | `frames_dropped_by_camera` | capture slots the synthetic camera skipped because rendering could not keep up |
-//! | `frames_processed` | frames backproject turned into points |
-//! | `detections` | detections the detector published |
-//! | `targets_published` | reachable, fresh targets sent to controllers |
-//! | `rejected` | verdicts not published, per failure label |
-//! | `accuracy.world_error_m` | distance from each placed point (every verdict with a point) to the true surface point behind its pixel: n, p50, p90, p95, p99, p999, max; `by_extrinsic` the same per extrinsic version |
-//! | `latency_us.e2e` | capture to publish of each published target, µs |
-//! | | every percentile set is the publish stage's HDR histogram (three significant digits; `max` exact; `rejected` counts values it could not hold) |
-//! | `latency_us.pipeline` | ingest's send to publish's send (without the camera's latency), µs |
-//! | `latency_us.stages.<stage>` | the stage's own work (receive to send), µs |
-//! | `latency_us.hops.<stage>` | transport and wake-up into the stage (the previous send to its receive; for ingest the camera's latency), µs |
-//! | `latency_us.wake.<stage>`, `latency_us.after_wake.<stage>` | the hop's two parts: from the previous send until the stage's wait set woke it (0 when it was awake already), and from then to the receive (dispatch, other inputs drained first), µs |
-//! | `stage_exits.<stage>.cpu_s` | CPU time the stage's process used as it stopped, s: `user` and `system` (all threads, 10 ms ticks of `/proc/self/stat`) `main_thread` (ns resolution, `/proc/self/schedstat`; the whole stage but for ingest's renderer threads) and `main_thread_since_ready` (the same from READY on: without loading configs) |
-//! | `calibration` | extrinsic versions, and each one's error against the true mounting when known |
-//! | `recording` | with a record stage: its MCAP `file`, messages `recorded`, `subsampled` and `not_recorded` (a write failed) per channel, `lost` per channel (sent by its producer but never received: the recorder fell behind), `chunks` |
-//! | `boundaries.<boundary>` | `sent` by its producers, and per consuming stage: `received`, `lost` (sent but never received: its queue overwrote them, keeping the newest) and `superseded` (received, then skipped for a newer one); `exact` is false when a stage on it restarted (a killed process's counts die with it) |
-//! | `stage_exits.<stage>` | exit code or signal of its last process, log and report files, `restarts`: how each earlier process ended (the counters of a killed process are lost with it), `rss_kib`: resident memory sampled once a second once ready (`first`, `last`, `max`) |
-//! | `shm_leftovers` | iceoryx2 files of the run still present after cleanup (must be empty) |
+//! The stages' reports (`stages/<name>.json`, [`reachline_stages::Stats::to_json`]) are read
+//! as JSON by the small functions at the end of this file.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use reachline_stages::stats::summarize;
+use reachline_stages::live::{self, Flow};
 use reachline_stages::{Kind, Pipeline};
-use serde_json::{Map, Value, json};
+pub use reachline_summary::Summary;
+use reachline_summary::{
+    Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, Percentiles, Recording,
+    Rss, Scheduling, StageCounts, StageExitSummary,
+};
+use reachline_wire::BoundaryId;
+use serde_json::Value;
 
 /// How one stage process ended.
 #[derive(Debug, Clone)]
@@ -44,25 +32,30 @@ pub struct StageExit {
     pub signal: Option<i32>,
     /// Its stderr.
     pub log: PathBuf,
-    /// Its report.
+    /// Its last process's report.
     pub report: PathBuf,
+    /// The reports of its earlier processes, oldest first: each written whole when it stopped,
+    /// or the snapshot of at most a second before it was killed.
+    pub earlier_reports: Vec<PathBuf>,
     /// How each earlier incarnation ended, when the launcher restarted it (oldest first).
     pub restarts: Vec<String>,
     /// Resident memory, KiB: the first and the last sample once ready, and the largest.
     pub rss_kib: Option<[u64; 3]>,
+    /// Each incarnation's traffic, oldest first, as its ports left it in the launcher's
+    /// blackboard ([`live`]): there however the process ended.
+    pub traffic: Vec<live::Counts>,
 }
 
-fn read(path: &Path) -> Option<Value> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
-}
+impl StageExit {
+    /// Whether every incarnation's traffic was read.
+    fn counted(&self) -> bool {
+        self.traffic.len() == self.restarts.len() + 1
+    }
 
-fn counter(report: Option<&Value>, name: &str) -> u64 {
-    report.and_then(|r| r["counters"][name].as_u64()).unwrap_or(0)
-}
-
-/// A series' percentiles as the stage reported them (empty when it has none).
-fn series(report: Option<&Value>, name: &str) -> Value {
-    report.map(|r| r["samples"][name]["summary"].clone()).filter(Value::is_object).unwrap_or_else(|| summarize(&[]))
+    /// `boundary`'s `flow`, added up over every incarnation.
+    fn total(&self, boundary: BoundaryId, flow: Flow) -> u64 {
+        self.traffic.iter().filter_map(|c| c.get(&(boundary, flow))).sum()
+    }
 }
 
 /// Builds the summary from the stages' reports.
@@ -74,19 +67,28 @@ pub fn build(
     left: &[PathBuf],
     stale_files_removed: usize,
     ran_for: Duration,
-) -> Value {
-    let reports: BTreeMap<&str, Value> =
-        exits.iter().filter_map(|e| read(&e.report).map(|r| (e.name.as_str(), r))).collect();
-    let of_kind = |kind: Kind| exits.iter().find(|e| e.kind == kind).and_then(|e| reports.get(e.name.as_str()));
-    let recording = of_kind(Kind::Record).map(|r| {
-        json!({
-            "file": r["extra"]["file"],
-            "recorded": r["labelled"]["recorded"],
-            "subsampled": r["labelled"]["subsampled"],
-            "not_recorded": r["labelled"]["not_recorded"],
-            "lost": lost(r, &|kind, name| counter(of_kind(kind), name)),
-            "chunks": r["counters"]["chunks"],
+) -> Summary {
+    let reports: BTreeMap<&str, Value> = exits
+        .iter()
+        .filter_map(|e| {
+            let last = read(&e.report);
+            if e.earlier_reports.is_empty() {
+                return last.map(|r| (e.name.as_str(), r));
+            }
+            let all: Vec<Value> =
+                e.earlier_reports.iter().map(|p| read(p).unwrap_or(Value::Null)).chain(last).collect();
+            Some((e.name.as_str(), reachline_stages::stats::merge_reports(&all)))
         })
+        .collect();
+    let of_kind = |kind: Kind| exits.iter().find(|e| e.kind == kind).and_then(|e| reports.get(e.name.as_str()));
+    let traffic = boundaries(pipeline, exits, &reports);
+    let recording = of_kind(Kind::Record).map(|r| Recording {
+        file: r["extra"]["file"].as_str().map(PathBuf::from),
+        recorded: labels(Some(r), "recorded"),
+        subsampled: labels(Some(r), "subsampled"),
+        not_recorded: labels(Some(r), "not_recorded"),
+        lost: exits.iter().find(|e| e.kind == Kind::Record).map(|e| lost(&e.name, &traffic)).unwrap_or_default(),
+        chunks: counter(Some(r), "chunks"),
     });
     let (ingest, detect, backproject, publish, refine) = (
         of_kind(Kind::Ingest),
@@ -95,297 +97,426 @@ pub fn build(
         of_kind(Kind::Publish),
         of_kind(Kind::Refine),
     );
-
-    let mut by_extrinsic = Map::new();
-    let mut stages = Map::new();
-    let mut hops = Map::new();
-    let (mut wake, mut after_wake) = (Map::new(), Map::new());
-    if let Some(samples) = publish.and_then(|p| p["samples"].as_object()) {
-        for (name, value) in samples {
-            let summary = value["summary"].clone();
-            if let Some(v) = name.strip_prefix("world_error_m.extrinsic_") {
-                by_extrinsic.insert(v.to_string(), summary);
-            } else if let Some(stage) = name.strip_prefix("work_us.") {
-                stages.insert(stage.to_string(), summary);
-            } else if let Some(stage) = name.strip_prefix("transit_us.") {
-                hops.insert(stage.to_string(), summary);
-            } else if let Some(stage) = name.strip_prefix("wake_us.") {
-                wake.insert(stage.to_string(), summary);
-            } else if let Some(stage) = name.strip_prefix("after_wake_us.") {
-                after_wake.insert(stage.to_string(), summary);
-            }
-        }
-    }
+    let by = per_stage_series(publish);
     let ok = exits.iter().all(|e| e.code == Some(0)) && left.is_empty();
-    let stage_exits: Map<String, Value> = exits
+    let stage_exits = exits
         .iter()
         .map(|e| {
-            (
-                e.name.clone(),
-                json!({
-                    "kind": e.kind.as_str(),
-                    "code": e.code,
-                    "signal": e.signal,
-                    "log": e.log,
-                    "report": e.report,
-                    "restarts": e.restarts,
-                    "rss_kib": e.rss_kib.map(|[first, last, max]| json!({ "first": first, "last": last, "max": max })),
-                    "cpu_s": reports.get(e.name.as_str()).map_or(Value::Null, |r| r["extra"]["cpu_s"].clone()),
-                    "scheduling": reports.get(e.name.as_str()).map_or(Value::Null, |r| r["extra"]["scheduling"].clone()),
-                }),
-            )
+            let report = reports.get(e.name.as_str());
+            let exit = StageExitSummary {
+                kind: e.kind.as_str().to_string(),
+                code: e.code,
+                signal: e.signal,
+                log: e.log.clone(),
+                report: e.report.clone(),
+                restarts: e.restarts.clone(),
+                rss_kib: e.rss_kib.map(|[first, last, max]| Rss { first, last, max }),
+                cpu_s: report.and_then(cpu_seconds),
+                scheduling: report.and_then(scheduling),
+            };
+            (e.name.clone(), exit)
         })
         .collect();
-    let stage_counters: Map<String, Value> = reports
-        .iter()
-        .map(|(name, r)| ((*name).to_string(), json!({ "counters": r["counters"], "labelled": r["labelled"] })))
-        .collect();
-    json!({
-        "ok": ok,
-        "pipeline": pipeline.path,
-        "instance": instance,
-        "frames_requested": frames,
-        "ran_for_s": ran_for.as_secs_f64(),
-        "latency_budget_ms": pipeline.latency_budget_ns as f64 * 1e-6,
-        "frames_captured": counter(ingest, "frames"),
-        "frames_dropped_by_camera": counter(ingest, "dropped_frames"),
-        "frames_processed": counter(backproject, "frames"),
-        "detections": counter(detect, "detections"),
-        "targets_published": counter(publish, "published"),
-        "rejected": publish.map_or(json!({}), |p| p["labelled"]["rejected"].clone()),
-        "accuracy": {
-            "world_error_m": series(publish, "world_error_m"),
-            "by_extrinsic": by_extrinsic,
+    let stages = reports.iter().map(|(name, r)| ((*name).to_string(), stage_counts(r))).collect();
+    Summary {
+        ok,
+        pipeline: pipeline.path.clone(),
+        instance: instance.to_string(),
+        frames_requested: frames,
+        ran_for_s: ran_for.as_secs_f64(),
+        latency_budget_ms: pipeline.latency_budget_ns as f64 * 1e-6,
+        frames_captured: counter(ingest, "frames"),
+        frames_dropped_by_camera: counter(ingest, "dropped_frames"),
+        // A frame is processed when backproject sends its points: counted in shared memory, so
+        // the frames of a killed backproject's last second are not lost with it.
+        frames_processed: exits
+            .iter()
+            .filter(|e| e.kind == Kind::Backproject)
+            .map(|e| e.counted().then(|| e.total(BoundaryId::Points, Flow::Sent)))
+            .sum::<Option<u64>>()
+            .unwrap_or_else(|| counter(backproject, "frames")),
+        detections: counter(detect, "detections"),
+        targets_published: counter(publish, "published"),
+        rejected: labels(publish, "rejected"),
+        accuracy: Accuracy { world_error_m: series(publish, "world_error_m"), by_extrinsic: by.by_extrinsic },
+        latency_us: Latency {
+            e2e: series(publish, "e2e_us"),
+            pipeline: series(publish, "pipeline_us"),
+            stages: by.work,
+            hops: by.transit,
+            wake: by.wake,
+            after_wake: by.after_wake,
         },
-        "latency_us": {
-            "e2e": series(publish, "e2e_us"),
-            "pipeline": series(publish, "pipeline_us"),
-            "stages": stages,
-            "hops": hops,
-            "wake": wake,
-            "after_wake": after_wake,
-        },
-        "calibration": calibration(ingest, refine),
-        "recording": recording,
-        "boundaries": boundaries(pipeline, exits, &reports),
-        "stage_exits": stage_exits,
-        "stages": stage_counters,
-        "shm_leftovers": left,
-        "stale_files_removed_at_start": stale_files_removed,
-    })
+        calibration: calibration(ingest, refine),
+        recording,
+        boundaries: traffic,
+        stage_exits,
+        stages,
+        shm_leftovers: left.to_vec(),
+        stale_files_removed_at_start: stale_files_removed as u64,
+        trace: None,
+    }
 }
 
 /// Every boundary's traffic from the ports' counts: what its producers sent, and what each
 /// consumer received, lost and superseded.
-fn boundaries(pipeline: &Pipeline, exits: &[StageExit], reports: &BTreeMap<&str, Value>) -> Value {
-    let traffic = |stage: &str, group: &str, boundary: &str| {
-        reports.get(stage).and_then(|r| r["labelled"][group][boundary].as_u64()).unwrap_or(0)
+fn boundaries(
+    pipeline: &Pipeline,
+    exits: &[StageExit],
+    reports: &BTreeMap<&str, Value>,
+) -> BTreeMap<String, BoundaryTraffic> {
+    // From the launcher's blackboards when every incarnation was counted there, else from the
+    // report of the stage's last process.
+    let exit = |stage: &str| exits.iter().find(|e| e.name == stage);
+    let traffic = |stage: &str, flow: Flow, boundary: &str| match (exit(stage), BoundaryId::parse(boundary)) {
+        (Some(e), Some(b)) if e.counted() => e.total(b, flow),
+        _ => label(reports.get(stage), flow.name(), boundary),
     };
-    let restarted = |stage: &str| exits.iter().any(|e| e.name == stage && !e.restarts.is_empty());
-    let mut names: Vec<&String> = pipeline.stages.iter().flat_map(|s| s.outputs.iter().chain(&s.inputs)).collect();
+    let exact_for = |stage: &str| exit(stage).is_some_and(|e| e.counted() || e.restarts.is_empty());
+    let mut names: Vec<String> =
+        pipeline.stages.iter().flat_map(|s| s.outputs.iter().chain(&s.inputs)).map(|b| b.to_string()).collect();
     names.sort();
     names.dedup();
-    let mut out = Map::new();
+    let mut out = BTreeMap::new();
     for boundary in names {
+        let boundary = boundary.as_str();
         let producers: Vec<&str> =
-            pipeline.stages.iter().filter(|s| s.has_output(boundary)).map(|s| s.name.as_str()).collect();
+            pipeline.stages.iter().filter(|s| on(&s.outputs, boundary)).map(|s| s.name.as_str()).collect();
         let consumers: Vec<&str> =
-            pipeline.stages.iter().filter(|s| s.has_input(boundary)).map(|s| s.name.as_str()).collect();
-        let sent: u64 = producers.iter().map(|p| traffic(p, "sent", boundary)).sum();
-        let by_consumer: Map<String, Value> = consumers
+            pipeline.stages.iter().filter(|s| on(&s.inputs, boundary)).map(|s| s.name.as_str()).collect();
+        let sent: u64 = producers.iter().map(|p| traffic(p, Flow::Sent, boundary)).sum();
+        let by_consumer = consumers
             .iter()
             .map(|c| {
-                let received = traffic(c, "received", boundary);
-                let entry = json!({
-                    "received": received,
+                let received = traffic(c, Flow::Received, boundary);
+                let entry = ConsumerTraffic {
+                    received,
                     // An external producer (a rogue or a Python detector) can make it negative.
-                    "lost": sent.saturating_sub(received),
-                    "superseded": traffic(c, "superseded", boundary),
-                });
+                    lost: sent.saturating_sub(received),
+                    superseded: traffic(c, Flow::Superseded, boundary),
+                };
                 ((*c).to_string(), entry)
             })
             .collect();
-        let exact = !producers.iter().chain(&consumers).any(|s| restarted(s));
-        out.insert(
-            boundary.clone(),
-            json!({ "producers": producers, "sent": sent, "consumers": by_consumer, "exact": exact }),
-        );
+        let exact = producers.iter().chain(&consumers).all(|s| exact_for(s));
+        let producers = producers.into_iter().map(str::to_string).collect();
+        out.insert(boundary.to_string(), BoundaryTraffic { producers, sent, consumers: by_consumer, exact });
     }
-    Value::Object(out)
+    out
+}
+
+/// Whether `boundary` is one of `ports` (by name, as the stages' reports count them).
+fn on(ports: &[impl std::fmt::Display], boundary: &str) -> bool {
+    ports.iter().any(|b| b.to_string() == boundary)
 }
 
 /// The boundaries where a consumer lost or superseded messages, as one line (`None`: nowhere).
-fn drops(boundaries: &Value) -> Option<String> {
+fn drops(boundaries: &BTreeMap<String, BoundaryTraffic>) -> Option<String> {
     let mut list = Vec::new();
-    for (boundary, b) in boundaries.as_object()? {
-        for (consumer, c) in b["consumers"].as_object().into_iter().flatten() {
-            let (lost, superseded) = (c["lost"].as_u64().unwrap_or(0), c["superseded"].as_u64().unwrap_or(0));
+    for (boundary, b) in boundaries {
+        for (consumer, c) in &b.consumers {
             let mut parts = Vec::new();
-            if lost > 0 {
-                parts.push(format!("{lost} lost"));
+            if c.lost > 0 {
+                parts.push(format!("{} lost", c.lost));
             }
-            if superseded > 0 {
-                parts.push(format!("{superseded} superseded"));
+            if c.superseded > 0 {
+                parts.push(format!("{} superseded", c.superseded));
             }
             if !parts.is_empty() {
-                list.push(format!("{boundary}->{consumer} {} of {}", parts.join(" + "), b["sent"]));
+                list.push(format!("{boundary}->{consumer} {} of {}", parts.join(" + "), b.sent));
             }
         }
     }
     (!list.is_empty()).then(|| list.join(", "))
 }
 
-/// What the recorder missed per channel: what the producer says it sent, less what was
-/// recorded, subsampled or failed to write (messages the recorder's queue dropped while it fell
-/// behind; iceoryx2 does not count them for the subscriber). Channels whose producer does not
-/// count its sends (or a derived channel) are left out.
-fn lost(record: &Value, sent: &dyn Fn(Kind, &str) -> u64) -> Value {
-    let producers: [(&str, Kind, &str); 9] = [
-        ("frames", Kind::Ingest, "frames"),
-        ("depth", Kind::Ingest, "frames"),
-        ("state", Kind::Ingest, "states"),
-        ("truth", Kind::Ingest, "truth"),
-        ("observations", Kind::Ingest, "observations"),
-        ("detections", Kind::Detect, "frames"),
-        ("points", Kind::Backproject, "frames"),
-        ("verdicts", Kind::Reach, "verdicts"),
-        ("targets", Kind::Publish, "published"),
-    ];
-    let extrinsic = ("extrinsic", Kind::Refine, "extrinsic_sent");
-    let get = |group: &str, channel: &str| record["labelled"][group][channel].as_u64().unwrap_or(0);
-    let mut out = Map::new();
-    for (channel, kind, name) in producers.into_iter().chain([extrinsic]) {
-        let seen = get("recorded", channel) + get("subsampled", channel) + get("not_recorded", channel);
-        if seen == 0 && record["labelled"]["recorded"].get(channel).is_none() {
-            continue; // not a recorded channel
-        }
-        out.insert(channel.to_string(), json!(sent(kind, name).saturating_sub(seen)));
-    }
-    Value::Object(out)
+/// What the recorder `record` never received per boundary it records: sent by the producers but
+/// overwritten in its queue while it fell behind (iceoryx2 keeps the newest). Messages it
+/// received and refused are its `rejected` labels, not lost.
+fn lost(record: &str, boundaries: &BTreeMap<String, BoundaryTraffic>) -> BTreeMap<String, u64> {
+    boundaries.iter().filter_map(|(name, b)| Some((name.clone(), b.consumers.get(record)?.lost))).collect()
 }
 
 /// Each extrinsic version refine published, with its error against the true mounting.
-fn calibration(ingest: Option<&Value>, refine: Option<&Value>) -> Value {
-    let Some(list) = refine.and_then(|r| r["extra"]["extrinsics"].as_array()) else { return Value::Null };
-    let truth = ingest.and_then(|i| {
-        let p: Vec<f64> = i["extra"]["X_BC_true"].as_array()?.iter().filter_map(Value::as_f64).collect();
-        let q: Vec<f64> = i["extra"]["q_BC_true"].as_array()?.iter().filter_map(Value::as_f64).collect();
-        (p.len() == 3 && q.len() == 4).then_some((p, q))
-    });
-    let versions: Vec<Value> = list
+fn calibration(ingest: Option<&Value>, refine: Option<&Value>) -> Option<Calibration> {
+    let list = refine.and_then(|r| r["extra"]["extrinsics"].as_array())?;
+    let truth =
+        ingest.and_then(|i| Some((floats::<3>(&i["extra"]["X_BC_true"])?, floats::<4>(&i["extra"]["q_BC_true"])?)));
+    let extrinsics = list
         .iter()
-        .map(|e| {
-            let mut e = e.clone();
-            if let (Some((tp, tq)), Some(p), Some(q)) = (&truth, e["p"].as_array().cloned(), e["q"].as_array().cloned())
-            {
-                let p: Vec<f64> = p.iter().filter_map(Value::as_f64).collect();
-                let q: Vec<f64> = q.iter().filter_map(Value::as_f64).collect();
-                if p.len() == 3 && q.len() == 4 {
-                    let dt = ((p[0] - tp[0]).powi(2) + (p[1] - tp[1]).powi(2) + (p[2] - tp[2]).powi(2)).sqrt();
-                    let dot = (q[0] * tq[0] + q[1] * tq[1] + q[2] * tq[2] + q[3] * tq[3]).abs().min(1.0);
-                    e["translation_error_mm"] = json!(dt * 1e3);
-                    e["rotation_error_deg"] = json!((2.0 * dot.acos()).to_degrees());
-                }
+        .filter_map(extrinsic)
+        .map(|mut e| {
+            if let Some((tp, tq)) = truth {
+                let (p, q) = (e.p, e.q);
+                let dt = ((p[0] - tp[0]).powi(2) + (p[1] - tp[1]).powi(2) + (p[2] - tp[2]).powi(2)).sqrt();
+                let dot = (q[0] * tq[0] + q[1] * tq[1] + q[2] * tq[2] + q[3] * tq[3]).abs().min(1.0);
+                e.translation_error_mm = Some(dt * 1e3);
+                e.rotation_error_deg = Some((2.0 * dot.acos()).to_degrees());
             }
             e
         })
         .collect();
-    json!({ "extrinsics": versions })
+    Some(Calibration { extrinsics })
 }
 
 /// The short table `reachline run` prints.
-pub fn table(summary: &Value) -> String {
+pub fn table(summary: &Summary) -> String {
     let mut out = String::new();
-    let f = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.1}"));
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.1}"));
     out += &format!(
         "frames {} captured ({} dropped by the camera), {} processed; {} detections; {} targets published\n",
-        summary["frames_captured"],
-        summary["frames_dropped_by_camera"],
-        summary["frames_processed"],
-        summary["detections"],
-        summary["targets_published"]
+        summary.frames_captured,
+        summary.frames_dropped_by_camera,
+        summary.frames_processed,
+        summary.detections,
+        summary.targets_published
     );
-    if let Some(r) = summary["rejected"].as_object().filter(|r| !r.is_empty()) {
-        let list: Vec<String> = r.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    if !summary.rejected.is_empty() {
+        let list: Vec<String> = summary.rejected.iter().map(|(k, v)| format!("{k} {v}")).collect();
         out += &format!("rejected: {}\n", list.join(", "));
     }
-    if let Some(drops) = drops(&summary["boundaries"]) {
+    if let Some(drops) = drops(&summary.boundaries) {
         out += &format!("dropped (newest kept): {drops}\n");
     }
-    let acc = &summary["accuracy"]["world_error_m"];
-    if acc["n"].as_u64().unwrap_or(0) > 0 {
-        let mm = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{:.1}", x * 1e3));
+    let acc = &summary.accuracy.world_error_m;
+    if acc.n > 0 {
+        let mm = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:.1}", x * 1e3));
         out += &format!(
             "world error vs ground truth (mm): p50 {}  p95 {}  max {}  (n {})\n",
-            mm(&acc["p50"]),
-            mm(&acc["p95"]),
-            mm(&acc["max"]),
-            acc["n"]
+            mm(acc.p50),
+            mm(acc.p95),
+            mm(acc.max),
+            acc.n
         );
-        if let Some(by) = summary["accuracy"]["by_extrinsic"].as_object().filter(|b| b.len() > 1) {
+        let by = &summary.accuracy.by_extrinsic;
+        if by.len() > 1 {
             let mut by: Vec<_> = by.iter().collect();
             by.sort_by_key(|(v, _)| v.trim_start_matches('v').parse::<u64>().unwrap_or(u64::MAX));
             for (v, s) in by {
-                out += &format!("  with extrinsic {v}: p50 {} mm (n {})\n", mm(&s["p50"]), s["n"]);
+                out += &format!("  with extrinsic {v}: p50 {} mm (n {})\n", mm(s.p50), s.n);
             }
         }
     }
-    if let Some(list) = summary["calibration"]["extrinsics"].as_array() {
-        for e in list {
-            out += &format!(
-                "extrinsic v{} ({}, {} pairs): error {} mm, {} deg\n",
-                e["version"],
-                e["source"].as_str().unwrap_or("?"),
-                e["pairs"],
-                e["translation_error_mm"].as_f64().map_or("-".into(), |x| format!("{x:.2}")),
-                e["rotation_error_deg"].as_f64().map_or("-".into(), |x| format!("{x:.3}"))
-            );
-        }
+    for e in summary.calibration.iter().flat_map(|c| &c.extrinsics) {
+        out += &format!(
+            "extrinsic v{} ({}, {} pairs): error {} mm, {} deg\n",
+            e.version,
+            e.source,
+            e.pairs,
+            e.translation_error_mm.map_or("-".into(), |x| format!("{x:.2}")),
+            e.rotation_error_deg.map_or("-".into(), |x| format!("{x:.3}"))
+        );
     }
     out += "latency (us)        p50      p90      p99      max\n";
-    let row = |name: &str, s: &Value| {
-        format!("{name:<16}{:>8} {:>8} {:>8} {:>8}\n", f(&s["p50"]), f(&s["p90"]), f(&s["p99"]), f(&s["max"]))
+    let row = |name: &str, s: &Percentiles| {
+        format!("{name:<16}{:>8} {:>8} {:>8} {:>8}\n", f(s.p50), f(s.p90), f(s.p99), f(s.max))
     };
-    out += &row("capture->publish", &summary["latency_us"]["e2e"]);
-    out += &row("ingest->publish", &summary["latency_us"]["pipeline"]);
-    for key in ["hops", "stages"] {
-        if let Some(m) = summary["latency_us"][key].as_object() {
-            for stage in ["ingest", "detect", "backproject", "reach", "publish", "external"] {
-                if let Some(s) = m.get(stage) {
-                    let what = if key == "hops" { "into" } else { "work" };
-                    out += &row(&format!("  {what} {stage}"), s);
-                }
+    let lat = &summary.latency_us;
+    out += &row("capture->publish", &lat.e2e);
+    out += &row("ingest->publish", &lat.pipeline);
+    for (what, m) in [("into", &lat.hops), ("work", &lat.stages)] {
+        for stage in ["ingest", "detect", "backproject", "reach", "publish", "external"] {
+            if let Some(s) = m.get(stage) {
+                out += &row(&format!("  {what} {stage}"), s);
             }
         }
     }
-    if let Some(r) = summary["recording"].as_object() {
-        let total: u64 = r["recorded"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum();
-        let sum = |key: &str| -> u64 { r[key].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()).sum() };
-        let (failed, lost) = (sum("not_recorded"), sum("lost"));
+    if let Some(r) = &summary.recording {
+        let total: u64 = r.recorded.values().sum();
+        let (failed, lost): (u64, u64) = (r.not_recorded.values().sum(), r.lost.values().sum());
         out += &format!(
             "recording: {} ({total} messages in {} chunks{}{})\n",
-            r["file"].as_str().unwrap_or("?"),
-            r["chunks"],
+            r.file.as_deref().map_or("?".into(), Path::to_string_lossy),
+            r.chunks,
             if failed > 0 { format!(", {failed} NOT written") } else { String::new() },
             if lost > 0 { format!(", {lost} missed by the recorder") } else { String::new() }
         );
     }
-    for (name, e) in summary["stage_exits"].as_object().into_iter().flatten() {
-        if let Some(list) = e["restarts"].as_array().filter(|l| !l.is_empty()) {
-            let why: Vec<&str> = list.iter().filter_map(Value::as_str).collect();
-            out += &format!("stage {name} restarted {} times (after: {})\n", list.len(), why.join("; "));
+    let or_null = |v: Option<i32>| v.map_or("null".to_string(), |x| x.to_string());
+    for (name, e) in &summary.stage_exits {
+        if !e.restarts.is_empty() {
+            out += &format!("stage {name} restarted {} times (after: {})\n", e.restarts.len(), e.restarts.join("; "));
         }
-        if e["code"] != json!(0) {
+        if e.code != Some(0) {
             out += &format!(
                 "stage {name} failed: code {} signal {} (log {})\n",
-                e["code"],
-                e["signal"],
-                e["log"].as_str().unwrap_or("")
+                or_null(e.code),
+                or_null(e.signal),
+                e.log.display()
             );
         }
     }
-    if let Some(left) = summary["shm_leftovers"].as_array().filter(|l| !l.is_empty()) {
-        out += &format!("{} shared-memory files left behind\n", left.len());
+    if !summary.shm_leftovers.is_empty() {
+        out += &format!("{} shared-memory files left behind\n", summary.shm_leftovers.len());
     }
     out
+}
+
+// Reading the stages' reports: `stages/<name>.json`, as `reachline_stages::Stats::to_json`
+// writes them (`counters`, `labelled`, `samples.<series>.summary`, `extra`).
+
+fn read(path: &Path) -> Option<Value> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
+
+/// A report's counter (0 when absent).
+fn counter(report: Option<&Value>, name: &str) -> u64 {
+    report.and_then(|r| r["counters"][name].as_u64()).unwrap_or(0)
+}
+
+/// A report's count of `label` in `group` (0 when absent).
+fn label(report: Option<&Value>, group: &str, label: &str) -> u64 {
+    report.and_then(|r| r["labelled"][group][label].as_u64()).unwrap_or(0)
+}
+
+/// A report's counts in `group`, by label (empty when absent).
+fn labels(report: Option<&Value>, group: &str) -> BTreeMap<String, u64> {
+    counts(report.map_or(&Value::Null, |r| &r["labelled"][group]))
+}
+
+fn counts(v: &Value) -> BTreeMap<String, u64> {
+    v.as_object().into_iter().flatten().filter_map(|(k, n)| Some((k.clone(), n.as_u64()?))).collect()
+}
+
+/// A report's counters and labelled counts.
+fn stage_counts(report: &Value) -> StageCounts {
+    let labelled = report["labelled"].as_object().into_iter().flatten().map(|(g, l)| (g.clone(), counts(l))).collect();
+    StageCounts { counters: counts(&report["counters"]), labelled }
+}
+
+/// A series' percentiles as the stage reported them (empty when it has none).
+fn series(report: Option<&Value>, name: &str) -> Percentiles {
+    report.map_or_else(Percentiles::default, |r| percentiles(&r["samples"][name]["summary"]))
+}
+
+/// A stage's percentile set (`Series::summary`; a missing field is `None`, or 0 rejected).
+fn percentiles(s: &Value) -> Percentiles {
+    Percentiles {
+        n: s["n"].as_u64().unwrap_or(0),
+        p50: s["p50"].as_f64(),
+        p90: s["p90"].as_f64(),
+        p95: s["p95"].as_f64(),
+        p99: s["p99"].as_f64(),
+        p999: s["p999"].as_f64(),
+        max: s["max"].as_f64(),
+        rejected: s["rejected"].as_u64().unwrap_or(0),
+    }
+}
+
+/// The series publish keeps per stage or per extrinsic version, by the prefix of their names.
+#[derive(Default)]
+struct PerStage {
+    by_extrinsic: BTreeMap<String, Percentiles>,
+    work: BTreeMap<String, Percentiles>,
+    transit: BTreeMap<String, Percentiles>,
+    wake: BTreeMap<String, Percentiles>,
+    after_wake: BTreeMap<String, Percentiles>,
+}
+
+fn per_stage_series(publish: Option<&Value>) -> PerStage {
+    let mut out = PerStage::default();
+    for (name, value) in publish.and_then(|p| p["samples"].as_object()).into_iter().flatten() {
+        let s = || percentiles(&value["summary"]);
+        let groups: [(&str, &mut BTreeMap<String, Percentiles>); 5] = [
+            ("world_error_m.extrinsic_", &mut out.by_extrinsic),
+            ("work_us.", &mut out.work),
+            ("transit_us.", &mut out.transit),
+            ("wake_us.", &mut out.wake),
+            ("after_wake_us.", &mut out.after_wake),
+        ];
+        for (prefix, map) in groups {
+            if let Some(key) = name.strip_prefix(prefix) {
+                map.insert(key.to_string(), s());
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The CPU time a stage wrote into its report's `extra.cpu_s`.
+fn cpu_seconds(report: &Value) -> Option<CpuSeconds> {
+    let c = &report["extra"]["cpu_s"];
+    Some(CpuSeconds {
+        user: c["user"].as_f64()?,
+        system: c["system"].as_f64()?,
+        main_thread: c["main_thread"].as_f64(),
+        main_thread_since_ready: c["main_thread_since_ready"].as_f64(),
+    })
+}
+
+/// The scheduling a stage wrote into its report's `extra.scheduling`.
+fn scheduling(report: &Value) -> Option<Scheduling> {
+    let s = &report["extra"]["scheduling"];
+    Some(Scheduling { policy: s["policy"].as_str()?.to_string(), nice: s["nice"].as_i64()? })
+}
+
+/// One entry of refine's `extra.extrinsics` (without the errors: the truth is ingest's).
+fn extrinsic(e: &Value) -> Option<Extrinsic> {
+    Some(Extrinsic {
+        version: e["version"].as_u64()?,
+        source: e["source"].as_str()?.to_string(),
+        pairs: e["pairs"].as_u64()?,
+        p: floats(&e["p"])?,
+        q: floats(&e["q"])?,
+        translation_error_mm: None,
+        rotation_error_deg: None,
+    })
+}
+
+/// An array of exactly `N` numbers.
+fn floats<const N: usize>(v: &Value) -> Option<[f64; N]> {
+    let list: Vec<f64> = v.as_array()?.iter().map(Value::as_f64).collect::<Option<_>>()?;
+    list.try_into().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    /// A percentile set as `Series::summary` writes it.
+    fn set(n: u64, p50: f64) -> Value {
+        json!({ "n": n, "p50": p50, "p90": p50, "p95": p50, "p99": p50, "p999": p50, "max": p50, "rejected": 0 })
+    }
+
+    #[test]
+    fn the_stage_reports_become_typed_parts() {
+        let publish = json!({
+            "counters": { "published": 3 },
+            "labelled": { "rejected": { "stale": 2 } },
+            "samples": {
+                "e2e_us": { "summary": set(3, 9000.0) },
+                "transit_us.detect": { "summary": set(3, 60.0) },
+                "work_us.detect": { "summary": set(3, 80.0) },
+                "wake_us.detect": { "summary": set(3, 50.0) },
+                "after_wake_us.detect": { "summary": set(3, 10.0) },
+                "world_error_m.extrinsic_v2": { "summary": set(3, 0.001) },
+                "something_else": { "summary": set(3, 1.0) },
+            },
+        });
+        let by = per_stage_series(Some(&publish));
+        assert_eq!(by.transit["detect"].p50, Some(60.0));
+        assert_eq!(by.work["detect"].p50, Some(80.0));
+        assert_eq!((by.wake["detect"].p50, by.after_wake["detect"].p50), (Some(50.0), Some(10.0)));
+        assert_eq!(by.by_extrinsic["v2"].n, 3);
+        assert_eq!(series(Some(&publish), "e2e_us").p999, Some(9000.0));
+        assert_eq!(series(Some(&publish), "pipeline_us"), Percentiles::default(), "absent: empty");
+        assert_eq!(labels(Some(&publish), "rejected")["stale"], 2);
+
+        let ingest = json!({ "extra": { "X_BC_true": [0.0, 0.0, 0.5], "q_BC_true": [1.0, 0.0, 0.0, 0.0] } });
+        let refine = json!({ "extra": { "extrinsics": [
+            { "version": 1, "source": "config", "pairs": 0, "p": [0.01, 0.0, 0.5], "q": [1.0, 0.0, 0.0, 0.0] },
+        ] } });
+        let c = calibration(Some(&ingest), Some(&refine)).expect("refine ran");
+        assert!((c.extrinsics[0].translation_error_mm.unwrap() - 10.0).abs() < 1e-9);
+        assert_eq!(c.extrinsics[0].rotation_error_deg, Some(0.0));
+        assert!(calibration(None, Some(&refine)).unwrap().extrinsics[0].translation_error_mm.is_none());
+        assert!(calibration(Some(&ingest), None).is_none());
+
+        let cpu = json!({ "extra": { "cpu_s": { "user": 0.5, "system": 0.1, "main_thread": 0.4, "main_thread_since_ready": null } } });
+        let cpu = cpu_seconds(&cpu).unwrap();
+        assert_eq!((cpu.user, cpu.main_thread, cpu.main_thread_since_ready), (0.5, Some(0.4), None));
+        assert!(cpu_seconds(&json!({})).is_none() && scheduling(&json!({})).is_none());
+    }
 }

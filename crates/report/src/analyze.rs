@@ -302,7 +302,12 @@ mod tests {
             let capture = s as i64 * 1_000_000_000;
             let send = capture + 1_000_000 + (s / 60) as i64 * 1000;
             let hop = HopRecord { stage: 6, stage_name: "publish".into(), recv_ns: send, send_ns: send };
-            let r = LatencyRecord { boundary: "targets".into(), seq: s, capture_ns: capture, hops: vec![hop] };
+            let r = LatencyRecord {
+                boundary: reachline_wire::service::TARGETS.name().into(),
+                seq: s,
+                capture_ns: capture,
+                hops: vec![hop],
+            };
             w.write_message(ch, s + 1, &r).unwrap();
         }
         w.finish().unwrap();
@@ -331,7 +336,12 @@ mod tests {
                 send_ns: send,
             };
             let hops = vec![hop(1, "ingest", sent, sent), hop(6, "publish", sent + took - 2000, sent + took)];
-            let r = LatencyRecord { boundary: "targets".into(), seq: s, capture_ns: capture, hops };
+            let r = LatencyRecord {
+                boundary: reachline_wire::service::TARGETS.name().into(),
+                seq: s,
+                capture_ns: capture,
+                hops,
+            };
             w.write_message(ch, s + 1, &r).unwrap();
         }
         w.finish().unwrap();

@@ -41,6 +41,15 @@ use reachline_wire::{
 };
 use serde::Deserialize;
 
+use crate::pipeline::{StagePorts, needs};
+
+/// The ports of a backproject stage.
+pub const PORTS: StagePorts = StagePorts {
+    inputs: &[needs(DEPTH), needs(DETECTIONS), needs(STATE), needs(EXTRINSIC)],
+    outputs: &[needs(POINTS)],
+    any_input: false,
+};
+
 use crate::math::{isometry, pose};
 use crate::ports::{Wake, run_until_end};
 use crate::{Clock, Ports, StageError, Stats};
@@ -156,11 +165,11 @@ struct Waiting {
 
 /// Runs backproject until its inputs end or a signal arrives.
 pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
-    let depth_in = ports.image_input(DEPTH)?;
-    let detections_in = ports.input::<Detections>(DETECTIONS)?;
-    let state_in = ports.input::<RobotState>(STATE)?;
-    let extrinsic_in = ports.input::<Extrinsic>(EXTRINSIC)?;
-    let points_out = ports.output::<Points>(POINTS)?;
+    let depth_in = ports.image_input(&DEPTH)?;
+    let detections_in = ports.input(&DETECTIONS)?;
+    let state_in = ports.input(&STATE)?;
+    let extrinsic_in = ports.input(&EXTRINSIC)?;
+    let points_out = ports.output(&POINTS)?;
     let mut frames = Frames::new(config)?;
     let mut waiting: VecDeque<Waiting> = VecDeque::new();
     let mut stats = Stats::default();
@@ -193,15 +202,15 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         Ok(())
     };
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
-    run_until_end(clock, &inputs, |woke_ns| {
+    run_until_end(clock, ports, &inputs, &mut stats, |woke_ns, stats| {
         while let Some(sample) = extrinsic_in.receive()? {
-            frames.apply_extrinsic(sample.payload(), &mut stats)?;
+            frames.apply_extrinsic(sample.payload(), stats)?;
         }
         while let Some(sample) = state_in.receive()? {
-            frames.apply_state(sample.payload(), &mut stats);
+            frames.apply_state(sample.payload(), stats);
         }
         while let Some(sample) = depth_in.receive()? {
-            frames.hold_depth(config, sample, clock.now_ns(), &mut stats);
+            frames.hold_depth(config, sample, clock.now_ns(), stats);
         }
         while let Some(sample) = detections_in.receive()? {
             let received_ns = clock.now_ns();
@@ -222,7 +231,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             } else if frames.depth_arrived_after(seq, w.received_ns) {
                 stats.count("detections_waited_for_depth", 1);
             }
-            place_and_send(w, &mut stats, &frames)?;
+            place_and_send(w, stats, &frames)?;
         }
         Ok(())
     })?;

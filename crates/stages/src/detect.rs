@@ -14,8 +14,12 @@ use reachline_detect::{Blob, ColourBlobs};
 use reachline_wire::service::{DETECTIONS, FRAMES};
 use reachline_wire::{Detection, Detections, Encoding, StageId};
 
+use crate::pipeline::{StagePorts, needs};
 use crate::ports::run_until_end;
 use crate::{Clock, Ports, StageError, Stats};
+
+/// The ports of a detect stage.
+pub const PORTS: StagePorts = StagePorts { inputs: &[needs(FRAMES)], outputs: &[needs(DETECTIONS)], any_input: false };
 
 /// The detect stage's config: the detector.
 pub struct Config {
@@ -38,12 +42,12 @@ pub fn run(
     ready: &mut dyn FnMut(),
 ) -> Result<Stats, StageError> {
     let detector = &mut config.detector;
-    let frames_in = ports.image_input(FRAMES)?;
-    let detections_out = ports.output::<Detections>(DETECTIONS)?;
+    let frames_in = ports.image_input(&FRAMES)?;
+    let detections_out = ports.output(&DETECTIONS)?;
     let mut blobs: Vec<Blob> = Vec::with_capacity(Detections::CAPACITY);
     let mut stats = Stats::default();
     ready();
-    run_until_end(clock, &[&frames_in], |woke| {
+    run_until_end(clock, ports, &[&frames_in], &mut stats, |woke, stats| {
         // Newest first: behind a faster camera, older frames are released unread.
         while let Some(sample) = frames_in.receive_newest()? {
             let _span = tracing::info_span!("detect", seq = sample.user_header().header.seq).entered();

@@ -29,7 +29,19 @@ pub enum StageError {
     /// The synthetic world could not render a frame.
     #[error("render: {0}")]
     Render(#[from] reachline_world::RenderError),
+    /// A stage opened a port its pipeline entry does not list.
+    #[error("the stage opened {} {boundary}, which its pipeline entry does not list", direction(.output))]
+    NotListed {
+        /// The boundary.
+        boundary: reachline_wire::BoundaryId,
+        /// An output (else an input).
+        output: bool,
+    },
     /// Something else, said in words.
     #[error("{0}")]
     Other(String),
+}
+
+fn direction(output: &bool) -> &'static str {
+    if *output { "output" } else { "input" }
 }

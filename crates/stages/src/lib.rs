@@ -30,6 +30,7 @@ pub mod distribution;
 mod error;
 pub mod heartbeat;
 pub mod ingest;
+pub mod live;
 mod math;
 mod mount;
 pub mod pipeline;
@@ -62,6 +63,9 @@ pub struct RunLimits {
     /// 0 for the first process of the stage, N for its N-th restart (a restarted recorder writes
     /// a file of its own rather than over the one its predecessor left).
     pub incarnation: u32,
+    /// Where the stage's report goes: a snapshot every second while it runs
+    /// ([`ports::Ports::snapshot`]), so a killed stage's counts are not all lost.
+    pub report: Option<PathBuf>,
 }
 
 /// What a checked stage config says about image sizes, for the checks across stages.
@@ -112,14 +116,17 @@ pub fn run_stage(
     clock: &dyn Clock,
     ready: &mut dyn FnMut(),
 ) -> Result<Stats, StageError> {
-    let ports = Ports::new(instance, &spec.name)?;
+    let mut ports = Ports::for_stage(instance, spec, limits.incarnation)?;
+    if let Some(path) = &limits.report {
+        ports.snapshot_to(path.clone());
+    }
     let mut stats = match spec.kind {
         Kind::Ingest => ingest::run(&ingest::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
         Kind::Detect => detect::run(&mut detect::Config::load(&spec.config)?, clock, &ports, ready),
         Kind::Backproject => backproject::run(&backproject::Config::load(&spec.config)?, clock, &ports, ready),
-        Kind::Refine => refine::run(&refine::Config::load(&spec.config)?, spec, clock, &ports, ready),
+        Kind::Refine => refine::run(&refine::Config::load(&spec.config)?, clock, &ports, ready),
         Kind::Reach => reach::run(&reach::Config::load(&spec.config)?, clock, &ports, ready),
-        Kind::Publish => publish::run(&publish::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
+        Kind::Publish => publish::run(&publish::Config::load(&spec.config)?, limits, clock, &ports, ready),
         Kind::Record => record::run(&record::Config::load(&spec.config)?, spec, limits, clock, &ports, ready),
     }?;
     ports.count_traffic(&mut stats);

@@ -36,7 +36,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use reachline_config::ConfigError;
-use reachline_wire::service;
+use reachline_wire::service::{self, Boundary, BoundaryId};
 use serde::Deserialize;
 
 use crate::StageError;
@@ -83,36 +83,64 @@ impl Kind {
         Kind::ALL.into_iter().find(|k| k.as_str() == s)
     }
 
-    /// The boundaries the kind may subscribe to, and which of them it needs.
-    pub fn inputs(self) -> (&'static [&'static str], &'static [&'static str]) {
+    /// The ports the kind declares, from the stage's own module (where its `run` opens them).
+    pub fn ports(self) -> &'static StagePorts {
         match self {
-            Kind::Ingest => (&[service::DETECTIONS], &[]),
-            Kind::Detect => (&[service::FRAMES], &[service::FRAMES]),
-            Kind::Backproject => (
-                &[service::DEPTH, service::DETECTIONS, service::STATE, service::EXTRINSIC],
-                &[service::DEPTH, service::DETECTIONS, service::STATE, service::EXTRINSIC],
-            ),
-            Kind::Refine => (&[service::OBSERVATIONS, service::STATE], &[service::STATE]),
-            Kind::Reach => (&[service::POINTS], &[service::POINTS]),
-            Kind::Publish => (&[service::VERDICTS, service::TRUTH], &[service::VERDICTS]),
-            Kind::Record => (service::BOUNDARIES, &[]),
+            Kind::Ingest => &crate::ingest::PORTS,
+            Kind::Detect => &crate::detect::PORTS,
+            Kind::Backproject => &crate::backproject::PORTS,
+            Kind::Refine => &crate::refine::PORTS,
+            Kind::Reach => &crate::reach::PORTS,
+            Kind::Publish => &crate::publish::PORTS,
+            Kind::Record => &crate::record::PORTS,
         }
     }
+}
 
-    /// The boundaries the kind may publish, and which of them it must.
-    pub fn outputs(self) -> (&'static [&'static str], &'static [&'static str]) {
-        match self {
-            Kind::Ingest => (
-                &[service::FRAMES, service::DEPTH, service::STATE, service::TRUTH, service::OBSERVATIONS],
-                &[service::FRAMES, service::DEPTH, service::STATE],
-            ),
-            Kind::Detect => (&[service::DETECTIONS], &[service::DETECTIONS]),
-            Kind::Backproject => (&[service::POINTS], &[service::POINTS]),
-            Kind::Refine => (&[service::EXTRINSIC], &[service::EXTRINSIC]),
-            Kind::Reach => (&[service::VERDICTS], &[service::VERDICTS]),
-            Kind::Publish => (&[service::TARGETS], &[service::TARGETS]),
-            Kind::Record => (&[], &[]),
+/// One port a stage kind declares: a boundary, and whether every stage of the kind must have it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PortDecl {
+    /// The boundary.
+    pub boundary: BoundaryId,
+    /// Whether the pipeline file must give it to every stage of the kind.
+    pub required: bool,
+}
+
+/// A port every stage of the kind has.
+pub const fn needs<P: ?Sized, H>(boundary: Boundary<P, H>) -> PortDecl {
+    PortDecl { boundary: boundary.id(), required: true }
+}
+
+/// A port a stage of the kind may be given.
+pub const fn may<P: ?Sized, H>(boundary: Boundary<P, H>) -> PortDecl {
+    PortDecl { boundary: boundary.id(), required: false }
+}
+
+/// The ports a stage kind declares. The pipeline file gives each stage a subset, which must hold
+/// every required one; the stage opens only what its entry lists ([`crate::Ports::input`] refuses
+/// anything else), so the declaration, the file and the running process cannot disagree.
+#[derive(Debug, Clone, Copy)]
+pub struct StagePorts {
+    /// What it may subscribe to.
+    pub inputs: &'static [PortDecl],
+    /// What it may publish.
+    pub outputs: &'static [PortDecl],
+    /// It may subscribe to any boundary (the recorder).
+    pub any_input: bool,
+}
+
+impl StagePorts {
+    fn allows(&self, output: bool, b: BoundaryId) -> bool {
+        let list = if output { self.outputs } else { self.inputs };
+        list.iter().any(|p| p.boundary == b) || (!output && self.any_input)
+    }
+
+    fn allowed(&self, output: bool) -> Vec<&'static str> {
+        if !output && self.any_input {
+            return BoundaryId::ALL.iter().map(|b| b.name()).collect();
         }
+        let list = if output { self.outputs } else { self.inputs };
+        list.iter().map(|p| p.boundary.name()).collect()
     }
 }
 
@@ -137,9 +165,9 @@ pub struct StageSpec {
     /// Its config file, resolved against the pipeline file's directory.
     pub config: PathBuf,
     /// The boundaries it subscribes to.
-    pub inputs: Vec<String>,
+    pub inputs: Vec<BoundaryId>,
     /// The boundaries it publishes.
-    pub outputs: Vec<String>,
+    pub outputs: Vec<BoundaryId>,
     /// The restart policy.
     pub restart: Restart,
     /// The most restarts allowed.
@@ -154,13 +182,13 @@ pub struct StageSpec {
 
 impl StageSpec {
     /// True when the stage subscribes to `boundary`.
-    pub fn has_input(&self, boundary: &str) -> bool {
-        self.inputs.iter().any(|b| b == boundary)
+    pub fn has_input(&self, boundary: impl Into<BoundaryId>) -> bool {
+        self.inputs.contains(&boundary.into())
     }
 
     /// True when the stage publishes `boundary`.
-    pub fn has_output(&self, boundary: &str) -> bool {
-        self.outputs.iter().any(|b| b == boundary)
+    pub fn has_output(&self, boundary: impl Into<BoundaryId>) -> bool {
+        self.outputs.contains(&boundary.into())
     }
 }
 
@@ -176,7 +204,7 @@ pub struct Pipeline {
     /// The default run length in frames.
     pub frames: Option<u64>,
     /// Boundaries produced outside the pipeline (an external detector).
-    pub external_inputs: Vec<String>,
+    pub external_inputs: Vec<BoundaryId>,
     /// The stages, in file order.
     pub stages: Vec<StageSpec>,
     /// A ready stage that prints no heartbeat for this long is treated as crashed (killed, then
@@ -251,7 +279,19 @@ impl Pipeline {
         }
         let mut stages = Vec::new();
         let mut names = BTreeSet::new();
-        let mut producers: BTreeMap<String, String> = BTreeMap::new();
+        let mut producers: BTreeMap<BoundaryId, String> = BTreeMap::new();
+        let mut external_inputs = Vec::new();
+        for name in &doc.external_inputs {
+            let b = BoundaryId::parse(name).ok_or_else(|| {
+                let all: Vec<_> = BoundaryId::ALL.iter().map(|b| b.name()).collect();
+                bad(
+                    "pipeline".into(),
+                    "external_inputs",
+                    format!("unknown boundary {name:?} (accepted: {})", all.join(", ")),
+                )
+            })?;
+            external_inputs.push(b);
+        }
         for (i, s) in doc.stage.into_iter().enumerate() {
             let entry = format!("stage[{i}] {:?}", s.name);
             if service::validate_name("stage", &s.name).is_err() {
@@ -267,32 +307,41 @@ impl Pipeline {
                     format!("unknown stage kind {:?} (accepted: {})", s.kind, Kind::ALL.map(Kind::as_str).join(", ")),
                 )
             })?;
-            for (key, listed, (allowed, required)) in
-                [("inputs", &s.inputs, kind.inputs()), ("outputs", &s.outputs, kind.outputs())]
-            {
-                for b in listed {
-                    if !allowed.contains(&b.as_str()) {
+            let declared = kind.ports();
+            let mut lists = [Vec::new(), Vec::new()];
+            for (output, key, listed) in [(false, "inputs", &s.inputs), (true, "outputs", &s.outputs)] {
+                for name in listed {
+                    let accepted = || declared.allowed(output).join(", ");
+                    let b = BoundaryId::parse(name).filter(|&b| declared.allows(output, b)).ok_or_else(|| {
+                        bad(
+                            entry.clone(),
+                            key,
+                            format!("{name:?} is not a port of a {} stage (accepted: {})", kind.as_str(), accepted()),
+                        )
+                    })?;
+                    lists[usize::from(output)].push(b);
+                }
+                let list = if output { declared.outputs } else { declared.inputs };
+                for r in list.iter().filter(|p| p.required) {
+                    if !lists[usize::from(output)].contains(&r.boundary) {
                         return Err(bad(
                             entry.clone(),
                             key,
-                            format!(
-                                "{b:?} is not a port of a {} stage (accepted: {})",
-                                kind.as_str(),
-                                allowed.join(", ")
-                            ),
+                            format!("a {} stage needs {:?}", kind.as_str(), r.boundary.name()),
                         )
                         .into());
                     }
                 }
-                for r in required.iter() {
-                    if !listed.iter().any(|b| b == r) {
-                        return Err(bad(entry.clone(), key, format!("a {} stage needs {r:?}", kind.as_str())).into());
-                    }
-                }
             }
-            for b in &s.outputs {
-                if let Some(other) = producers.insert(b.clone(), s.name.clone()) {
-                    return Err(bad(entry, "outputs", format!("{b:?} is already published by stage {other:?}")).into());
+            let [inputs, outputs] = lists;
+            for &b in &outputs {
+                if let Some(other) = producers.insert(b, s.name.clone()) {
+                    return Err(bad(
+                        entry,
+                        "outputs",
+                        format!("{:?} is already published by stage {other:?}", b.name()),
+                    )
+                    .into());
                 }
             }
             let config = dir.join(&s.config);
@@ -338,8 +387,8 @@ impl Pipeline {
                 name: s.name,
                 kind,
                 config,
-                inputs: s.inputs,
-                outputs: s.outputs,
+                inputs,
+                outputs,
                 restart,
                 max_restarts: s.max_restarts.unwrap_or(3),
                 budget_ns,
@@ -349,11 +398,14 @@ impl Pipeline {
         }
         for (i, s) in stages.iter().enumerate() {
             for b in &s.inputs {
-                if !producers.contains_key(b) && !doc.external_inputs.contains(b) {
+                if !producers.contains_key(b) && !external_inputs.contains(b) {
                     return Err(bad(
                         format!("stage[{i}] {:?}", s.name),
                         "inputs",
-                        format!("nothing publishes {b:?}: add the stage that does, or list it in external_inputs"),
+                        format!(
+                            "nothing publishes {:?}: add the stage that does, or list it in external_inputs",
+                            b.name()
+                        ),
                     )
                     .into());
                 }
@@ -376,7 +428,7 @@ impl Pipeline {
             instance: doc.instance,
             latency_budget_ns: (doc.latency_budget_ms * 1e6).round() as i64,
             frames: doc.frames,
-            external_inputs: doc.external_inputs,
+            external_inputs,
             stages,
         })
     }

@@ -13,6 +13,7 @@ use core::cell::{Cell, RefCell};
 use core::fmt::Debug;
 use core::time::Duration;
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::rc::Rc;
 
 use iceoryx2::node::Node;
@@ -23,43 +24,129 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{CallbackProgression, EventId, WaitSetBuilder, ZeroCopySend, ipc};
 use iceoryx2::sample::Sample;
 use iceoryx2::waitset::WaitSetRunResult;
-use reachline_wire::service::{self, DATA_EVENT, END_OF_STREAM};
+use reachline_wire::service::{Boundary, BoundaryId, DATA_EVENT, END_OF_STREAM};
 use reachline_wire::{ImageHeader, WireError};
 use tracing::field::Empty;
 
-use crate::{StageError, Stats};
+use crate::live::{self, Flow};
+use crate::{StageError, StageSpec, Stats};
 
-/// One boundary's traffic through this process's ports.
-#[derive(Debug, Default)]
-struct Traffic {
-    sent: Cell<u64>,
-    received: Cell<u64>,
-    superseded: Cell<u64>,
+/// One count of a port: in this process, and in the launcher's blackboard when there is one
+/// ([`crate::live`]), so that it survives the process.
+#[derive(Default)]
+struct Count {
+    n: Cell<u64>,
+    live: Option<live::Entry>,
 }
 
-fn bump(cell: &Cell<u64>) {
-    cell.set(cell.get() + 1);
+impl Count {
+    fn get(&self) -> u64 {
+        self.n.get()
+    }
+}
+
+/// One boundary's traffic through this process's ports.
+#[derive(Default)]
+struct Traffic {
+    sent: Count,
+    received: Count,
+    superseded: Count,
+}
+
+fn bump(count: &Count) {
+    let n = count.n.get() + 1;
+    count.n.set(n);
+    if let Some(live) = &count.live {
+        live.update_with_copy(n);
+    }
 }
 
 /// The iceoryx2 node of one stage process, and the instance its services belong to.
 pub struct Ports {
     node: Node<ipc::Service>,
     instance: String,
-    traffic: RefCell<BTreeMap<String, Rc<Traffic>>>,
+    traffic: RefCell<BTreeMap<BoundaryId, Rc<Traffic>>>,
+    /// The stage's entry's inputs and outputs; `None`: a process outside the pipeline.
+    listed: Option<(Vec<BoundaryId>, Vec<BoundaryId>)>,
+    live: Option<live::LiveWriter>,
+    /// Where the stage's report goes, and when a snapshot of it was last written there.
+    report: Option<(PathBuf, Cell<i64>)>,
 }
 
 impl Ports {
-    /// Creates the node `<instance>/<stage>` (cleaning up after dead nodes of the instance).
-    pub fn new(instance: &str, stage: &str) -> Result<Ports, StageError> {
+    /// Creates the node `<instance>/<name>` (cleaning up after dead nodes of the instance) for a
+    /// process outside the pipeline (a controller, a test): it may open any boundary.
+    pub fn new(instance: &str, name: &str) -> Result<Ports, StageError> {
         Ok(Ports {
-            node: reachline_wire::create_node(instance, stage)?,
+            node: reachline_wire::create_node(instance, name)?,
             instance: instance.to_string(),
             traffic: RefCell::default(),
+            listed: None,
+            live: None,
+            report: None,
         })
     }
 
-    fn traffic(&self, boundary: &str) -> Rc<Traffic> {
-        self.traffic.borrow_mut().entry(boundary.to_string()).or_default().clone()
+    /// The ports of incarnation `incarnation` of the pipeline stage `spec`: it may open only the
+    /// boundaries its entry lists, and counts its traffic in the launcher's blackboard too.
+    pub fn for_stage(instance: &str, spec: &StageSpec, incarnation: u32) -> Result<Ports, StageError> {
+        let mut ports = Ports::new(instance, &spec.name)?;
+        ports.listed = Some((spec.inputs.clone(), spec.outputs.clone()));
+        ports.live = live::LiveWriter::open(&ports.node, instance, &spec.name, incarnation)?;
+        Ok(ports)
+    }
+
+    /// Writes a snapshot of the stage's report to `path` at least every [`SNAPSHOT_EVERY_NS`]
+    /// while it runs ([`run_until_end`] does), so a killed process leaves its counts and
+    /// histograms of at most a second ago; the stage's last act overwrites it with the whole report.
+    pub fn snapshot_to(&mut self, path: PathBuf) {
+        self.report = Some((path, Cell::new(i64::MIN)));
+    }
+
+    /// Writes the snapshot when the last one is [`SNAPSHOT_EVERY_NS`] old. A failed write is
+    /// said on stderr and does not stop the stage (the report at its end is what counts).
+    pub fn snapshot(&self, now_ns: i64, stats: &Stats) {
+        let Some((path, last)) = &self.report else { return };
+        if now_ns.saturating_sub(last.get()) < SNAPSHOT_EVERY_NS {
+            return;
+        }
+        last.set(now_ns);
+        let mut copy = stats.clone();
+        self.count_traffic(&mut copy);
+        copy.extra.insert("snapshot".into(), true.into());
+        // Written beside it, then renamed over it: a reader sees the old snapshot or the new one.
+        let tmp = path.with_extension("json.tmp");
+        let written = std::fs::write(&tmp, copy.to_json().to_string()).and_then(|()| std::fs::rename(&tmp, path));
+        if let Err(e) = written {
+            eprintln!("cannot write the report snapshot {}: {e}", path.display());
+        }
+    }
+
+    /// Whether the stage's entry lists `boundary` as an input (`output`: as an output); a
+    /// process outside the pipeline has every port.
+    pub fn has(&self, output: bool, boundary: impl Into<BoundaryId>) -> bool {
+        let b = boundary.into();
+        self.listed.as_ref().is_none_or(|(i, o)| if output { o } else { i }.contains(&b))
+    }
+
+    fn check(&self, output: bool, boundary: BoundaryId) -> Result<(), StageError> {
+        if self.has(output, boundary) { Ok(()) } else { Err(StageError::NotListed { boundary, output }) }
+    }
+
+    fn traffic(&self, boundary: BoundaryId) -> Rc<Traffic> {
+        let live = |flow| self.live.as_ref().and_then(|l| l.entry(boundary, flow));
+        self.traffic
+            .borrow_mut()
+            .entry(boundary)
+            .or_insert_with(|| {
+                let count = |flow| Count { n: Cell::new(0), live: live(flow) };
+                Rc::new(Traffic {
+                    sent: count(Flow::Sent),
+                    received: count(Flow::Received),
+                    superseded: count(Flow::Superseded),
+                })
+            })
+            .clone()
     }
 
     /// Adds this process's traffic to `stats`, per boundary: `sent` (published), `received`
@@ -68,8 +155,12 @@ impl Ports {
         for (boundary, t) in self.traffic.borrow().iter() {
             for (group, n) in [("sent", &t.sent), ("received", &t.received), ("superseded", &t.superseded)] {
                 if n.get() > 0 {
-                    *stats.labelled.entry(group.to_string()).or_default().entry(boundary.clone()).or_default() +=
-                        n.get();
+                    *stats
+                        .labelled
+                        .entry(group.to_string())
+                        .or_default()
+                        .entry(boundary.name().to_string())
+                        .or_default() += n.get();
                 }
             }
         }
@@ -80,7 +171,7 @@ impl Ports {
         &self.instance
     }
 
-    fn notifier(&self, boundary: &str) -> Result<Notifier<ipc::Service>, StageError> {
+    fn notifier(&self, boundary: BoundaryId) -> Result<Notifier<ipc::Service>, StageError> {
         let events = reachline_wire::open_event_service(&self.node, &self.instance, boundary)?;
         Ok(events
             .notifier_builder()
@@ -89,7 +180,7 @@ impl Ports {
             .map_err(|e| WireError::transport(format!("create notifier on {boundary}"), e))?)
     }
 
-    fn listener(&self, boundary: &str) -> Result<Listener<ipc::Service>, StageError> {
+    fn listener(&self, boundary: BoundaryId) -> Result<Listener<ipc::Service>, StageError> {
         let events = reachline_wire::open_event_service(&self.node, &self.instance, boundary)?;
         Ok(events
             .listener_builder()
@@ -98,68 +189,97 @@ impl Ports {
     }
 
     /// A publisher of fixed-size messages `T` at `boundary`.
-    pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(&self, boundary: &str) -> Result<Output<T>, StageError> {
+    pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        boundary: &Boundary<T>,
+    ) -> Result<Output<T>, StageError> {
+        let id = boundary.id();
+        self.check(true, id)?;
         let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
         let publisher = service
             .publisher_builder()
             .create()
-            .map_err(|e| WireError::transport(format!("create publisher on {boundary}"), e))?;
-        Ok(Output {
-            publisher,
-            notifier: self.notifier(boundary)?,
-            boundary: boundary.to_string(),
-            traffic: self.traffic(boundary),
-        })
+            .map_err(|e| WireError::transport(format!("create publisher on {id}"), e))?;
+        Ok(Output { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
+    }
+
+    /// [`Ports::output`] when the stage's entry lists `boundary`, else `None`.
+    pub fn optional_output<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        boundary: &Boundary<T>,
+    ) -> Result<Option<Output<T>>, StageError> {
+        self.has(true, *boundary).then(|| self.output(boundary)).transpose()
     }
 
     /// A subscriber of fixed-size messages `T` at `boundary`.
-    pub fn input<T: Debug + ZeroCopySend + 'static>(&self, boundary: &str) -> Result<Input<T>, StageError> {
+    pub fn input<T: Debug + ZeroCopySend + 'static>(&self, boundary: &Boundary<T>) -> Result<Input<T>, StageError> {
+        let id = boundary.id();
+        self.check(false, id)?;
         let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
         let subscriber = service
             .subscriber_builder()
-            .buffer_size(service::qos(boundary).buffer)
+            .buffer_size(boundary.qos().buffer)
             .create()
-            .map_err(|e| WireError::transport(format!("create subscriber on {boundary}"), e))?;
+            .map_err(|e| WireError::transport(format!("create subscriber on {id}"), e))?;
         Ok(Input {
             subscriber,
-            listener: self.listener(boundary)?,
+            listener: self.listener(id)?,
             ended: Cell::new(false),
-            boundary: boundary.to_string(),
-            traffic: self.traffic(boundary),
+            boundary: id,
+            traffic: self.traffic(id),
         })
     }
 
+    /// [`Ports::input`] when the stage's entry lists `boundary`, else `None`.
+    pub fn optional_input<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        boundary: &Boundary<T>,
+    ) -> Result<Option<Input<T>>, StageError> {
+        self.has(false, *boundary).then(|| self.input(boundary)).transpose()
+    }
+
     /// A publisher of images at `boundary`, with room for `max_len` bytes per image.
-    pub fn image_output(&self, boundary: &str, max_len: usize) -> Result<ImageOutput, StageError> {
+    pub fn image_output(
+        &self,
+        boundary: &Boundary<[u8], ImageHeader>,
+        max_len: usize,
+    ) -> Result<ImageOutput, StageError> {
+        let id = boundary.id();
+        self.check(true, id)?;
         let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
         let publisher = service
             .publisher_builder()
             .initial_max_slice_len(max_len)
             .create()
-            .map_err(|e| WireError::transport(format!("create image publisher on {boundary}"), e))?;
-        Ok(ImageOutput {
-            publisher,
-            notifier: self.notifier(boundary)?,
-            boundary: boundary.to_string(),
-            traffic: self.traffic(boundary),
-        })
+            .map_err(|e| WireError::transport(format!("create image publisher on {id}"), e))?;
+        Ok(ImageOutput { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
     }
 
     /// A subscriber of images at `boundary`.
-    pub fn image_input(&self, boundary: &str) -> Result<ImageInput, StageError> {
+    pub fn image_input(&self, boundary: &Boundary<[u8], ImageHeader>) -> Result<ImageInput, StageError> {
+        let id = boundary.id();
+        self.check(false, id)?;
         let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
         let subscriber = service
             .subscriber_builder()
-            .buffer_size(service::qos(boundary).buffer)
+            .buffer_size(boundary.qos().buffer)
             .create()
-            .map_err(|e| WireError::transport(format!("create image subscriber on {boundary}"), e))?;
+            .map_err(|e| WireError::transport(format!("create image subscriber on {id}"), e))?;
         Ok(ImageInput {
             subscriber,
-            listener: self.listener(boundary)?,
+            listener: self.listener(id)?,
             ended: Cell::new(false),
-            boundary: boundary.to_string(),
-            traffic: self.traffic(boundary),
+            boundary: id,
+            traffic: self.traffic(id),
         })
+    }
+
+    /// [`Ports::image_input`] when the stage's entry lists `boundary`, else `None`.
+    pub fn optional_image_input(
+        &self,
+        boundary: &Boundary<[u8], ImageHeader>,
+    ) -> Result<Option<ImageInput>, StageError> {
+        self.has(false, *boundary).then(|| self.image_input(boundary)).transpose()
     }
 }
 
@@ -167,7 +287,7 @@ impl Ports {
 pub struct Output<T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
-    boundary: String,
+    boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
 
@@ -182,7 +302,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     /// a stage sending several messages at once wakes them once, with [`Output::notify`], and
     /// does not pay a notification (a system call) between one message and the next.
     pub fn send_unnotified(&self, value: T) -> Result<(), StageError> {
-        let _span = tracing::trace_span!("send", boundary = self.boundary.as_str()).entered();
+        let _span = tracing::trace_span!("send", boundary = self.boundary.name()).entered();
         let sample =
             self.publisher.loan_uninit().map_err(|e| WireError::transport(format!("loan on {}", self.boundary), e))?;
         sample
@@ -201,11 +321,11 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
 
     /// Tells the subscribers nothing more will come.
     pub fn end(&self) -> Result<(), StageError> {
-        end(&self.notifier, &self.boundary)
+        end(&self.notifier, self.boundary)
     }
 }
 
-fn end(notifier: &Notifier<ipc::Service>, boundary: &str) -> Result<(), StageError> {
+fn end(notifier: &Notifier<ipc::Service>, boundary: BoundaryId) -> Result<(), StageError> {
     notifier
         .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
         .map_err(|e| WireError::transport(format!("notify end of stream on {boundary}"), e))?;
@@ -217,7 +337,7 @@ pub struct ImageOutput {
     /// The publisher; loan with `loan_slice_uninit`, then [`ImageOutput::sent`] after sending.
     pub publisher: Publisher<ipc::Service, [u8], ImageHeader>,
     notifier: Notifier<ipc::Service>,
-    boundary: String,
+    boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
 
@@ -231,12 +351,12 @@ impl ImageOutput {
 
     /// Tells the subscribers nothing more will come.
     pub fn end(&self) -> Result<(), StageError> {
-        end(&self.notifier, &self.boundary)
+        end(&self.notifier, self.boundary)
     }
 
-    /// The boundary's name.
-    pub fn boundary(&self) -> &str {
-        &self.boundary
+    /// The boundary.
+    pub fn boundary(&self) -> BoundaryId {
+        self.boundary
     }
 }
 
@@ -250,8 +370,8 @@ pub trait Wake {
     fn ended(&self) -> bool;
     /// Samples received so far.
     fn received(&self) -> u64;
-    /// The boundary's name.
-    fn boundary_name(&self) -> &str;
+    /// The boundary.
+    fn boundary_id(&self) -> BoundaryId;
 }
 
 macro_rules! wake_impl {
@@ -277,8 +397,8 @@ macro_rules! wake_impl {
             fn received(&self) -> u64 {
                 self.traffic.received.get()
             }
-            fn boundary_name(&self) -> &str {
-                &self.boundary
+            fn boundary_id(&self) -> BoundaryId {
+                self.boundary
             }
         }
     };
@@ -289,14 +409,14 @@ pub struct Input<T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<ipc::Service, T, ()>,
     listener: Listener<ipc::Service>,
     ended: Cell<bool>,
-    boundary: String,
+    boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
 
 impl<T: Debug + ZeroCopySend + 'static> Input<T> {
     /// The next queued sample, oldest first; `None` when the queue is empty.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, StageError> {
-        let span = tracing::trace_span!("receive", boundary = self.boundary.as_str(), empty = Empty).entered();
+        let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
         let sample =
             self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
         match sample {
@@ -308,9 +428,9 @@ impl<T: Debug + ZeroCopySend + 'static> Input<T> {
         Ok(sample)
     }
 
-    /// The boundary's name.
-    pub fn boundary(&self) -> &str {
-        &self.boundary
+    /// The boundary.
+    pub fn boundary(&self) -> BoundaryId {
+        self.boundary
     }
 }
 wake_impl!(Input<T>, T);
@@ -320,7 +440,7 @@ pub struct ImageInput {
     subscriber: Subscriber<ipc::Service, [u8], ImageHeader>,
     listener: Listener<ipc::Service>,
     ended: Cell<bool>,
-    boundary: String,
+    boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
 
@@ -341,7 +461,7 @@ impl ImageInput {
 
     /// The next queued image, oldest first.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
-        let span = tracing::trace_span!("receive", boundary = self.boundary.as_str(), empty = Empty).entered();
+        let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
         let sample =
             self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
         match sample {
@@ -353,9 +473,9 @@ impl ImageInput {
         Ok(sample)
     }
 
-    /// The boundary's name.
-    pub fn boundary(&self) -> &str {
-        &self.boundary
+    /// The boundary.
+    pub fn boundary(&self) -> BoundaryId {
+        self.boundary
     }
 }
 wake_impl!(ImageInput);
@@ -369,16 +489,22 @@ pub enum Stop {
     Signal,
 }
 
+/// How often a running stage writes a snapshot of its report ([`Ports::snapshot`]).
+pub const SNAPSHOT_EVERY_NS: i64 = 1_000_000_000;
+
 /// Runs a stage's event loop: sleeps until any input is notified (no polling), then calls
-/// `step` with the time it woke (on `clock`) to drain every input. Returns once every input has
-/// ended and `step` has drained them, or on SIGINT/SIGTERM after a last `step`.
+/// `step` with the time it woke (on `clock`) and the stage's `stats` to drain every input, and
+/// keeps the report's snapshot fresh ([`Ports::snapshot`]). Returns once every input has ended
+/// and `step` has drained them, or on SIGINT/SIGTERM after a last `step`.
 ///
 /// The wake-up time goes on each hop ([`reachline_wire::LatencyTrail::push_woken_hop`]), so a
 /// hop's transit splits into waking the stage and what it did after waking before the receive.
 pub fn run_until_end(
     clock: &dyn crate::Clock,
+    ports: &Ports,
     inputs: &[&dyn Wake],
-    mut step: impl FnMut(i64) -> Result<(), StageError>,
+    stats: &mut Stats,
+    mut step: impl FnMut(i64, &mut Stats) -> Result<(), StageError>,
 ) -> Result<Stop, StageError> {
     let waitset = WaitSetBuilder::new()
         .create::<ipc::Service>()
@@ -416,7 +542,8 @@ pub fn run_until_end(
         }
         // Drain after taking the events: a sample is queued before its producer's end of
         // stream is notified, so this step sees everything an ended input will ever send.
-        tracing::trace_span!("wake").in_scope(|| step(woke_ns))?;
+        tracing::trace_span!("wake").in_scope(|| step(woke_ns, stats))?;
+        ports.snapshot(woke_ns, stats);
         match result {
             WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(Stop::Signal),
             _ => {}
@@ -440,8 +567,8 @@ mod tests {
     fn receive_newest_takes_the_last_frame_queued_and_counts_the_rest() {
         let instance = format!("t-newest-{}", std::process::id());
         let ports = Ports::new(&instance, "stage").unwrap();
-        let input = ports.image_input(FRAMES).unwrap();
-        let output = ports.image_output(FRAMES, 12).unwrap();
+        let input = ports.image_input(&FRAMES).unwrap();
+        let output = ports.image_output(&FRAMES, 12).unwrap();
         let optical = FrameName::new("camera_optical").unwrap();
         for seq in 1..=3u64 {
             let mut frame = output.publisher.loan_slice_uninit(12).unwrap().write_from_fn(|i| (seq as usize + i) as u8);
@@ -456,9 +583,9 @@ mod tests {
         assert!(input.receive_newest().unwrap().is_none(), "the older frames were released, not kept");
         let mut stats = Stats::default();
         ports.count_traffic(&mut stats);
-        assert_eq!(stats.labelled["sent"][FRAMES], 3);
-        assert_eq!(stats.labelled["received"][FRAMES], 3);
-        assert_eq!(stats.labelled["superseded"][FRAMES], 2);
+        assert_eq!(stats.labelled["sent"][FRAMES.name()], 3);
+        assert_eq!(stats.labelled["received"][FRAMES.name()], 3);
+        assert_eq!(stats.labelled["superseded"][FRAMES.name()], 2);
         drop((input, output, ports));
         reachline_wire::service::remove_instance_leftovers(&instance).unwrap();
     }

@@ -20,8 +20,14 @@ use reachline_wire::service::{TARGETS, TRUTH, VERDICTS};
 use reachline_wire::{GroundTruth, StageId, Target, Verdict};
 use serde::Deserialize;
 
+use crate::pipeline::{StagePorts, may, needs};
+
+/// The ports of a publish stage: the ground truth only to score the run.
+pub const PORTS: StagePorts =
+    StagePorts { inputs: &[needs(VERDICTS), may(TRUTH)], outputs: &[needs(TARGETS)], any_input: false };
+
 use crate::ports::{Input, Wake, run_until_end};
-use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+use crate::{Clock, Ports, RunLimits, StageError, Stats};
 
 /// The publish stage's config.
 #[derive(Debug, Clone)]
@@ -54,16 +60,14 @@ struct Placed {
 /// Runs publish until its inputs end or a signal arrives.
 pub fn run(
     config: &Config,
-    spec: &StageSpec,
     limits: &RunLimits,
     clock: &dyn Clock,
     ports: &Ports,
     ready: &mut dyn FnMut(),
 ) -> Result<Stats, StageError> {
-    let verdicts_in = ports.input::<Target>(VERDICTS)?;
-    let truth_in: Option<Input<GroundTruth>> =
-        (config.score && spec.has_input(TRUTH)).then(|| ports.input::<GroundTruth>(TRUTH)).transpose()?;
-    let targets_out = ports.output::<Target>(TARGETS)?;
+    let verdicts_in = ports.input(&VERDICTS)?;
+    let truth_in: Option<Input<GroundTruth>> = if config.score { ports.optional_input(&TRUTH)? } else { None };
+    let targets_out = ports.output(&TARGETS)?;
     let mut stats = Stats::default();
     let mut placed: BTreeMap<u64, Vec<Placed>> = BTreeMap::new();
     let mut truths: BTreeMap<u64, GroundTruth> = BTreeMap::new();
@@ -78,7 +82,7 @@ pub fn run(
     // its histogram: that held the run's first target 3.3 ms, and publish's work p50 was 17 µs
     // where the send alone is 3.
     let mut done: Vec<(Target, Verdict)> = Vec::new();
-    run_until_end(clock, &inputs, |woke| {
+    run_until_end(clock, ports, &inputs, &mut stats, |woke, stats| {
         while let Some(sample) = verdicts_in.receive()? {
             let _span = tracing::info_span!("publish", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
@@ -110,7 +114,7 @@ pub fn run(
         }
         for (target, verdict) in done.drain(..) {
             for hop in target.header.trail.per_hop(target.header.capture_ns) {
-                sample_hop(&mut stats, hop);
+                sample_hop(stats, hop);
             }
             if verdict != Verdict::Reachable {
                 stats.label("rejected", verdict.as_str());
@@ -133,7 +137,7 @@ pub fn run(
                 }
             }
         }
-        score(&mut placed, &mut truths, &mut stats);
+        score(&mut placed, &mut truths, stats);
         Ok(())
     })?;
     score(&mut placed, &mut truths, &mut stats);

@@ -17,9 +17,14 @@ use nalgebra::{Isometry3, Point3};
 use reachline_frames::tree::FrameTree;
 use reachline_frames::{Base, Point, Stamp};
 use reachline_wire::service::{POINTS, VERDICTS};
-use reachline_wire::{FrameName, PointStatus, Points, StageId, Target, Verdict};
+use reachline_wire::{FrameName, PointStatus, StageId, Target, Verdict};
 use reachline_workspace::{ReasonCode, Workspace};
 use serde::Deserialize;
+
+use crate::pipeline::{StagePorts, needs};
+
+/// The ports of a reach stage.
+pub const PORTS: StagePorts = StagePorts { inputs: &[needs(POINTS)], outputs: &[needs(VERDICTS)], any_input: false };
 
 use crate::math::isometry;
 use crate::ports::run_until_end;
@@ -74,12 +79,12 @@ impl Config {
 
 /// Runs reach until its input ends or a signal arrives.
 pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
-    let points_in = ports.input::<Points>(POINTS)?;
-    let verdicts_out = ports.output::<Target>(VERDICTS)?;
+    let points_in = ports.input(&POINTS)?;
+    let verdicts_out = ports.output(&VERDICTS)?;
     let world = FrameName::new("world")?;
     let mut stats = Stats::default();
     ready();
-    run_until_end(clock, &[&points_in], |woke| {
+    run_until_end(clock, ports, &[&points_in], &mut stats, |woke, stats| {
         while let Some(sample) = points_in.receive()? {
             let _span = tracing::info_span!("reach", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();

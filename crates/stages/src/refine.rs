@@ -36,13 +36,19 @@ use reachline_frames::tree::{FrameTree, Provenance};
 use reachline_frames::{Stamp, Transform};
 use reachline_handeye::{NoProgress, Options, PosePair, Setup, TranslationPrior, calibrate};
 use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
-use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId};
+use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, StageId};
 use serde::Deserialize;
+
+use crate::pipeline::{StagePorts, may, needs};
+
+/// The ports of a refine stage: observations only when it calibrates.
+pub const PORTS: StagePorts =
+    StagePorts { inputs: &[needs(STATE), may(OBSERVATIONS)], outputs: &[needs(EXTRINSIC)], any_input: false };
 
 use crate::math::{isometry, pose};
 use crate::mount::{MountKeys, read_mount};
 use crate::ports::{Input, Wake, run_until_end};
-use crate::{Clock, Ports, StageError, StageSpec, Stats};
+use crate::{Clock, Ports, StageError, Stats};
 
 /// The refine stage's config.
 #[derive(Debug, Clone)]
@@ -130,18 +136,11 @@ impl Config {
 }
 
 /// Runs refine until its inputs end or a signal arrives.
-pub fn run(
-    config: &Config,
-    spec: &StageSpec,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    let state_in = ports.input::<RobotState>(STATE)?;
-    let observations_in: Option<Input<Observation>> = (config.calibrate && spec.has_input(OBSERVATIONS))
-        .then(|| ports.input::<Observation>(OBSERVATIONS))
-        .transpose()?;
-    let extrinsic_out = ports.output::<Extrinsic>(EXTRINSIC)?;
+pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
+    let state_in = ports.input(&STATE)?;
+    let observations_in: Option<Input<Observation>> =
+        if config.calibrate { ports.optional_input(&OBSERVATIONS)? } else { None };
+    let extrinsic_out = ports.output(&EXTRINSIC)?;
     let (body, optical) = (FrameName::new("base_link")?, FrameName::new("camera_optical")?);
     let mut stats = Stats::default();
     let mut version = 1u32;
@@ -184,7 +183,7 @@ pub fn run(
     if let Some(o) = &observations_in {
         inputs.push(o);
     }
-    run_until_end(clock, &inputs, |_| {
+    run_until_end(clock, ports, &inputs, &mut stats, |_, stats| {
         if clock.now_ns() - last_sent >= 100_000_000 {
             publish(&current.0, version, current.1, current.2, current.3)?;
             last_sent = clock.now_ns();

@@ -151,6 +151,51 @@ impl Stats {
     }
 }
 
+/// The reports of a stage's incarnations ([`Stats::to_json`], oldest first) as one: counters
+/// and labelled counts added up, each series' distribution pooled and its summary taken from the
+/// pool (`max` exact, `rejected` added up), `extra` from the last report that has each key.
+/// Reports that are not objects are skipped.
+pub fn merge_reports(reports: &[Value]) -> Value {
+    let mut counters: BTreeMap<String, u64> = BTreeMap::new();
+    let mut labelled: BTreeMap<String, BTreeMap<String, u64>> = BTreeMap::new();
+    let mut pooled: BTreeMap<String, (Distribution, f64, u64)> = BTreeMap::new();
+    let mut extra = Map::new();
+    for r in reports.iter().filter(|r| r.is_object()) {
+        for (k, v) in r["counters"].as_object().into_iter().flatten() {
+            *counters.entry(k.clone()).or_default() += v.as_u64().unwrap_or(0);
+        }
+        for (group, labels) in r["labelled"].as_object().into_iter().flatten() {
+            let into = labelled.entry(group.clone()).or_default();
+            for (label, n) in labels.as_object().into_iter().flatten() {
+                *into.entry(label.clone()).or_default() += n.as_u64().unwrap_or(0);
+            }
+        }
+        for (name, series) in r["samples"].as_object().into_iter().flatten() {
+            let entry = pooled.entry(name.clone()).or_insert((Distribution::default(), f64::NEG_INFINITY, 0));
+            if let Ok(d) = Distribution::from_json(&series["distribution"]) {
+                entry.0.merge(&d);
+            }
+            entry.1 = entry.1.max(series["summary"]["max"].as_f64().unwrap_or(f64::NEG_INFINITY));
+            entry.2 += series["summary"]["rejected"].as_u64().unwrap_or(0);
+        }
+        for (k, v) in r["extra"].as_object().into_iter().flatten() {
+            extra.insert(k.clone(), v.clone());
+        }
+    }
+    let samples: Map<String, Value> = pooled
+        .into_iter()
+        .map(|(name, (d, max, rejected))| {
+            let q = |q: f64| d.quantile(q).map(|v| v.min(max));
+            let summary = json!({
+                "n": d.len(), "p50": q(0.50), "p90": q(0.90), "p95": q(0.95), "p99": q(0.99), "p999": q(0.999),
+                "max": (!d.is_empty()).then_some(max), "rejected": rejected,
+            });
+            (name, json!({ "summary": summary, "distribution": d.to_json() }))
+        })
+        .collect();
+    json!({ "counters": counters, "labelled": labelled, "samples": samples, "extra": extra })
+}
+
 /// The value below which `q` of the sorted samples lie (nearest rank).
 pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
@@ -192,6 +237,28 @@ mod tests {
         assert_eq!(s["n"], 2);
         assert_eq!(s["max"], 2.0);
         assert!(summarize(&[])["p50"].is_null());
+    }
+
+    /// Two incarnations' reports add up to what one process seeing all of it would report.
+    #[test]
+    fn merged_reports_add_counts_and_pool_series() {
+        let (mut a, mut b, mut whole) = (Stats::default(), Stats::default(), Stats::default());
+        for v in 1..=300 {
+            let part = if v % 3 == 0 { &mut b } else { &mut a };
+            for s in [part, &mut whole] {
+                s.count("frames", 1);
+                s.label("rejected", if v % 7 == 0 { "stale" } else { "unreachable" });
+                s.sample("e2e_us", f64::from(v));
+            }
+        }
+        b.extra.insert("file".into(), "b".into());
+        let merged = merge_reports(&[a.to_json(), Value::Null, b.to_json()]);
+        let whole = whole.to_json();
+        assert_eq!(merged["counters"], whole["counters"]);
+        assert_eq!(merged["labelled"], whole["labelled"]);
+        assert_eq!(merged["samples"]["e2e_us"]["summary"], whole["samples"]["e2e_us"]["summary"]);
+        assert_eq!(merged["extra"]["file"], "b");
+        assert_eq!(merge_reports(&[])["counters"], json!({}));
     }
 
     #[test]

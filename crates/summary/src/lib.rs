@@ -44,7 +44,8 @@ pub struct Summary {
     pub frames_captured: u64,
     /// Capture slots the synthetic camera skipped because rendering could not keep up.
     pub frames_dropped_by_camera: u64,
-    /// Frames backproject turned into points.
+    /// Frames backproject turned into points: the points messages its processes sent, all
+    /// incarnations together.
     pub frames_processed: u64,
     /// Detections the detector published.
     pub detections: u64,
@@ -179,8 +180,9 @@ pub struct Recording {
     /// Messages whose write failed, per channel (`null` in the file: none failed).
     #[serde(with = "empty_as_null")]
     pub not_recorded: BTreeMap<String, u64>,
-    /// Messages sent by the channel's producer but never received (the recorder fell behind), per
-    /// channel; channels whose producer does not count its sends are left out.
+    /// Messages its producers sent that the recorder never received (its queue overwrote them
+    /// while it fell behind), per boundary it records; messages it received and refused are its
+    /// `rejected` labels instead.
     pub lost: BTreeMap<String, u64>,
     /// MCAP chunks written.
     pub chunks: u64,
@@ -196,7 +198,9 @@ pub struct BoundaryTraffic {
     pub sent: u64,
     /// Per consuming stage.
     pub consumers: BTreeMap<String, ConsumerTraffic>,
-    /// False when a stage on it restarted (a killed process's counts die with it).
+    /// True when every process of every stage on it was counted: the ports count in shared
+    /// memory the launcher reads after each process ends, however it ended. False only when a
+    /// restarted stage's counts could not be read there (then they are its last process's).
     pub exact: bool,
 }
 
@@ -224,10 +228,10 @@ pub struct StageExitSummary {
     pub signal: Option<i32>,
     /// Its stderr.
     pub log: PathBuf,
-    /// Its report.
+    /// Its last process's report.
     pub report: PathBuf,
-    /// How each earlier process ended, when the launcher restarted it, oldest first (the
-    /// counters of a killed process are lost with it).
+    /// How each earlier process ended, when the launcher restarted it, oldest first (their
+    /// reports, `stages/<name>.<n>.json`, are merged into the stage's counts).
     pub restarts: Vec<String>,
     /// Resident memory sampled once a second once ready (`None`: never sampled).
     pub rss_kib: Option<Rss>,

@@ -20,10 +20,10 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
-use reachline_wire::{
-    Encoding, FrameName, Header, ImageHeader, StageId, create_node, monotonic_ns, open_event_service,
-    open_image_service, open_message_service, service::remove_instance_leftovers,
+use reachline_wire::service::{
+    Qos, open_event_service_raw, open_image_service_raw, open_message_service_raw, remove_instance_leftovers,
 };
+use reachline_wire::{Encoding, FrameName, Header, ImageHeader, StageId, create_node, monotonic_ns};
 
 const CHILD_ENV: &str = "REACHLINE_WIRE_BENCH_CHILD";
 const PING: &str = "ping";
@@ -90,18 +90,21 @@ fn one_way(c: &mut Criterion) {
         {
             let node = create_node(&instance, "bench").unwrap();
             let len = (width * height * encoding.bytes_per_pixel()) as usize;
-            let publisher = open_image_service(&node, &instance, PING)
+            let publisher = open_image_service_raw(&node, &instance, PING, Qos::IMAGES)
                 .unwrap()
                 .publisher_builder()
                 .initial_max_slice_len(len)
                 .create()
                 .unwrap();
             let ping_notifier =
-                open_event_service(&node, &instance, PING).unwrap().notifier_builder().create().unwrap();
-            let pongs =
-                open_message_service::<Header>(&node, &instance, PONG).unwrap().subscriber_builder().create().unwrap();
+                open_event_service_raw(&node, &instance, PING).unwrap().notifier_builder().create().unwrap();
+            let pongs = open_message_service_raw::<Header>(&node, &instance, PONG, Qos::MESSAGES)
+                .unwrap()
+                .subscriber_builder()
+                .create()
+                .unwrap();
             let pong_listener =
-                open_event_service(&node, &instance, PONG).unwrap().listener_builder().create().unwrap();
+                open_event_service_raw(&node, &instance, PONG).unwrap().listener_builder().create().unwrap();
             child = Command::new(std::env::current_exe().unwrap())
                 .env(CHILD_ENV, &instance)
                 .stdin(Stdio::null())
@@ -151,11 +154,15 @@ fn one_way(c: &mut Criterion) {
 /// The second process: answers every ping with a `Header` that carries its receive stamp.
 fn echo(instance: &str) {
     let node = create_node(instance, "echo").unwrap();
-    let pings = open_image_service(&node, instance, PING).unwrap().subscriber_builder().create().unwrap();
-    let ping_listener = open_event_service(&node, instance, PING).unwrap().listener_builder().create().unwrap();
-    let publisher =
-        open_message_service::<Header>(&node, instance, PONG).unwrap().publisher_builder().create().unwrap();
-    let notifier = open_event_service(&node, instance, PONG).unwrap().notifier_builder().create().unwrap();
+    let pings =
+        open_image_service_raw(&node, instance, PING, Qos::IMAGES).unwrap().subscriber_builder().create().unwrap();
+    let ping_listener = open_event_service_raw(&node, instance, PING).unwrap().listener_builder().create().unwrap();
+    let publisher = open_message_service_raw::<Header>(&node, instance, PONG, Qos::MESSAGES)
+        .unwrap()
+        .publisher_builder()
+        .create()
+        .unwrap();
+    let notifier = open_event_service_raw(&node, instance, PONG).unwrap().notifier_builder().create().unwrap();
     let pong = |header: Header| {
         publisher.loan_uninit().expect("loan pong").write_payload(header).send().expect("send pong");
         notifier.notify().expect("notify pong");

@@ -46,7 +46,7 @@ type Pings = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc
 type Pongs = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Header, ()>;
 
 fn services(node: &Node<ipc::Service>, instance: &str) -> (Pings, Pongs) {
-    let name = |b: &str| service::service_name(instance, b).unwrap();
+    let name = |b: &str| service::service_name_raw(instance, b).unwrap();
     let pings = node
         .service_builder(&name("ping"))
         .publish_subscribe::<[u8]>()
@@ -73,7 +73,7 @@ fn events(
     instance: &str,
     boundary: &str,
 ) -> (Notifier<ipc::Service>, Listener<ipc::Service>) {
-    let event = reachline_wire::open_event_service(node, instance, boundary).unwrap();
+    let event = reachline_wire::service::open_event_service_raw(node, instance, boundary).unwrap();
     (event.notifier_builder().create().unwrap(), event.listener_builder().create().unwrap())
 }
 

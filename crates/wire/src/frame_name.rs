@@ -15,7 +15,7 @@ use crate::WireError;
 #[type_name("reachline.FrameName.v2")]
 #[repr(C)]
 pub struct FrameName {
-    bytes: [u8; 32],
+    pub(crate) bytes: [u8; 32],
 }
 
 impl FrameName {

@@ -1,10 +1,12 @@
-//! The layout version and compile-time checks that the layout tables in the crate docs hold.
+//! The layout version and compile-time checks of every size, alignment and offset.
 //!
 //! Changing a field's type, order or meaning changes the wire format: bump
 //! [`LAYOUT_VERSION`], rename every `#[type_name("reachline.<Name>.v<N>")]` to match (the
-//! `type_names_carry_the_layout_version` test enforces it), and update the tables and the
-//! asserts below. A subscriber built against another version then fails to open the service
-//! with `IncompatibleTypes` instead of misreading memory.
+//! `type_names_carry_the_layout_version` test enforces it), update the asserts below and the
+//! field meanings in `layout_doc.rs`, and regenerate `docs/wire_layout.md` with
+//! [`crate::LAYOUT_DOC_BLESS`] (`tests/layout_doc.rs` fails until then). A subscriber built
+//! against another version then fails to open the service with `IncompatibleTypes` instead of
+//! misreading memory.
 
 use core::mem::{align_of, offset_of, size_of};
 

@@ -13,17 +13,20 @@
 //!   lock every other user out, and in `/dev/shm` two users' runs of one instance would collide.
 //!   Users cannot open each other's services.
 //!
-//! iceoryx2 names its files after
-//!   hashes and ids (seen with iceoryx2 0.10: `/tmp/iceoryx2/services/<prefix><service hash>.service`,
-//!   `/dev/shm/<prefix><hash>_<service id>.dynamic`, `/dev/shm/<prefix><hash>_<port id>.data`,
-//!   `/tmp/iceoryx2/nodes/<prefix><node id>.node_monitor*`, `/tmp/iceoryx2/nodes/<node id>/<prefix>...`),
-//!   so only the prefix tells which files belong to a run: a launcher or test finds every file
-//!   of an instance with [`instance_files`] and, once every process of the run has exited,
-//!   removes the one file iceoryx2 keeps on purpose (and what killed stages left) with
-//!   [`remove_instance_leftovers`].
+//! iceoryx2 keeps a service's static configuration and its nodes under that root and the shared
+//! memory in `/dev/shm`, and names every file after hashes and ids behind the prefix (seen with
+//! iceoryx2 0.10, `<root>` being `/tmp/reachline_iox2_u<uid>/`:
+//! `<root>services/<prefix><service hash>.service`, `<root>nodes/<prefix><node id>.node_monitor*`,
+//! `<root>nodes/<node id>/<prefix>...`, `/dev/shm/<prefix><hash>_<id>.dynamic`, `.data` and
+//! `.connection`), so only the prefix tells which files belong to a run: a launcher or test
+//! finds every file of an instance with [`instance_files`] and, once every process of the run
+//! has exited, removes the one file iceoryx2 keeps on purpose (and what killed stages left)
+//! with [`remove_instance_leftovers`].
 //!
-//! A subscriber outside the pipeline (a C, C++ or Python controller) sets the same prefix in its
-//! iceoryx2 config (`global.prefix`) and opens the same service name.
+//! A subscriber outside the pipeline (a C, C++ or Python controller) sets the same prefix
+//! (`global.prefix`) and root (`global.root_path`) in its iceoryx2 config and opens the same
+//! service name; `docs/wire_layout.md` lists every boundary's payload, user header and queue
+//! sizes ([`crate::layout_markdown`] renders it from the code).
 
 use std::path::{Path, PathBuf};
 
@@ -45,30 +48,10 @@ pub type MessageService<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>
 /// The event service that wakes a boundary's subscribers.
 pub type EventService = event::PortFactory<ipc::Service>;
 
-/// The boundary of ingest's RGB frames (`[u8]` payload, [`crate::ImageHeader`] user header).
-pub const FRAMES: &str = "frames";
-/// The boundary of ingest's depth frames (`[u8]` payload, [`crate::ImageHeader`] user header).
-pub const DEPTH: &str = "depth";
-/// The boundary of the detector's [`crate::Detections`].
-pub const DETECTIONS: &str = "detections";
-/// The boundary of backproject's [`crate::Points`] in the body frame.
-pub const POINTS: &str = "points";
-/// The boundary of reach's verdicts ([`crate::Target`] of any verdict).
-pub const VERDICTS: &str = "verdicts";
-/// The boundary of the published, reachable [`crate::Target`]s for controllers.
-pub const TARGETS: &str = "targets";
-/// The boundary of the robot state stream ([`crate::RobotState`], `X_WB` samples).
-pub const STATE: &str = "state";
-/// The boundary of refine's [`crate::Extrinsic`] updates.
-pub const EXTRINSIC: &str = "extrinsic";
-/// The boundary of calibration target [`crate::Observation`]s.
-pub const OBSERVATIONS: &str = "observations";
-/// The boundary of a synthetic source's [`crate::GroundTruth`].
-pub const TRUTH: &str = "truth";
-
-/// Every boundary, in the order the data flows.
-pub const BOUNDARIES: &[&str] =
-    &[FRAMES, DEPTH, STATE, EXTRINSIC, OBSERVATIONS, DETECTIONS, POINTS, VERDICTS, TARGETS, TRUTH];
+pub use crate::boundary::{
+    Boundary, BoundaryId, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, Qos, STATE, TARGETS, TRUTH,
+    VERDICTS,
+};
 
 /// The event id a publisher notifies after each send.
 pub const DATA_EVENT: usize = 1;
@@ -76,34 +59,6 @@ pub const DATA_EVENT: usize = 1;
 /// boundary. Because a send queues the sample before the notification, a consumer that sees it
 /// and then drains its subscriber has everything.
 pub const END_OF_STREAM: usize = 2;
-
-/// The queue sizes of one boundary, the same for every process that opens it (iceoryx2 refuses
-/// an opener that asks for more than the creator set up).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Qos {
-    /// Samples a subscriber queues before the oldest is overwritten (keep the newest).
-    pub buffer: usize,
-    /// Samples a subscriber may hold at once (backproject holds a few depth frames).
-    pub borrowed: usize,
-    /// Publishers on the service (an external detector may publish beside the built-in one).
-    pub publishers: usize,
-    /// Subscribers on the service (controllers, a recorder, a Python script).
-    pub subscribers: usize,
-    /// Samples a late subscriber receives on connecting (the current extrinsic).
-    pub history: usize,
-}
-
-/// The queue sizes of `boundary`: small for frames (a late frame is worth less than the next),
-/// deep for the small messages that must not be lost, deepest for the 200 Hz robot state.
-pub fn qos(boundary: &str) -> Qos {
-    let (buffer, borrowed) = match boundary {
-        FRAMES | DEPTH => (4, 4),
-        STATE => (256, 2),
-        _ => (64, 4),
-    };
-    let history = if boundary == EXTRINSIC { 1 } else { 0 };
-    Qos { buffer, borrowed, publishers: 4, subscribers: 8, history }
-}
 
 /// Checks an instance, boundary or stage name: 1 to 32 characters of `[a-z0-9_-]`.
 pub fn validate_name(what: &'static str, name: &str) -> Result<(), WireError> {
@@ -116,7 +71,12 @@ pub fn validate_name(what: &'static str, name: &str) -> Result<(), WireError> {
 ///
 /// A publish-subscribe service and the event service that wakes its subscribers share the name
 /// (iceoryx2 tells services apart by name and messaging pattern).
-pub fn service_name(instance: &str, boundary: &str) -> Result<ServiceName, WireError> {
+pub fn service_name(instance: &str, boundary: impl Into<BoundaryId>) -> Result<ServiceName, WireError> {
+    service_name_raw(instance, boundary.into().name())
+}
+
+/// [`service_name`] for a service that is not a pipeline boundary (a benchmark's or a test's own).
+pub fn service_name_raw(instance: &str, boundary: &str) -> Result<ServiceName, WireError> {
     validate_name("instance", instance)?;
     validate_name("boundary", boundary)?;
     let name = format!("reachline/{instance}/{boundary}");
@@ -181,10 +141,19 @@ pub fn create_node(instance: &str, stage: &str) -> Result<Node<ipc::Service>, Wi
 pub fn open_image_service(
     node: &Node<ipc::Service>,
     instance: &str,
-    boundary: &str,
+    boundary: &Boundary<[u8], ImageHeader>,
 ) -> Result<ImageService, WireError> {
-    let name = service_name(instance, boundary)?;
-    let qos = qos(boundary);
+    open_image_service_raw(node, instance, boundary.name(), boundary.qos())
+}
+
+/// [`open_image_service`] for a service that is not a pipeline boundary (a benchmark's own).
+pub fn open_image_service_raw(
+    node: &Node<ipc::Service>,
+    instance: &str,
+    boundary: &str,
+    qos: Qos,
+) -> Result<ImageService, WireError> {
+    let name = service_name_raw(instance, boundary)?;
     node.service_builder(&name)
         .publish_subscribe::<[u8]>()
         .user_header::<ImageHeader>()
@@ -201,10 +170,19 @@ pub fn open_image_service(
 pub fn open_message_service<T: Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
     instance: &str,
-    boundary: &str,
+    boundary: &Boundary<T>,
 ) -> Result<MessageService<T>, WireError> {
-    let name = service_name(instance, boundary)?;
-    let qos = qos(boundary);
+    open_message_service_raw(node, instance, boundary.name(), boundary.qos())
+}
+
+/// [`open_message_service`] for a service that is not a pipeline boundary (a test's own).
+pub fn open_message_service_raw<T: Debug + ZeroCopySend>(
+    node: &Node<ipc::Service>,
+    instance: &str,
+    boundary: &str,
+    qos: Qos,
+) -> Result<MessageService<T>, WireError> {
+    let name = service_name_raw(instance, boundary)?;
     node.service_builder(&name)
         .publish_subscribe::<T>()
         .history_size(qos.history)
@@ -221,9 +199,18 @@ pub fn open_message_service<T: Debug + ZeroCopySend>(
 pub fn open_event_service(
     node: &Node<ipc::Service>,
     instance: &str,
+    boundary: impl Into<BoundaryId>,
+) -> Result<EventService, WireError> {
+    open_event_service_raw(node, instance, boundary.into().name())
+}
+
+/// [`open_event_service`] for a service that is not a pipeline boundary (a test's own).
+pub fn open_event_service_raw(
+    node: &Node<ipc::Service>,
+    instance: &str,
     boundary: &str,
 ) -> Result<EventService, WireError> {
-    let name = service_name(instance, boundary)?;
+    let name = service_name_raw(instance, boundary)?;
     node.service_builder(&name)
         .event()
         .open_or_create()
@@ -312,9 +299,9 @@ mod tests {
     fn rejects_bad_instance_and_boundary_names() {
         for bad in ["", "Default", "a/b", "a b", "ü", "../x", &"a".repeat(33)] {
             assert!(matches!(service_name(bad, FRAMES), Err(WireError::BadName { what: "instance", .. })), "{bad:?}");
-            assert!(matches!(service_name("ok", bad), Err(WireError::BadName { what: "boundary", .. })), "{bad:?}");
+            assert!(matches!(service_name_raw("ok", bad), Err(WireError::BadName { what: "boundary", .. })), "{bad:?}");
         }
-        assert!(service_name(&"a".repeat(32), "x").is_ok());
+        assert!(service_name_raw(&"a".repeat(32), "x").is_ok());
         assert!(matches!(create_node("ok", "Detect"), Err(WireError::BadName { what: "stage", .. })));
         assert!(matches!(instance_files("a/../b"), Err(WireError::BadName { what: "instance", .. })));
         let err = service_name("A", FRAMES).unwrap_err();

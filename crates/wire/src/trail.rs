@@ -88,9 +88,9 @@ pub struct HopLatency {
 #[type_name("reachline.LatencyTrail.v2")]
 #[repr(C)]
 pub struct LatencyTrail {
-    hops: [Hop; LatencyTrail::CAPACITY],
-    len: u32,
-    reserved: u32,
+    pub(crate) hops: [Hop; LatencyTrail::CAPACITY],
+    pub(crate) len: u32,
+    pub(crate) reserved: u32,
 }
 
 impl LatencyTrail {

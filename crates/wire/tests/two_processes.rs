@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
-use reachline_wire::service::{self, instance_files, remove_instance_leftovers};
+use reachline_wire::service::{self, instance_files, open_event_service_raw, remove_instance_leftovers};
 use reachline_wire::{
     Encoding, FrameName, Header, ImageHeader, StageId, WireError, create_node, monotonic_ns, open_event_service,
     open_image_service,
@@ -80,11 +80,11 @@ fn frames_cross_between_two_processes_zero_copy_and_leave_no_files() {
     let mut child;
     {
         let node = create_node(&instance, "subscriber").unwrap();
-        let frames = open_image_service(&node, &instance, service::FRAMES).unwrap();
+        let frames = open_image_service(&node, &instance, &service::FRAMES).unwrap();
         let subscriber = frames.subscriber_builder().create().unwrap();
         let listener =
             open_event_service(&node, &instance, service::FRAMES).unwrap().listener_builder().create().unwrap();
-        let ack_service = open_event_service(&node, &instance, ACK).unwrap();
+        let ack_service = open_event_service_raw(&node, &instance, ACK).unwrap();
         let ack = ack_service.notifier_builder().create().unwrap();
         assert!(!instance_files(&instance).unwrap().is_empty(), "a live node keeps files with the instance prefix");
 
@@ -140,11 +140,11 @@ fn child_publishes_frames() {
     }
     let deadline = Instant::now() + WATCHDOG;
     let node = create_node(&instance, "ingest").unwrap();
-    let frames = open_image_service(&node, &instance, service::FRAMES).unwrap();
+    let frames = open_image_service(&node, &instance, &service::FRAMES).unwrap();
     let len = (WIDTH * HEIGHT * 3) as usize;
     let publisher = frames.publisher_builder().initial_max_slice_len(len).create().unwrap();
     let notifier = open_event_service(&node, &instance, service::FRAMES).unwrap().notifier_builder().create().unwrap();
-    let ack = open_event_service(&node, &instance, ACK).unwrap().listener_builder().create().unwrap();
+    let ack = open_event_service_raw(&node, &instance, ACK).unwrap().listener_builder().create().unwrap();
     let camera = FrameName::new("camera_optical").unwrap();
     for seq in 0..FRAMES {
         let capture_ns = monotonic_ns();
@@ -170,7 +170,7 @@ fn child_publishes_frames() {
 /// The crash test's child: opens a publisher, says so on stdout, and waits to be killed.
 fn open_ports_then_hang(instance: &str) {
     let node = create_node(instance, "ingest").unwrap();
-    let frames = open_image_service(&node, instance, service::FRAMES).unwrap();
+    let frames = open_image_service(&node, instance, &service::FRAMES).unwrap();
     let _publisher = frames.publisher_builder().initial_max_slice_len(1024).create().unwrap();
     println!("\nREADY");
     std::thread::sleep(WATCHDOG);
@@ -215,7 +215,7 @@ fn a_subscriber_of_another_layout_version_fails_to_connect() {
     let instance = unique_instance("mismatch");
     {
         let node = create_node(&instance, "ingest").unwrap();
-        let frames = open_image_service(&node, &instance, service::FRAMES).unwrap();
+        let frames = open_image_service(&node, &instance, &service::FRAMES).unwrap();
         let _publisher = frames.publisher_builder().initial_max_slice_len(16).create().unwrap();
 
         let other = create_node(&instance, "old_detector").unwrap();
@@ -235,7 +235,13 @@ fn a_subscriber_of_another_layout_version_fails_to_connect() {
         struct HeaderV3 {
             seq: u64,
         }
-        let wrong = reachline_wire::open_message_service::<HeaderV3>(&other, &instance, service::FRAMES).unwrap_err();
+        let wrong = reachline_wire::service::open_message_service_raw::<HeaderV3>(
+            &other,
+            &instance,
+            service::FRAMES.name(),
+            service::FRAMES.qos(),
+        )
+        .unwrap_err();
         let WireError::Transport { op, detail } = &wrong else { panic!("expected a transport error, got {wrong:?}") };
         assert_eq!(op, &format!("open message service reachline/{instance}/frames"));
         assert!(detail.contains("IncompatibleTypes"), "{detail}");

@@ -31,7 +31,7 @@ use reachline_config::ConfigError;
 use reachline_record::foxglove::{ImageEncoding, RawImage, decode_frame_transforms};
 use reachline_record::reachline::{DetectionsRecord, ObservationRecord, TruthRecord};
 use reachline_record::{FRAMES_METADATA, RECORDING_METADATA, Recording};
-use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::service::{BoundaryId, DETECTIONS, OBSERVATIONS, STATE, TRUTH};
 use reachline_wire::{
     Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TruthPoint, WireError,
 };
@@ -226,17 +226,20 @@ fn plan(recording: Recording) -> Result<Plan, String> {
 
 /// Refuses ports the recording cannot serve.
 pub(crate) fn check_ports(spec: &StageSpec, plan: &Plan) -> Result<(), StageError> {
-    let refuse = |port: &str, why: &str| {
+    let refuse = |port: BoundaryId, why: &str| {
         Err(StageError::Other(format!("stage {:?}: the recording {why}, so it cannot serve `{port}`", spec.name)))
     };
     if spec.has_output(TRUTH) && plan.truth.is_empty() {
-        return refuse(TRUTH, "has no ground truth");
+        return refuse(TRUTH.id(), "has no ground truth");
     }
     if spec.has_output(TRUTH) != spec.has_input(DETECTIONS) {
-        return refuse(TRUTH, "answers detections with truth only with both a `detections` input and a `truth` output");
+        return refuse(
+            TRUTH.id(),
+            "answers detections with truth only with both a `detections` input and a `truth` output",
+        );
     }
     if spec.has_output(OBSERVATIONS) && !plan.items.iter().any(|(_, i)| matches!(i, Item::Observation(_))) {
-        return refuse(OBSERVATIONS, "has no calibration observations");
+        return refuse(OBSERVATIONS.id(), "has no calibration observations");
     }
     Ok(())
 }
@@ -254,11 +257,10 @@ pub(crate) fn run(
     let plan = &config.plan;
     check_ports(spec, plan)?;
     let camera = CameraOutputs::open(ports, plan.width, plan.height)?;
-    let state_out = ports.output::<RobotState>(STATE)?;
-    let observations_out =
-        spec.has_output(OBSERVATIONS).then(|| ports.output::<Observation>(OBSERVATIONS)).transpose()?;
-    let truth_out = spec.has_output(TRUTH).then(|| ports.output::<GroundTruth>(TRUTH)).transpose()?;
-    let detections_in = spec.has_input(DETECTIONS).then(|| ports.input::<Detections>(DETECTIONS)).transpose()?;
+    let state_out = ports.output(&STATE)?;
+    let observations_out = ports.optional_output(&OBSERVATIONS)?;
+    let truth_out = ports.optional_output(&TRUTH)?;
+    let detections_in = ports.optional_input(&DETECTIONS)?;
     let (world, base) = (FrameName::new("world")?, FrameName::new("base_link")?);
     let mut stats = Stats::default();
     stats.count("unnumbered_frames", plan.unnumbered_frames as u64);

@@ -32,11 +32,12 @@ use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
-use reachline_wire::service::{DEPTH, FRAMES};
+use reachline_wire::service::{DEPTH, DETECTIONS, FRAMES, OBSERVATIONS, STATE, TRUTH};
 use reachline_wire::{Encoding, FrameName, Header, ImageHeader, RobotState, StageId, WireError};
 use serde::Deserialize;
 
 use crate::math::pose;
+use crate::pipeline::{StagePorts, may, needs};
 use crate::ports::{ImageOutput, Output};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -130,6 +131,15 @@ impl Source {
     }
 }
 
+/// The ports of an ingest stage: detections in and truth out only to answer a detector with the
+/// true point behind each pixel (synthetic and recorded sources), observations only with a
+/// calibration target.
+pub const PORTS: StagePorts = StagePorts {
+    inputs: &[may(DETECTIONS)],
+    outputs: &[needs(FRAMES), needs(DEPTH), needs(STATE), may(TRUTH), may(OBSERVATIONS)],
+    any_input: false,
+};
+
 /// Runs ingest: `limits.frames` frames (or the whole recording, or until SIGINT/SIGTERM), then
 /// ends every output.
 pub fn run(
@@ -162,8 +172,8 @@ impl CameraOutputs {
     pub(crate) fn open(ports: &Ports, width: u32, height: u32) -> Result<Self, StageError> {
         let px = width as usize * height as usize;
         Ok(CameraOutputs {
-            rgb: ports.image_output(FRAMES, px * 3)?,
-            depth: ports.image_output(DEPTH, px * 2)?,
+            rgb: ports.image_output(&FRAMES, px * 3)?,
+            depth: ports.image_output(&DEPTH, px * 2)?,
             width,
             height,
         })
@@ -233,11 +243,11 @@ impl CameraOutputs {
             )?;
         }
         {
-            let _span = tracing::trace_span!("send", boundary = self.rgb.boundary()).entered();
+            let _span = tracing::trace_span!("send", boundary = self.rgb.boundary().name()).entered();
             rgb.send().map_err(|e| WireError::transport("send an RGB frame", e))?;
             self.rgb.sent()?;
         }
-        let _span = tracing::trace_span!("send", boundary = self.depth.boundary()).entered();
+        let _span = tracing::trace_span!("send", boundary = self.depth.boundary().name()).entered();
         depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
         self.depth.sent()
     }

@@ -34,9 +34,7 @@ use reachline_camera::Pixel;
 use reachline_config::ConfigError;
 use reachline_frames::{CameraOptical, Point, Stamp};
 use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
-use reachline_wire::{
-    Detections, FrameName, GroundTruth, Header, Observation, RobotState, StageId, TruthPoint, WireError,
-};
+use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TruthPoint, WireError};
 use reachline_world::{Surface, World};
 use serde::Deserialize;
 
@@ -171,13 +169,13 @@ pub(crate) fn run(
     let world = World::load(&config.world)?;
     let (w, h) = (world.camera().width(), world.camera().height());
     let camera = CameraOutputs::open(ports, w, h)?;
-    let state_out = ports.output::<RobotState>(STATE)?;
-    let truth_out = spec.has_output(TRUTH).then(|| ports.output::<GroundTruth>(TRUTH)).transpose()?;
+    let state_out = ports.output(&STATE)?;
+    let truth_out = ports.optional_output(&TRUTH)?;
     let observations_out = match (&config.marker, spec.has_output(OBSERVATIONS)) {
-        (Some(_), true) => Some(ports.output::<Observation>(OBSERVATIONS)?),
+        (Some(_), true) => Some(ports.output(&OBSERVATIONS)?),
         _ => None,
     };
-    let detections_in = spec.has_input(DETECTIONS).then(|| ports.input::<Detections>(DETECTIONS)).transpose()?;
+    let detections_in = ports.optional_input(&DETECTIONS)?;
     let optical = FrameName::new("camera_optical")?;
     let scale = world.spec().depth_scale.units_per_metre();
     let mut rng = Rng(world.spec().seed ^ 0x9E37_79B9_7F4A_7C15);

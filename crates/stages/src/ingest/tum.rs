@@ -37,7 +37,7 @@ use nalgebra::Isometry3;
 use reachline_config::ConfigError;
 use reachline_tum::{DEPTH_UNITS_PER_M, Sequence, read_depth, read_rgb};
 use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
-use reachline_wire::{FrameName, Header, RobotState};
+use reachline_wire::{FrameName, Header};
 use serde::Deserialize;
 
 use super::{CameraOutputs, Timing, non_negative_ms, send_state};
@@ -154,9 +154,9 @@ impl Config {
 /// Refuses ports this source cannot serve (it has no ground truth to answer detections with).
 pub(crate) fn check_ports(spec: &StageSpec) -> Result<(), StageError> {
     for (port, has) in [
-        (TRUTH, spec.has_output(TRUTH)),
-        (OBSERVATIONS, spec.has_output(OBSERVATIONS)),
-        (DETECTIONS, spec.has_input(DETECTIONS)),
+        (TRUTH.id(), spec.has_output(TRUTH)),
+        (OBSERVATIONS.id(), spec.has_output(OBSERVATIONS)),
+        (DETECTIONS.id(), spec.has_input(DETECTIONS)),
     ] {
         if has {
             return Err(StageError::Other(format!(
@@ -181,7 +181,7 @@ pub(crate) fn run(
     check_ports(spec)?;
     let seq = &config.sequence;
     let camera = CameraOutputs::open(ports, config.width, config.height)?;
-    let state_out = ports.output::<RobotState>(STATE)?;
+    let state_out = ports.output(&STATE)?;
     let optical = FrameName::new("camera_optical")?;
     let mut stats = Stats::default();
     stats.count("unpaired_rgb", seq.unpaired_rgb as u64);

@@ -69,16 +69,18 @@ use reachline_record::reachline::{
 };
 use reachline_record::{ChannelId, Compression, Encode, FRAMES_METADATA, RecordError, RecordWriter, WriterOptions};
 use reachline_wire::service::{
-    DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS, service_name,
+    DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS, service_name_raw,
 };
-use reachline_wire::{
-    Detections, Encoding, Extrinsic, GroundTruth, ImageHeader, Observation, Points, RobotState, Target,
-};
+use reachline_wire::{Encoding, ImageHeader};
 use serde::Deserialize;
 
 pub use metadata::run_metadata;
 
+use crate::pipeline::StagePorts;
 use crate::ports::{Input, Wake, run_until_end};
+
+/// The ports of a record stage: any boundary in, nothing out (no stage waits for it).
+pub const PORTS: StagePorts = StagePorts { inputs: &[], outputs: &[], any_input: true };
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
 /// The record stage's config.
@@ -240,7 +242,7 @@ pub fn run(
     ready: &mut dyn FnMut(),
 ) -> Result<Stats, StageError> {
     let instance = ports.instance().to_string();
-    let topic = |b: &str| -> Result<String, StageError> { Ok(service_name(&instance, b)?.as_str().to_string()) };
+    let topic = |b: &str| -> Result<String, StageError> { Ok(service_name_raw(&instance, b)?.as_str().to_string()) };
     // A restarted recorder starts a file of its own (`recording.1.mcap`, ...): the one its
     // predecessor left is readable up to its last whole chunk and must not be written over.
     let file = match limits.incarnation {
@@ -271,55 +273,54 @@ pub fn run(
     recording.insert("monotonic_to_unix_ns".to_string(), rec.offset_ns.to_string());
     recording.insert("frames.subsample".to_string(), config.frames_every.to_string());
     recording.insert("frames.downscale".to_string(), config.downscale.to_string());
-    recording.insert("boundaries".to_string(), spec.inputs.join(","));
+    recording.insert("boundaries".to_string(), spec.inputs.iter().map(|b| b.name()).collect::<Vec<_>>().join(","));
     rec.writer.write_recording_metadata(&recording).map_err(record_error)?;
 
-    let image = |b: &str| spec.has_input(b).then(|| ports.image_input(b)).transpose();
-    let frames_in = image(FRAMES)?;
-    let depth_in = image(DEPTH)?;
-    let state_in = input::<RobotState>(spec, ports, STATE)?;
-    let extrinsic_in = input::<Extrinsic>(spec, ports, EXTRINSIC)?;
-    let detections_in = input::<Detections>(spec, ports, DETECTIONS)?;
-    let points_in = input::<Points>(spec, ports, POINTS)?;
-    let verdicts_in = input::<Target>(spec, ports, VERDICTS)?;
-    let targets_in = input::<Target>(spec, ports, TARGETS)?;
-    let truth_in = input::<GroundTruth>(spec, ports, TRUTH)?;
-    let observations_in = input::<Observation>(spec, ports, OBSERVATIONS)?;
+    let frames_in = ports.optional_image_input(&FRAMES)?;
+    let depth_in = ports.optional_image_input(&DEPTH)?;
+    let state_in = ports.optional_input(&STATE)?;
+    let extrinsic_in = ports.optional_input(&EXTRINSIC)?;
+    let detections_in = ports.optional_input(&DETECTIONS)?;
+    let points_in = ports.optional_input(&POINTS)?;
+    let verdicts_in = ports.optional_input(&VERDICTS)?;
+    let targets_in = ports.optional_input(&TARGETS)?;
+    let truth_in = ports.optional_input(&TRUTH)?;
+    let observations_in = ports.optional_input(&OBSERVATIONS)?;
     if frames_in.is_some() {
-        rec.channel::<RawImage<'_>>(topic(FRAMES)?)?;
+        rec.channel::<RawImage<'_>>(topic(FRAMES.name())?)?;
         if config.camera.is_some() {
             rec.channel::<CameraCalibration<'_>>(topic("camera_info")?)?;
         }
     }
     if depth_in.is_some() {
-        rec.channel::<RawImage<'_>>(topic(DEPTH)?)?;
+        rec.channel::<RawImage<'_>>(topic(DEPTH.name())?)?;
     }
     if state_in.is_some() {
-        rec.channel::<FrameTransforms<'_>>(topic(STATE)?)?;
+        rec.channel::<FrameTransforms<'_>>(topic(STATE.name())?)?;
     }
     if extrinsic_in.is_some() {
-        rec.channel::<ExtrinsicUpdate>(topic(EXTRINSIC)?)?;
-        rec.channel::<FrameTransforms<'_>>(format!("{}/tf", topic(EXTRINSIC)?))?;
+        rec.channel::<ExtrinsicUpdate>(topic(EXTRINSIC.name())?)?;
+        rec.channel::<FrameTransforms<'_>>(format!("{}/tf", topic(EXTRINSIC.name())?))?;
     }
     if detections_in.is_some() {
-        rec.channel::<DetectionsRecord>(topic(DETECTIONS)?)?;
+        rec.channel::<DetectionsRecord>(topic(DETECTIONS.name())?)?;
     }
     if points_in.is_some() {
-        rec.channel::<PointsRecord>(topic(POINTS)?)?;
+        rec.channel::<PointsRecord>(topic(POINTS.name())?)?;
     }
     if verdicts_in.is_some() {
-        rec.channel::<VerdictRecord>(topic(VERDICTS)?)?;
+        rec.channel::<VerdictRecord>(topic(VERDICTS.name())?)?;
     }
     if targets_in.is_some() {
-        rec.channel::<VerdictRecord>(topic(TARGETS)?)?;
-        rec.channel::<LatencyRecord>(format!("{}/latency", topic(TARGETS)?))?;
-        rec.channel::<SceneUpdate<'_>>(format!("{}/scene", topic(TARGETS)?))?;
+        rec.channel::<VerdictRecord>(topic(TARGETS.name())?)?;
+        rec.channel::<LatencyRecord>(format!("{}/latency", topic(TARGETS.name())?))?;
+        rec.channel::<SceneUpdate<'_>>(format!("{}/scene", topic(TARGETS.name())?))?;
     }
     if truth_in.is_some() {
-        rec.channel::<TruthRecord>(topic(TRUTH)?)?;
+        rec.channel::<TruthRecord>(topic(TRUTH.name())?)?;
     }
     if observations_in.is_some() {
-        rec.channel::<ObservationRecord>(topic(OBSERVATIONS)?)?;
+        rec.channel::<ObservationRecord>(topic(OBSERVATIONS.name())?)?;
     }
     let log_t = topic("log")?;
     let mut logs = config.logs.then(|| logs::LogTail::new(&limits.out_dir.join("logs")));
@@ -360,12 +361,13 @@ pub fn run(
     }
 
     let t = |b: &str| topic(b).unwrap_or_default();
-    let (frames_t, depth_t, info_t) = (t(FRAMES), t(DEPTH), t("camera_info"));
-    let (state_t, extrinsic_t, extrinsic_tf_t) = (t(STATE), t(EXTRINSIC), format!("{}/tf", t(EXTRINSIC)));
+    let (frames_t, depth_t, info_t) = (t(FRAMES.name()), t(DEPTH.name()), t("camera_info"));
+    let (state_t, extrinsic_t, extrinsic_tf_t) =
+        (t(STATE.name()), t(EXTRINSIC.name()), format!("{}/tf", t(EXTRINSIC.name())));
     let (detections_t, points_t, verdicts_t, truth_t, observations_t) =
-        (t(DETECTIONS), t(POINTS), t(VERDICTS), t(TRUTH), t(OBSERVATIONS));
+        (t(DETECTIONS.name()), t(POINTS.name()), t(VERDICTS.name()), t(TRUTH.name()), t(OBSERVATIONS.name()));
     let (targets_t, latency_t, scene_t) =
-        (t(TARGETS), format!("{}/latency", t(TARGETS)), format!("{}/scene", t(TARGETS)));
+        (t(TARGETS.name()), format!("{}/latency", t(TARGETS.name())), format!("{}/scene", t(TARGETS.name())));
     // Which frames are recorded: decided by whichever of a frame's RGB and depth images comes
     // first, and looked up by its seq for the other, so both halves of a frame are kept or
     // neither, whichever queue the recorder drains first.
@@ -373,7 +375,7 @@ pub fn run(
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     let mut wrote_frames_metadata = false;
     let mut pace = pace::Pace::default();
-    run_until_end(clock, &inputs, |_| {
+    run_until_end(clock, ports, &inputs, &mut stats, |_, stats| {
         let received_before: Vec<u64> = inputs.iter().map(|i| i.received()).collect();
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
@@ -383,7 +385,7 @@ pub fn run(
             let Some(input) = input else { continue };
             // At most a queue's worth per wake-up: behind a fast camera, draining until the
             // queue is empty would never end, and every small message would wait (and overflow).
-            for _ in 0..reachline_wire::service::qos(input.boundary()).buffer {
+            for _ in 0..input.boundary().qos().buffer {
                 let Some(sample) = input.receive()? else { break };
                 let recv = clock.now_ns();
                 let h: &ImageHeader = sample.user_header();
@@ -450,7 +452,7 @@ pub fn run(
                     step,
                     data,
                 };
-                rec.write(topic, recv, capture, &frame, &mut stats);
+                rec.write(topic, recv, capture, &frame, stats);
                 if encoding == ImageEncoding::Rgb8
                     && let Some(c) = &config.camera
                 {
@@ -463,7 +465,7 @@ pub fn run(
                         c.height() / f,
                         downscale::scale_intrinsics([k.fx, k.fy, k.cx, k.cy], f),
                     );
-                    rec.write(&info_t, recv, capture, &info, &mut stats);
+                    rec.write(&info_t, recv, capture, &info, stats);
                 }
             }
         }
@@ -481,13 +483,7 @@ pub fn run(
                     translation: s.X_PC.p,
                     rotation: s.X_PC.q,
                 }];
-                rec.write(
-                    &state_t,
-                    clock.now_ns(),
-                    s.header.capture_ns,
-                    &FrameTransforms { transforms: &tf },
-                    &mut stats,
-                );
+                rec.write(&state_t, clock.now_ns(), s.header.capture_ns, &FrameTransforms { transforms: &tf }, stats);
             }
         }
         if let Some(input) = &extrinsic_in {
@@ -498,7 +494,7 @@ pub fn run(
                     continue;
                 }
                 let recv = clock.now_ns();
-                rec.write(&extrinsic_t, recv, e.header.capture_ns, &convert::extrinsic(e), &mut stats);
+                rec.write(&extrinsic_t, recv, e.header.capture_ns, &convert::extrinsic(e), stats);
                 let tf = [FrameTransform {
                     timestamp_ns: rec.unix(e.header.capture_ns),
                     parent_frame_id: e.header.frame.as_str().unwrap_or("base_link"),
@@ -506,22 +502,22 @@ pub fn run(
                     translation: e.X_BC.p,
                     rotation: e.X_BC.q,
                 }];
-                rec.write(&extrinsic_tf_t, recv, e.header.capture_ns, &FrameTransforms { transforms: &tf }, &mut stats);
+                rec.write(&extrinsic_tf_t, recv, e.header.capture_ns, &FrameTransforms { transforms: &tf }, stats);
             }
         }
-        drain(&detections_in, &detections_t, clock, &mut rec, &mut stats, |d| {
+        drain(&detections_in, &detections_t, clock, &mut rec, stats, |d| {
             d.validate().map(|()| (d.header.capture_ns, convert::detections(d)))
         })?;
-        drain(&points_in, &points_t, clock, &mut rec, &mut stats, |p| {
+        drain(&points_in, &points_t, clock, &mut rec, stats, |p| {
             p.validate().map(|()| (p.header.capture_ns, convert::points(p)))
         })?;
-        drain(&verdicts_in, &verdicts_t, clock, &mut rec, &mut stats, |v| {
+        drain(&verdicts_in, &verdicts_t, clock, &mut rec, stats, |v| {
             v.validate().map(|()| (v.header.capture_ns, convert::verdict(v)))
         })?;
-        drain(&truth_in, &truth_t, clock, &mut rec, &mut stats, |g| {
+        drain(&truth_in, &truth_t, clock, &mut rec, stats, |g| {
             g.validate().map(|()| (g.header.capture_ns, convert::truth(g)))
         })?;
-        drain(&observations_in, &observations_t, clock, &mut rec, &mut stats, |o| {
+        drain(&observations_in, &observations_t, clock, &mut rec, stats, |o| {
             o.validate().map(|()| (o.header.capture_ns, convert::observation(o)))
         })?;
         if let Some(input) = &targets_in {
@@ -532,8 +528,8 @@ pub fn run(
                     continue;
                 }
                 let (recv, capture) = (clock.now_ns(), target.header.capture_ns);
-                rec.write(&targets_t, recv, capture, &convert::verdict(target), &mut stats);
-                rec.write(&latency_t, recv, capture, &convert::latency(TARGETS, &target.header), &mut stats);
+                rec.write(&targets_t, recv, capture, &convert::verdict(target), stats);
+                rec.write(&latency_t, recv, capture, &convert::latency(TARGETS.name(), &target.header), stats);
                 let id = format!("{}-{}", target.header.seq, target.detection_index);
                 let spheres = [Primitive::at(target.p_WT, [0.05; 3], [0.1, 0.9, 0.2, 0.9])];
                 let entity = SceneEntity {
@@ -546,10 +542,10 @@ pub fn run(
                     spheres: &spheres,
                     cubes: &[],
                 };
-                rec.write(&scene_t, recv, capture, &SceneUpdate { deletions: &[], entities: &[entity] }, &mut stats);
+                rec.write(&scene_t, recv, capture, &SceneUpdate { deletions: &[], entities: &[entity] }, stats);
             }
         }
-        record_logs(&mut rec, &mut logs, &mut stats);
+        record_logs(&mut rec, &mut logs, stats);
         if rec.failed.is_none()
             && let Err(e) = rec.writer.flush_if_due()
         {
@@ -561,9 +557,9 @@ pub fn run(
         // than lose them. Frames are left out: their queues are short on purpose, a recorder
         // behind the camera loses frames, and chasing them would take a core from the pipeline.
         let behind = inputs.iter().zip(&received_before).any(|(input, before)| {
-            let boundary = input.boundary_name();
-            let depth = reachline_wire::service::qos(boundary).buffer as u64;
-            boundary != FRAMES && boundary != DEPTH && (input.received() - before) * 2 >= depth
+            let boundary = input.boundary_id();
+            let depth = boundary.qos().buffer as u64;
+            boundary != FRAMES.id() && boundary != DEPTH.id() && (input.received() - before) * 2 >= depth
         });
         if behind {
             stats.count("batches_skipped_behind", 1);
@@ -580,14 +576,6 @@ pub fn run(
     }
     rec.writer.finish().map_err(record_error)?;
     Ok(stats)
-}
-
-fn input<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>(
-    spec: &StageSpec,
-    ports: &Ports,
-    boundary: &str,
-) -> Result<Option<Input<T>>, StageError> {
-    spec.has_input(boundary).then(|| ports.input::<T>(boundary)).transpose()
 }
 
 /// Records every queued message of a fixed-size boundary, validated and converted by `record`.
