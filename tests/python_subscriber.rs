@@ -1,10 +1,10 @@
 //! A controller in another language can subscribe to a running pipeline's targets.
 //!
-//! The wire format is meant for readers outside this workspace (`crates/wire/src/lib.rs` has the
-//! layout tables for C, C++ and Python), so this test holds the repository to it with a reader
+//! The wire format is meant for readers outside this workspace (`docs/wire_layout.md`, generated from
+//! the code, has the layout tables for C, C++ and Python), so this test holds the repository to it with a reader
 //! that shares no code with the Rust side: `tools/python/print_targets.py`, on the iceoryx2
 //! Python binding pinned in `tools/python/requirements.txt`. It opens `reachline/<instance>/targets`
-//! under the instance's file prefix with a ctypes `reachline.Target.v1`, so a change of layout,
+//! under the instance's file prefix with a ctypes `reachline.Target.v2`, so a change of layout,
 //! type name, QoS, prefix or event ids that breaks outside subscribers fails here. The venv lives
 //! under `CARGO_TARGET_TMPDIR` and is reused; pip needs PyPI (or a pip cache) the first time, and
 //! a failed install fails the test rather than skipping it.
