@@ -2,11 +2,12 @@
 
 use thiserror::Error;
 
-/// Why a message, a name or a transport call was rejected.
+/// Why a message or a name was rejected.
 ///
 /// Every read from shared memory goes through a `validate()` that returns one of these, so a
 /// stage never acts on a message it has not checked. The variants name the field that is wrong
-/// and its value; a zeroed (never written) message fails on its first code or count.
+/// and its value; a zeroed (never written) message fails on its first code or count. A failed
+/// transport call is a [`crate::TransportError`] instead.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum WireError {
     /// A float field is NaN or infinite.
@@ -88,14 +89,6 @@ pub enum WireError {
         /// The name given.
         name: String,
     },
-    /// iceoryx2 refused a call; `op` says which and `detail` is iceoryx2's own error.
-    #[error("iceoryx2 {op} failed: {detail}")]
-    Transport {
-        /// The operation, e.g. `open publish-subscribe service reachline/a/frames`.
-        op: String,
-        /// iceoryx2's error, e.g. `PublishSubscribeOpenError::IncompatibleTypes`.
-        detail: String,
-    },
 }
 
 impl WireError {
@@ -109,13 +102,8 @@ impl WireError {
             WireError::BadFrameName { .. } => "bad_frame_name",
             WireError::TrailFull { .. } | WireError::BadTrail { .. } => "bad_trail",
             WireError::BadImageGeometry { .. } => "bad_image_geometry",
-            WireError::BadName { .. } | WireError::Transport { .. } => "transport",
+            WireError::BadName { .. } => "bad_name",
         }
-    }
-
-    /// Wraps an iceoryx2 error with the operation that failed.
-    pub fn transport(op: impl Into<String>, detail: impl core::fmt::Display) -> WireError {
-        WireError::Transport { op: op.into(), detail: detail.to_string() }
     }
 }
 

@@ -6,7 +6,9 @@
 //! version fails with `PublishSubscribeOpenError::IncompatibleTypes` instead of misreading
 //! memory. Every read from shared memory goes through a `validate()` that returns a
 //! [`WireError`]: shared memory is written by another process, possibly in another language,
-//! and is checked before it is trusted.
+//! and is checked before it is trusted. A failed iceoryx2 call is a [`TransportError`], which
+//! names the operation and keeps iceoryx2's own error as its source
+//! ([`TransportError::is_incompatible_types`] tells a type mismatch apart).
 //!
 //! Images and depth are `[u8]` slices with an [`ImageHeader`] user header
 //! (`publish_subscribe::<[u8]>().user_header::<ImageHeader>()`), loaned from shared memory with
@@ -89,6 +91,7 @@ pub mod service;
 mod state;
 mod target;
 mod trail;
+mod transport_error;
 mod truth;
 
 pub use clock::{monotonic_ns, unix_ns};
@@ -110,4 +113,5 @@ pub use service::{
 pub use state::RobotState;
 pub use target::{Target, Verdict};
 pub use trail::{Hop, HopLatency, LatencyTrail, StageId};
+pub use transport_error::{TransportCause, TransportError};
 pub use truth::{GroundTruth, TruthPoint};

@@ -39,7 +39,7 @@ use iceoryx2::prelude::{CallbackProgression, FileName, SemanticString, ZeroCopyS
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use iceoryx2::service::service_name::ServiceName;
 
-use crate::{ImageHeader, WireError};
+use crate::{ImageHeader, TransportError, WireError};
 
 /// A publish-subscribe service of images: `[u8]` pixels with an [`ImageHeader`] user header.
 pub type ImageService = publish_subscribe::PortFactory<ipc::Service, [u8], ImageHeader>;
@@ -71,46 +71,48 @@ pub fn validate_name(what: &'static str, name: &str) -> Result<(), WireError> {
 ///
 /// A publish-subscribe service and the event service that wakes its subscribers share the name
 /// (iceoryx2 tells services apart by name and messaging pattern).
-pub fn service_name(instance: &str, boundary: impl Into<BoundaryId>) -> Result<ServiceName, WireError> {
+pub fn service_name(instance: &str, boundary: impl Into<BoundaryId>) -> Result<ServiceName, TransportError> {
     service_name_raw(instance, boundary.into().name())
 }
 
 /// [`service_name`] for a service that is not a pipeline boundary (a benchmark's or a test's own).
-pub fn service_name_raw(instance: &str, boundary: &str) -> Result<ServiceName, WireError> {
-    validate_name("instance", instance)?;
-    validate_name("boundary", boundary)?;
+pub fn service_name_raw(instance: &str, boundary: &str) -> Result<ServiceName, TransportError> {
     let name = format!("reachline/{instance}/{boundary}");
-    ServiceName::new(&name).map_err(|e| WireError::transport(format!("name service {name}"), format!("{e:?}")))
+    let op = || format!("name service {name}");
+    validate_name("instance", instance).map_err(|e| TransportError::new(op(), e))?;
+    validate_name("boundary", boundary).map_err(|e| TransportError::new(op(), e))?;
+    ServiceName::new(&name).map_err(|e| TransportError::new(op(), e))
 }
 
 /// The user this process runs as (the owner of `/proc/self`).
-pub fn user_id() -> Result<u32, WireError> {
+pub fn user_id() -> Result<u32, TransportError> {
     use std::os::unix::fs::MetadataExt;
     std::fs::metadata("/proc/self")
         .map(|m| m.uid())
-        .map_err(|e| WireError::transport("find the current user from /proc/self", e))
+        .map_err(|e| TransportError::new("find the current user from /proc/self", e))
 }
 
 /// The file prefix of every iceoryx2 file of `instance`: `iox2_rl_u<uid>_<instance>_`.
-pub fn instance_prefix(instance: &str) -> Result<String, WireError> {
-    validate_name("instance", instance)?;
+pub fn instance_prefix(instance: &str) -> Result<String, TransportError> {
+    validate_name("instance", instance)
+        .map_err(|e| TransportError::new(format!("name the files of instance {instance:?}"), e))?;
     Ok(format!("iox2_rl_u{}_{instance}_", user_id()?))
 }
 
 /// The iceoryx2 root directory of this user's pipelines: `/tmp/reachline_iox2_u<uid>/`.
-pub fn root_dir() -> Result<String, WireError> {
+pub fn root_dir() -> Result<String, TransportError> {
     Ok(format!("/tmp/reachline_iox2_u{}/", user_id()?))
 }
 
 /// iceoryx2's global configuration with the file prefix of `instance` ([`instance_prefix`]).
-pub fn instance_config(instance: &str) -> Result<Config, WireError> {
+pub fn instance_config(instance: &str) -> Result<Config, TransportError> {
     let prefix = instance_prefix(instance)?;
     let mut config = Config::global_config().clone();
-    config.global.prefix = FileName::new(prefix.as_bytes())
-        .map_err(|e| WireError::transport(format!("use file prefix {prefix}"), format!("{e:?}")))?;
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|e| TransportError::new(format!("use file prefix {prefix}"), e))?;
     let root = root_dir()?;
     let path = iceoryx2::prelude::Path::new(root.as_bytes())
-        .map_err(|e| WireError::transport(format!("use iceoryx2 root {root}"), format!("{e:?}")))?;
+        .map_err(|e| TransportError::new(format!("use iceoryx2 root {root}"), e))?;
     config.global.set_root_path(&path);
     Ok(config)
 }
@@ -119,30 +121,30 @@ pub fn instance_config(instance: &str) -> Result<Config, WireError> {
 ///
 /// After creating it, removes what dead nodes of the same instance left behind (a stage that
 /// crashed), so a restarted stage starts clean.
-pub fn create_node(instance: &str, stage: &str) -> Result<Node<ipc::Service>, WireError> {
-    validate_name("stage", stage)?;
-    let config = instance_config(instance)?;
+pub fn create_node(instance: &str, stage: &str) -> Result<Node<ipc::Service>, TransportError> {
     let name = format!("{instance}/{stage}");
-    let node_name =
-        NodeName::new(&name).map_err(|e| WireError::transport(format!("name node {name}"), format!("{e:?}")))?;
+    validate_name("stage", stage).map_err(|e| TransportError::new(format!("name node {name}"), e))?;
+    let config = instance_config(instance)?;
+    let node_name = NodeName::new(&name).map_err(|e| TransportError::new(format!("name node {name}"), e))?;
     let node = NodeBuilder::new()
         .name(&node_name)
         .config(&config)
         .create::<ipc::Service>()
-        .map_err(|e| WireError::transport(format!("create node {name}"), e))?;
+        .map_err(|e| TransportError::new(format!("create node {name}"), e))?;
     node.try_cleanup_dead_nodes();
     Ok(node)
 }
 
 /// Opens (or creates) the image service at `boundary`: `[u8]` payload, [`ImageHeader`] user header.
 ///
-/// Fails with `PublishSubscribeOpenError::IncompatibleTypes` in the message when the service
-/// exists with another payload or header type, e.g. a build of another [`crate::LAYOUT_VERSION`].
+/// Fails with iceoryx2's `PublishSubscribeOpenError::IncompatibleTypes` as the cause
+/// ([`TransportError::is_incompatible_types`]) when the service exists with another payload or
+/// header type, e.g. a build of another [`crate::LAYOUT_VERSION`].
 pub fn open_image_service(
     node: &Node<ipc::Service>,
     instance: &str,
     boundary: &Boundary<[u8], ImageHeader>,
-) -> Result<ImageService, WireError> {
+) -> Result<ImageService, TransportError> {
     open_image_service_raw(node, instance, boundary.name(), boundary.qos())
 }
 
@@ -152,7 +154,7 @@ pub fn open_image_service_raw(
     instance: &str,
     boundary: &str,
     qos: Qos,
-) -> Result<ImageService, WireError> {
+) -> Result<ImageService, TransportError> {
     let name = service_name_raw(instance, boundary)?;
     node.service_builder(&name)
         .publish_subscribe::<[u8]>()
@@ -163,7 +165,7 @@ pub fn open_image_service_raw(
         .max_publishers(qos.publishers)
         .max_subscribers(qos.subscribers)
         .open_or_create()
-        .map_err(|e| WireError::transport(format!("open image service {name}"), e))
+        .map_err(|e| TransportError::new(format!("open image service {name}"), e))
 }
 
 /// Opens (or creates) the publish-subscribe service of `T` at `boundary`.
@@ -171,7 +173,7 @@ pub fn open_message_service<T: Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
     instance: &str,
     boundary: &Boundary<T>,
-) -> Result<MessageService<T>, WireError> {
+) -> Result<MessageService<T>, TransportError> {
     open_message_service_raw(node, instance, boundary.name(), boundary.qos())
 }
 
@@ -181,7 +183,7 @@ pub fn open_message_service_raw<T: Debug + ZeroCopySend>(
     instance: &str,
     boundary: &str,
     qos: Qos,
-) -> Result<MessageService<T>, WireError> {
+) -> Result<MessageService<T>, TransportError> {
     let name = service_name_raw(instance, boundary)?;
     node.service_builder(&name)
         .publish_subscribe::<T>()
@@ -191,7 +193,7 @@ pub fn open_message_service_raw<T: Debug + ZeroCopySend>(
         .max_publishers(qos.publishers)
         .max_subscribers(qos.subscribers)
         .open_or_create()
-        .map_err(|e| WireError::transport(format!("open message service {name}"), e))
+        .map_err(|e| TransportError::new(format!("open message service {name}"), e))
 }
 
 /// Opens (or creates) the event service at `boundary`, whose listener wakes the subscribers of the
@@ -200,7 +202,7 @@ pub fn open_event_service(
     node: &Node<ipc::Service>,
     instance: &str,
     boundary: impl Into<BoundaryId>,
-) -> Result<EventService, WireError> {
+) -> Result<EventService, TransportError> {
     open_event_service_raw(node, instance, boundary.into().name())
 }
 
@@ -209,17 +211,17 @@ pub fn open_event_service_raw(
     node: &Node<ipc::Service>,
     instance: &str,
     boundary: &str,
-) -> Result<EventService, WireError> {
+) -> Result<EventService, TransportError> {
     let name = service_name_raw(instance, boundary)?;
     node.service_builder(&name)
         .event()
         .open_or_create()
-        .map_err(|e| WireError::transport(format!("open event service {name}"), e))
+        .map_err(|e| TransportError::new(format!("open event service {name}"), e))
 }
 
 /// Every file iceoryx2 keeps for `instance`, under `/dev/shm` and the user's iceoryx2 root
 /// ([`root_dir`]): after a clean shutdown of every node this is empty.
-pub fn instance_files(instance: &str) -> Result<Vec<PathBuf>, WireError> {
+pub fn instance_files(instance: &str) -> Result<Vec<PathBuf>, TransportError> {
     let config = instance_config(instance)?;
     let prefix = config.global.prefix.to_string();
     let root = PathBuf::from(config.global.root_path().to_string());
@@ -240,7 +242,7 @@ pub fn instance_files(instance: &str) -> Result<Vec<PathBuf>, WireError> {
 /// while the domain may be in use. With one prefix per instance it is this instance's alone, so
 /// the launcher removes it once it has reaped all its stages. Calling this while a process of
 /// the instance still runs breaks that process's iceoryx2 files.
-pub fn remove_instance_leftovers(instance: &str) -> Result<Vec<PathBuf>, WireError> {
+pub fn remove_instance_leftovers(instance: &str) -> Result<Vec<PathBuf>, TransportError> {
     let found = instance_files(instance)?;
     let config = instance_config(instance)?;
     let mut dead = Vec::new();
@@ -250,11 +252,11 @@ pub fn remove_instance_leftovers(instance: &str) -> Result<Vec<PathBuf>, WireErr
         }
         CallbackProgression::Continue
     })
-    .map_err(|e| WireError::transport(format!("list the nodes of instance {instance}"), format!("{e:?}")))?;
+    .map_err(|e| TransportError::new(format!("list the nodes of instance {instance}"), e))?;
     for view in dead {
         let id = format!("{:?}", view.id());
         view.blocking_remove_stale_resources(Duration::from_secs(1))
-            .map_err(|e| WireError::transport(format!("clean up dead node {id}"), format!("{e:?}")))?;
+            .map_err(|e| TransportError::new(format!("clean up dead node {id}"), e))?;
     }
     // Deepest first, so a directory is empty when its turn comes.
     for path in instance_files(instance)?.into_iter().rev() {
@@ -262,7 +264,7 @@ pub fn remove_instance_leftovers(instance: &str) -> Result<Vec<PathBuf>, WireErr
         match result {
             Ok(()) => {}
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(WireError::transport(format!("remove {}", path.display()), e)),
+            Err(e) => return Err(TransportError::new(format!("remove {}", path.display()), e)),
         }
     }
     Ok(found)
@@ -284,6 +286,15 @@ fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::TransportCause;
+
+    /// The `what` of the [`WireError::BadName`] that made `result` fail.
+    fn bad_name<T>(result: Result<T, TransportError>) -> Option<&'static str> {
+        match result {
+            Err(TransportError { source: TransportCause::Name(WireError::BadName { what, .. }), .. }) => Some(what),
+            _ => None,
+        }
+    }
 
     #[test]
     fn names_a_service_after_instance_and_boundary() {
@@ -298,13 +309,16 @@ mod tests {
     #[test]
     fn rejects_bad_instance_and_boundary_names() {
         for bad in ["", "Default", "a/b", "a b", "ü", "../x", &"a".repeat(33)] {
-            assert!(matches!(service_name(bad, FRAMES), Err(WireError::BadName { what: "instance", .. })), "{bad:?}");
-            assert!(matches!(service_name_raw("ok", bad), Err(WireError::BadName { what: "boundary", .. })), "{bad:?}");
+            assert_eq!(bad_name(service_name(bad, FRAMES)), Some("instance"), "{bad:?}");
+            assert_eq!(bad_name(service_name_raw("ok", bad)), Some("boundary"), "{bad:?}");
         }
         assert!(service_name_raw(&"a".repeat(32), "x").is_ok());
-        assert!(matches!(create_node("ok", "Detect"), Err(WireError::BadName { what: "stage", .. })));
-        assert!(matches!(instance_files("a/../b"), Err(WireError::BadName { what: "instance", .. })));
+        assert_eq!(bad_name(create_node("ok", "Detect")), Some("stage"));
+        assert_eq!(bad_name(instance_files("a/../b")), Some("instance"));
         let err = service_name("A", FRAMES).unwrap_err();
-        assert_eq!(err.to_string(), "bad instance name \"A\": expected 1 to 32 characters of [a-z0-9_-]");
+        assert_eq!(
+            err.to_string(),
+            "name service reachline/A/frames failed: bad instance name \"A\": expected 1 to 32 characters of [a-z0-9_-]"
+        );
     }
 }

@@ -12,7 +12,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use reachline_wire::service::{self, instance_files, open_event_service_raw, remove_instance_leftovers};
 use reachline_wire::{
-    Encoding, FrameName, Header, ImageHeader, StageId, WireError, create_node, monotonic_ns, open_event_service,
+    Encoding, FrameName, Header, ImageHeader, StageId, create_node, monotonic_ns, open_event_service,
     open_image_service,
 };
 
@@ -242,9 +242,9 @@ fn a_subscriber_of_another_layout_version_fails_to_connect() {
             service::FRAMES.qos(),
         )
         .unwrap_err();
-        let WireError::Transport { op, detail } = &wrong else { panic!("expected a transport error, got {wrong:?}") };
-        assert_eq!(op, &format!("open message service reachline/{instance}/frames"));
-        assert!(detail.contains("IncompatibleTypes"), "{detail}");
+        assert_eq!(wrong.op, format!("open message service reachline/{instance}/frames"));
+        assert!(wrong.is_incompatible_types(), "{wrong:?}");
+        assert_eq!(wrong.publish_subscribe_open(), Some(PublishSubscribeOpenError::IncompatibleTypes));
     }
     assert_clean_after_shutdown(&instance);
 }
