@@ -83,9 +83,13 @@ pub enum LaunchError {
         /// Its log file.
         log: String,
     },
-    /// The transport (cleaning the instance's files) failed.
+    /// The instance name is invalid.
     #[error(transparent)]
     Wire(#[from] reachline_wire::WireError),
+    /// The transport (creating the launcher's node and blackboards, reading them, cleaning the
+    /// instance's files) failed; iceoryx2's error is the source.
+    #[error(transparent)]
+    Transport(#[from] reachline_wire::TransportError),
 }
 
 impl From<StageError> for LaunchError {

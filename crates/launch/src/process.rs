@@ -566,7 +566,7 @@ fn refuse_if_running(instance: &str) -> Result<(), LaunchError> {
         }
         CallbackProgression::Continue
     })
-    .map_err(|e| reachline_wire::WireError::transport(format!("list the nodes of {instance}"), format!("{e:?}")))?;
+    .map_err(|e| reachline_wire::TransportError::new(format!("list the nodes of {instance}"), e))?;
     match alive {
         Some(node) => Err(LaunchError::Busy { instance: instance.to_string(), node }),
         None => Ok(()),

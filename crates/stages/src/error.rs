@@ -8,9 +8,29 @@ pub enum StageError {
     /// A config or pipeline file is invalid.
     #[error(transparent)]
     Config(#[from] reachline_config::ConfigError),
-    /// The transport failed, or a message could not be built.
+    /// A message or a name failed its check (a message could not be built).
     #[error(transparent)]
     Wire(#[from] reachline_wire::WireError),
+    /// An iceoryx2 call failed; iceoryx2's error is the source.
+    #[error(transparent)]
+    Transport(#[from] reachline_wire::TransportError),
+    /// A file or directory could not be written.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done, e.g. `create out/run`.
+        what: String,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A recording could not be written, or a recorded message read.
+    #[error(transparent)]
+    Record(#[from] reachline_record::RecordError),
+    /// An image of a TUM sequence could not be read.
+    #[error(transparent)]
+    Tum(#[from] reachline_tum::TumError),
+    /// A frame tree edge could not be added or set.
+    #[error(transparent)]
+    FrameTree(#[from] reachline_frames::tree::TreeError),
     /// A world file is invalid.
     #[error(transparent)]
     World(#[from] reachline_world::WorldFileError),
@@ -37,9 +57,66 @@ pub enum StageError {
         /// An output (else an input).
         output: bool,
     },
-    /// Something else, said in words.
-    #[error("{0}")]
-    Other(String),
+    /// A source stage's entry lists a port the source has nothing for.
+    #[error("stage {stage:?}: {reason}, so it cannot serve `{boundary}`: {fix}")]
+    Port {
+        /// The stage.
+        stage: String,
+        /// The port.
+        boundary: reachline_wire::BoundaryId,
+        /// What the source lacks, e.g. `the recording has no ground truth`.
+        reason: String,
+        /// What to change in the pipeline file.
+        fix: &'static str,
+    },
+    /// A recorder's entry lists no input.
+    #[error("stage {stage:?}: a recorder needs at least one input")]
+    NoInputs {
+        /// The stage.
+        stage: String,
+    },
+    /// A depth frame loaned from shared memory cannot be seen as `u16` pixels.
+    #[error("depth frame in shared memory is not u16-aligned: {cast}")]
+    DepthNotAligned {
+        /// bytemuck's reason.
+        cast: bytemuck::PodCastError,
+    },
+    /// Pixels to copy into a loaned frame are not the frame's size.
+    #[error("cannot copy a {len} B {what} frame into a {width}x{height} loan")]
+    FrameSize {
+        /// `RGB` or `depth`.
+        what: &'static str,
+        /// The bytes given.
+        len: usize,
+        /// The loan's width in pixels.
+        width: u32,
+        /// The loan's height in rows.
+        height: u32,
+    },
+    /// A recorded image's rows do not fit its data, or are shorter than its pixels.
+    #[error("a recorded {width}x{height} image with {step} B rows in {len} B")]
+    RecordedImage {
+        /// The width in pixels.
+        width: u32,
+        /// The height in rows.
+        height: u32,
+        /// The row stride in bytes.
+        step: usize,
+        /// The bytes of pixel data.
+        len: usize,
+    },
+    /// Replaying a recording, a frame came due that was not copied ahead of its delivery.
+    #[error("frame {seq} was not copied ahead of its delivery")]
+    FrameNotCopied {
+        /// The frame's sequence number.
+        seq: u64,
+    },
+    /// Replaying a recording, an item copied as a frame is not one.
+    #[error("item {item} of the recording is not a frame")]
+    NotAFrame {
+        /// The item's index in the replay plan.
+        item: usize,
+    },
 }
 
 fn direction(output: &bool) -> &'static str {

@@ -19,7 +19,7 @@ use iceoryx2::prelude::ipc;
 use iceoryx2::service::builder::blackboard::BlackboardOpenError;
 use iceoryx2::service::port_factory::blackboard::PortFactory;
 use iceoryx2::service::service_name::ServiceName;
-use reachline_wire::{BoundaryId, WireError};
+use reachline_wire::{BoundaryId, TransportError};
 
 use crate::{StageError, StageSpec};
 
@@ -55,11 +55,12 @@ fn key(boundary: BoundaryId, flow: Flow) -> u32 {
     boundary as u32 * 4 + flow as u32
 }
 
-fn name(instance: &str, stage: &str, incarnation: u32) -> Result<ServiceName, WireError> {
-    reachline_wire::service::validate_name("instance", instance)?;
-    reachline_wire::service::validate_name("stage", stage)?;
+fn name(instance: &str, stage: &str, incarnation: u32) -> Result<ServiceName, TransportError> {
     let name = format!("reachline/{instance}/live/{stage}/{incarnation}");
-    ServiceName::new(&name).map_err(|e| WireError::transport(format!("name service {name}"), format!("{e:?}")))
+    let op = || format!("name service {name}");
+    reachline_wire::service::validate_name("instance", instance).map_err(|e| TransportError::new(op(), e))?;
+    reachline_wire::service::validate_name("stage", stage).map_err(|e| TransportError::new(op(), e))?;
+    ServiceName::new(&name).map_err(|e| TransportError::new(op(), e))
 }
 
 fn entries(spec: &StageSpec) -> Vec<(BoundaryId, Flow)> {
@@ -95,22 +96,20 @@ impl Board {
         for &(b, f) in &entries {
             creator = creator.add::<u64>(key(b, f), 0);
         }
-        let service = creator.create().map_err(|e| WireError::transport(format!("create blackboard {name}"), e))?;
-        let reader = service
-            .reader_builder()
-            .create()
-            .map_err(|e| WireError::transport(format!("read blackboard {name}"), e))?;
+        let service = creator.create().map_err(|e| TransportError::new(format!("create blackboard {name}"), e))?;
+        let reader =
+            service.reader_builder().create().map_err(|e| TransportError::new(format!("read blackboard {name}"), e))?;
         Ok(Board { _service: service, reader, entries })
     }
 
     /// The counts as the stage left them.
-    pub fn read(&self) -> Result<Counts, WireError> {
+    pub fn read(&self) -> Result<Counts, TransportError> {
         let mut out = Counts::new();
         for &(b, f) in &self.entries {
             let entry = self
                 .reader
                 .entry::<u64>(&key(b, f))
-                .map_err(|e| WireError::transport(format!("read the {} count of {b}", f.name()), format!("{e:?}")))?;
+                .map_err(|e| TransportError::new(format!("read the {} count of {b}", f.name()), e))?;
             out.insert((b, f), *entry.get());
         }
         Ok(out)
@@ -138,12 +137,12 @@ impl LiveWriter {
         let service = match node.service_builder(&name).blackboard_opener::<u32>().open() {
             Ok(s) => s,
             Err(BlackboardOpenError::DoesNotExist) => return Ok(None),
-            Err(e) => return Err(WireError::transport(format!("open blackboard {name}"), e).into()),
+            Err(e) => return Err(TransportError::new(format!("open blackboard {name}"), e).into()),
         };
         let writer = service
             .writer_builder()
             .create()
-            .map_err(|e| WireError::transport(format!("write blackboard {name}"), e))?;
+            .map_err(|e| TransportError::new(format!("write blackboard {name}"), e))?;
         Ok(Some(LiveWriter { writer }))
     }
 

@@ -33,7 +33,7 @@ use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
 use reachline_wire::service::{DEPTH, DETECTIONS, FRAMES, OBSERVATIONS, STATE, TRUTH};
-use reachline_wire::{Encoding, FrameName, Header, ImageHeader, RobotState, StageId, WireError};
+use reachline_wire::{Encoding, FrameName, Header, ImageHeader, RobotState, StageId, TransportError};
 use serde::Deserialize;
 
 use crate::math::pose;
@@ -197,10 +197,9 @@ impl CameraOutputs {
         depth: &[u8],
     ) -> Result<(Frame, Frame), StageError> {
         let px = self.width as usize * self.height as usize;
-        let copied = |out: &ImageOutput, bytes: &[u8], per_px: usize, what: &str| {
+        let copied = |out: &ImageOutput, bytes: &[u8], per_px: usize, what: &'static str| {
             if bytes.len() != px * per_px {
-                let m = format!("a {} B {what} frame into a {}x{} loan", bytes.len(), self.width, self.height);
-                return Err(StageError::Other(m));
+                return Err(StageError::FrameSize { what, len: bytes.len(), width: self.width, height: self.height });
             }
             Ok(self.loan_one(out, bytes.len(), what)?.write_from_slice(bytes))
         };
@@ -214,7 +213,7 @@ impl CameraOutputs {
         len: usize,
         what: &str,
     ) -> Result<SampleMutUninit<ipc::Service, [MaybeUninit<u8>], ImageHeader>, StageError> {
-        Ok(out.publisher.loan_slice_uninit(len).map_err(|e| WireError::transport(format!("loan a {what} frame"), e))?)
+        Ok(out.publisher.loan_slice_uninit(len).map_err(|e| TransportError::new(format!("loan a {what} frame"), e))?)
     }
 
     fn with_headers(&self, mut rgb: Frame, mut depth: Frame, header: Header, depth_units_per_m: f64) -> (Frame, Frame) {
@@ -244,11 +243,11 @@ impl CameraOutputs {
         }
         {
             let _span = tracing::trace_span!("send", boundary = self.rgb.boundary().name()).entered();
-            rgb.send().map_err(|e| WireError::transport("send an RGB frame", e))?;
+            rgb.send().map_err(|e| TransportError::new("send an RGB frame", e))?;
             self.rgb.sent()?;
         }
         let _span = tracing::trace_span!("send", boundary = self.depth.boundary().name()).entered();
-        depth.send().map_err(|e| WireError::transport("send a depth frame", e))?;
+        depth.send().map_err(|e| TransportError::new("send a depth frame", e))?;
         self.depth.sent()
     }
 
