@@ -41,6 +41,7 @@ use reachline_wire::{
 };
 use serde::Deserialize;
 
+use crate::metric::{Counter, Group};
 use crate::pipeline::{StagePorts, needs};
 
 /// The ports of a backproject stage.
@@ -180,7 +181,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         extrinsic_in
             .listener()
             .timed_wait(|_| {}, core::time::Duration::from_millis(100))
-            .map_err(|e| reachline_wire::WireError::transport("wait for the first extrinsic", e))?;
+            .map_err(|e| reachline_wire::TransportError::new("wait for the first extrinsic", e))?;
         while let Some(sample) = extrinsic_in.receive()? {
             frames.apply_extrinsic(sample.payload(), &mut stats)?;
         }
@@ -198,7 +199,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         let mut points = frames.place(config, &w.detections, stats)?;
         points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, start_ns, clock.now_ns())?;
         points_out.send(points)?;
-        stats.count("frames", 1);
+        stats.count(Counter::Frames, 1);
         Ok(())
     };
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
@@ -216,7 +217,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             let received_ns = clock.now_ns();
             match sample.payload().validate() {
                 Ok(()) => waiting.push_back(Waiting { detections: *sample.payload(), woke_ns, received_ns }),
-                Err(e) => stats.label("rejected_detections", e.label()),
+                Err(e) => stats.label(Group::RejectedDetections, e.label()),
             }
         }
         while let Some(w) = waiting.pop_front() {
@@ -227,9 +228,9 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 break;
             }
             if frames.depth_seen.is_none_or(|s| s < seq) {
-                stats.count("depth_wait_expired", 1);
+                stats.count(Counter::DepthWaitExpired, 1);
             } else if frames.depth_arrived_after(seq, w.received_ns) {
-                stats.count("detections_waited_for_depth", 1);
+                stats.count(Counter::DetectionsWaitedForDepth, 1);
             }
             place_and_send(w, stats, &frames)?;
         }
@@ -261,8 +262,7 @@ struct Frames {
 impl Frames {
     fn new(config: &Config) -> Result<Frames, StageError> {
         let mut tree = FrameTree::new(config.state_tolerance_ns);
-        tree.add_dynamic(WORLD, BODY, 4096, Provenance::si("robot state stream"))
-            .map_err(|e| StageError::Other(e.to_string()))?;
+        tree.add_dynamic(WORLD, BODY, 4096, Provenance::si("robot state stream"))?;
         Ok(Frames {
             tree,
             body: FrameName::new(BODY)?,
@@ -279,11 +279,11 @@ impl Frames {
                 let stamp = Stamp::from_nanos(s.header.capture_ns);
                 match self.tree.push_sample(WORLD, BODY, stamp, isometry(&s.X_PC)) {
                     Ok(_) => self.latest_state = self.latest_state.max(Some(s.header.capture_ns)),
-                    Err(_) => stats.label("rejected_state", "not_finite"),
+                    Err(_) => stats.label(Group::RejectedState, "not_finite"),
                 }
             }
-            Ok(()) => stats.label("rejected_state", "wrong_frames"),
-            Err(err) => stats.label("rejected_state", err.label()),
+            Ok(()) => stats.label(Group::RejectedState, "wrong_frames"),
+            Err(err) => stats.label(Group::RejectedState, err.label()),
         }
     }
     /// Holds a valid depth frame for the detections to come (the newest 3: the borrowed-sample
@@ -312,8 +312,8 @@ impl Frames {
                     self.held.pop_front();
                 }
             }
-            Ok(()) => stats.label("rejected_depth", "resolution_differs_from_camera_file"),
-            Err(label) => stats.label("rejected_depth", label),
+            Ok(()) => stats.label(Group::RejectedDepth, "resolution_differs_from_camera_file"),
+            Err(label) => stats.label(Group::RejectedDepth, label),
         }
     }
 
@@ -328,14 +328,12 @@ impl Frames {
             Ok(()) if e.version == self.extrinsic_version => {}
             Ok(()) if e.header.frame.as_str() == Ok(BODY) && e.child.as_str() == Ok(OPTICAL) => {
                 let provenance = Provenance::si(format!("extrinsic v{}", e.version));
-                self.tree
-                    .set_static(BODY, OPTICAL, isometry(&e.X_BC), None, provenance)
-                    .map_err(|e| StageError::Other(e.to_string()))?;
+                self.tree.set_static(BODY, OPTICAL, isometry(&e.X_BC), None, provenance)?;
                 self.extrinsic_version = e.version;
-                stats.count("extrinsic_updates", 1);
+                stats.count(Counter::ExtrinsicUpdates, 1);
             }
-            Ok(()) => stats.label("rejected_extrinsic", "wrong_frames"),
-            Err(err) => stats.label("rejected_extrinsic", err.label()),
+            Ok(()) => stats.label(Group::RejectedExtrinsic, "wrong_frames"),
+            Err(err) => stats.label(Group::RejectedExtrinsic, err.label()),
         }
         Ok(())
     }
@@ -362,7 +360,7 @@ impl Frames {
             DepthImage::new(config.camera.width(), config.camera.height(), DepthPixels::U16(px, scale)).ok()
         });
         if image.is_none() {
-            stats.count("frames_without_depth", 1);
+            stats.count(Counter::FramesWithoutDepth, 1);
         }
         for (i, det) in d.as_slice().iter().enumerate() {
             let status = place(config, image.as_ref(), det.u, det.v, X_WB.as_ref().zip(X_BC.as_ref()));
@@ -373,7 +371,7 @@ impl Frames {
                 Err(s) => CameraPoint { status: s.code(), ..CameraPoint::default() },
             };
             let point = CameraPoint { detection_index: i as u32, score: det.score, class: det.class, ..point };
-            stats.label("points", status.map_or_else(PointStatus::as_str, |_| "ok"));
+            stats.label(Group::Points, status.map_or_else(PointStatus::as_str, |_| "ok"));
             points.push(point)?;
         }
         Ok(points)

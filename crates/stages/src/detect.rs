@@ -14,6 +14,7 @@ use reachline_detect::{Blob, ColourBlobs};
 use reachline_wire::service::{DETECTIONS, FRAMES};
 use reachline_wire::{Detection, Detections, Encoding, StageId};
 
+use crate::metric::{Counter, Group};
 use crate::pipeline::{StagePorts, needs};
 use crate::ports::run_until_end;
 use crate::{Clock, Ports, StageError, Stats};
@@ -54,11 +55,11 @@ pub fn run(
             let recv = clock.now_ns();
             let image = sample.user_header();
             if let Err(e) = image.validate(sample.payload().len()) {
-                stats.label("rejected_frames", e.label());
+                stats.label(Group::RejectedFrames, e.label());
                 continue;
             }
             if image.encoding() != Ok(Encoding::Rgb8) {
-                stats.label("rejected_frames", "not_rgb8");
+                stats.label(Group::RejectedFrames, "not_rgb8");
                 continue;
             }
             let mut out = Detections::new(image.header);
@@ -80,11 +81,11 @@ pub fn run(
                 }
                 Err(e) => {
                     eprintln!("detect: frame {}: {e}", image.header.seq);
-                    stats.label("rejected_frames", "detector_refused");
+                    stats.label(Group::RejectedFrames, "detector_refused");
                 }
             }
-            stats.count("frames", 1);
-            stats.count("detections", u64::from(out.count));
+            stats.count(Counter::Frames, 1);
+            stats.count(Counter::Detections, u64::from(out.count));
             out.header.trail.push_woken_hop(StageId::DETECT, woke, recv, clock.now_ns())?;
             detections_out.send(out)?;
         }

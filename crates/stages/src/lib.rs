@@ -32,6 +32,7 @@ pub mod heartbeat;
 pub mod ingest;
 pub mod live;
 mod math;
+pub mod metric;
 mod mount;
 pub mod pipeline;
 pub mod ports;

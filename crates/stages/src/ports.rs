@@ -25,10 +25,11 @@ use iceoryx2::prelude::{CallbackProgression, EventId, WaitSetBuilder, ZeroCopySe
 use iceoryx2::sample::Sample;
 use iceoryx2::waitset::WaitSetRunResult;
 use reachline_wire::service::{Boundary, BoundaryId, DATA_EVENT, END_OF_STREAM};
-use reachline_wire::{ImageHeader, WireError};
+use reachline_wire::{ImageHeader, TransportError};
 use tracing::field::Empty;
 
 use crate::live::{self, Flow};
+use crate::metric::Group;
 use crate::{StageError, StageSpec, Stats};
 
 /// One count of a port: in this process, and in the launcher's blackboard when there is one
@@ -153,14 +154,11 @@ impl Ports {
     /// (taken from the queue) and `superseded` (received, then skipped for a newer sample).
     pub fn count_traffic(&self, stats: &mut Stats) {
         for (boundary, t) in self.traffic.borrow().iter() {
-            for (group, n) in [("sent", &t.sent), ("received", &t.received), ("superseded", &t.superseded)] {
+            for (group, n) in
+                [(Group::Sent, &t.sent), (Group::Received, &t.received), (Group::Superseded, &t.superseded)]
+            {
                 if n.get() > 0 {
-                    *stats
-                        .labelled
-                        .entry(group.to_string())
-                        .or_default()
-                        .entry(boundary.name().to_string())
-                        .or_default() += n.get();
+                    stats.add(group, boundary.name(), n.get());
                 }
             }
         }
@@ -177,7 +175,7 @@ impl Ports {
             .notifier_builder()
             .default_event_id(EventId::new(DATA_EVENT))
             .create()
-            .map_err(|e| WireError::transport(format!("create notifier on {boundary}"), e))?)
+            .map_err(|e| TransportError::new(format!("create notifier on {boundary}"), e))?)
     }
 
     fn listener(&self, boundary: BoundaryId) -> Result<Listener<ipc::Service>, StageError> {
@@ -185,7 +183,7 @@ impl Ports {
         Ok(events
             .listener_builder()
             .create()
-            .map_err(|e| WireError::transport(format!("create listener on {boundary}"), e))?)
+            .map_err(|e| TransportError::new(format!("create listener on {boundary}"), e))?)
     }
 
     /// A publisher of fixed-size messages `T` at `boundary`.
@@ -199,7 +197,7 @@ impl Ports {
         let publisher = service
             .publisher_builder()
             .create()
-            .map_err(|e| WireError::transport(format!("create publisher on {id}"), e))?;
+            .map_err(|e| TransportError::new(format!("create publisher on {id}"), e))?;
         Ok(Output { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
     }
 
@@ -220,7 +218,7 @@ impl Ports {
             .subscriber_builder()
             .buffer_size(boundary.qos().buffer)
             .create()
-            .map_err(|e| WireError::transport(format!("create subscriber on {id}"), e))?;
+            .map_err(|e| TransportError::new(format!("create subscriber on {id}"), e))?;
         Ok(Input {
             subscriber,
             listener: self.listener(id)?,
@@ -251,7 +249,7 @@ impl Ports {
             .publisher_builder()
             .initial_max_slice_len(max_len)
             .create()
-            .map_err(|e| WireError::transport(format!("create image publisher on {id}"), e))?;
+            .map_err(|e| TransportError::new(format!("create image publisher on {id}"), e))?;
         Ok(ImageOutput { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
     }
 
@@ -264,7 +262,7 @@ impl Ports {
             .subscriber_builder()
             .buffer_size(boundary.qos().buffer)
             .create()
-            .map_err(|e| WireError::transport(format!("create image subscriber on {id}"), e))?;
+            .map_err(|e| TransportError::new(format!("create image subscriber on {id}"), e))?;
         Ok(ImageInput {
             subscriber,
             listener: self.listener(id)?,
@@ -304,18 +302,15 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     pub fn send_unnotified(&self, value: T) -> Result<(), StageError> {
         let _span = tracing::trace_span!("send", boundary = self.boundary.name()).entered();
         let sample =
-            self.publisher.loan_uninit().map_err(|e| WireError::transport(format!("loan on {}", self.boundary), e))?;
-        sample
-            .write_payload(value)
-            .send()
-            .map_err(|e| WireError::transport(format!("send on {}", self.boundary), e))?;
+            self.publisher.loan_uninit().map_err(|e| TransportError::new(format!("loan on {}", self.boundary), e))?;
+        sample.write_payload(value).send().map_err(|e| TransportError::new(format!("send on {}", self.boundary), e))?;
         bump(&self.traffic.sent);
         Ok(())
     }
 
     /// Wakes the subscribers to what was sent.
     pub fn notify(&self) -> Result<(), StageError> {
-        self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
+        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
 
@@ -328,7 +323,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
 fn end(notifier: &Notifier<ipc::Service>, boundary: BoundaryId) -> Result<(), StageError> {
     notifier
         .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
-        .map_err(|e| WireError::transport(format!("notify end of stream on {boundary}"), e))?;
+        .map_err(|e| TransportError::new(format!("notify end of stream on {boundary}"), e))?;
     Ok(())
 }
 
@@ -345,7 +340,7 @@ impl ImageOutput {
     /// Wakes the subscribers after a send.
     pub fn sent(&self) -> Result<(), StageError> {
         bump(&self.traffic.sent);
-        self.notifier.notify().map_err(|e| WireError::transport(format!("notify on {}", self.boundary), e))?;
+        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
 
@@ -388,7 +383,7 @@ macro_rules! wake_impl {
                             ended.set(true);
                         }
                     })
-                    .map_err(|e| WireError::transport(format!("wait on {}", self.boundary), e))?;
+                    .map_err(|e| TransportError::new(format!("wait on {}", self.boundary), e))?;
                 Ok(())
             }
             fn ended(&self) -> bool {
@@ -418,7 +413,7 @@ impl<T: Debug + ZeroCopySend + 'static> Input<T> {
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, StageError> {
         let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
         let sample =
-            self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
+            self.subscriber.receive().map_err(|e| TransportError::new(format!("receive on {}", self.boundary), e))?;
         match sample {
             Some(_) => bump(&self.traffic.received),
             None => {
@@ -463,7 +458,7 @@ impl ImageInput {
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
         let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
         let sample =
-            self.subscriber.receive().map_err(|e| WireError::transport(format!("receive on {}", self.boundary), e))?;
+            self.subscriber.receive().map_err(|e| TransportError::new(format!("receive on {}", self.boundary), e))?;
         match sample {
             Some(_) => bump(&self.traffic.received),
             None => {
@@ -506,14 +501,13 @@ pub fn run_until_end(
     stats: &mut Stats,
     mut step: impl FnMut(i64, &mut Stats) -> Result<(), StageError>,
 ) -> Result<Stop, StageError> {
-    let waitset = WaitSetBuilder::new()
-        .create::<ipc::Service>()
-        .map_err(|e| WireError::transport("create wait set", format!("{e:?}")))?;
+    let waitset =
+        WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| TransportError::new("create wait set", e))?;
     let guards = inputs
         .iter()
         .map(|i| waitset.attach_notification(i.listener()))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| WireError::transport("attach listener to wait set", format!("{e:?}")))?;
+        .map_err(|e| TransportError::new("attach listener to wait set", e))?;
     let mut fired = vec![false; inputs.len()];
     loop {
         crate::heartbeat::beat();
@@ -529,7 +523,7 @@ pub fn run_until_end(
                 },
                 Duration::from_millis(500),
             )
-            .map_err(|e| WireError::transport("wait", format!("{e:?}")))?;
+            .map_err(|e| TransportError::new("wait", e))?;
         let woke_ns = clock.now_ns();
         // Only the inputs that woke the stage have events to take (a system call each, one
         // more per event): backproject, woken by one of its four, no longer asks the other
@@ -583,9 +577,9 @@ mod tests {
         assert!(input.receive_newest().unwrap().is_none(), "the older frames were released, not kept");
         let mut stats = Stats::default();
         ports.count_traffic(&mut stats);
-        assert_eq!(stats.labelled["sent"][FRAMES.name()], 3);
-        assert_eq!(stats.labelled["received"][FRAMES.name()], 3);
-        assert_eq!(stats.labelled["superseded"][FRAMES.name()], 2);
+        assert_eq!(stats.labelled[&Group::Sent][FRAMES.name()], 3);
+        assert_eq!(stats.labelled[&Group::Received][FRAMES.name()], 3);
+        assert_eq!(stats.labelled[&Group::Superseded][FRAMES.name()], 2);
         drop((input, output, ports));
         reachline_wire::service::remove_instance_leftovers(&instance).unwrap();
     }

@@ -20,6 +20,7 @@ use reachline_wire::service::{TARGETS, TRUTH, VERDICTS};
 use reachline_wire::{GroundTruth, StageId, Target, Verdict};
 use serde::Deserialize;
 
+use crate::metric::{Counter, Group, Measure, SeriesId};
 use crate::pipeline::{StagePorts, may, needs};
 
 /// The ports of a publish stage: the ground truth only to score the run.
@@ -88,7 +89,7 @@ pub fn run(
             let recv = clock.now_ns();
             let target = sample.payload();
             if let Err(e) = target.validate() {
-                stats.label("rejected", &format!("malformed_{}", e.label()));
+                stats.label(Group::Rejected, &format!("malformed_{}", e.label()));
                 continue;
             }
             let mut verdict = target.verdict()?;
@@ -117,14 +118,14 @@ pub fn run(
                 sample_hop(stats, hop);
             }
             if verdict != Verdict::Reachable {
-                stats.label("rejected", verdict.as_str());
+                stats.label(Group::Rejected, verdict.as_str());
                 continue;
             }
-            stats.count("published", 1);
+            stats.count(Counter::Published, 1);
             let send_ns = target.header.trail.last_send_ns().unwrap_or(target.header.capture_ns);
-            stats.sample("e2e_us", (send_ns - target.header.capture_ns) as f64 * 1e-3);
+            stats.sample(Measure::E2eUs, (send_ns - target.header.capture_ns) as f64 * 1e-3);
             let first_send = target.header.trail.hops().first().map_or(target.header.capture_ns, |h| h.send_ns);
-            stats.sample("pipeline_us", (send_ns - first_send) as f64 * 1e-3);
+            stats.sample(Measure::PipelineUs, (send_ns - first_send) as f64 * 1e-3);
         }
         if let Some(input) = &truth_in {
             while let Some(sample) = input.receive()? {
@@ -133,7 +134,7 @@ pub fn run(
                     Ok(()) => {
                         truths.insert(truth.header.seq, *truth);
                     }
-                    Err(e) => stats.label("rejected_truth", e.label()),
+                    Err(e) => stats.label(Group::RejectedTruth, e.label()),
                 }
             }
         }
@@ -141,7 +142,7 @@ pub fn run(
         Ok(())
     })?;
     score(&mut placed, &mut truths, &mut stats);
-    stats.count("unscored_frames", placed.len() as u64);
+    stats.count(Counter::UnscoredFrames, placed.len() as u64);
     targets_out.end()?;
     Ok(stats)
 }
@@ -159,8 +160,8 @@ fn score(placed: &mut BTreeMap<u64, Vec<Placed>>, truths: &mut BTreeMap<u64, Gro
             }
             let e = ((p.p_WT[0] - t.p_W[0]).powi(2) + (p.p_WT[1] - t.p_W[1]).powi(2) + (p.p_WT[2] - t.p_W[2]).powi(2))
                 .sqrt();
-            stats.sample("world_error_m", e);
-            stats.sample(&format!("world_error_m.extrinsic_v{}", p.extrinsic_version), e);
+            stats.sample(Measure::WorldErrorM, e);
+            stats.sample(SeriesId::WorldErrorWithExtrinsic(p.extrinsic_version), e);
         }
     }
     // Truth for frames with no placed points, and points whose truth never came, expire.
@@ -169,18 +170,19 @@ fn score(placed: &mut BTreeMap<u64, Vec<Placed>>, truths: &mut BTreeMap<u64, Gro
     }
     while placed.len() > 512 {
         placed.pop_first();
-        stats.count("unscored_frames", 1);
+        stats.count(Counter::UnscoredFrames, 1);
     }
 }
 
 /// A hop's transit into its stage and its work, µs; with the stage's wake-up on the trail also
 /// the transit's two parts: until the stage woke (`wake_us`) and after (`after_wake_us`).
 fn sample_hop(stats: &mut Stats, hop: reachline_wire::HopLatency) {
-    let name = hop.stage.name().unwrap_or("external");
-    stats.sample(&format!("transit_us.{name}"), hop.transit_ns as f64 * 1e-3);
-    stats.sample(&format!("work_us.{name}"), hop.work_ns as f64 * 1e-3);
+    // Every producer the pipeline does not define counts as one outside stage.
+    let stage = if hop.stage.name().is_some() { hop.stage } else { StageId::EXTERNAL };
+    stats.sample(SeriesId::Transit(stage), hop.transit_ns as f64 * 1e-3);
+    stats.sample(SeriesId::Work(stage), hop.work_ns as f64 * 1e-3);
     if let Some(wake) = hop.wake_ns {
-        stats.sample(&format!("wake_us.{name}"), wake as f64 * 1e-3);
-        stats.sample(&format!("after_wake_us.{name}"), (hop.transit_ns - wake) as f64 * 1e-3);
+        stats.sample(SeriesId::Wake(stage), wake as f64 * 1e-3);
+        stats.sample(SeriesId::AfterWake(stage), (hop.transit_ns - wake) as f64 * 1e-3);
     }
 }

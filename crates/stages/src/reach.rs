@@ -21,6 +21,7 @@ use reachline_wire::{FrameName, PointStatus, StageId, Target, Verdict};
 use reachline_workspace::{ReasonCode, Workspace};
 use serde::Deserialize;
 
+use crate::metric::{Counter, Group};
 use crate::pipeline::{StagePorts, needs};
 
 /// The ports of a reach stage.
@@ -90,11 +91,11 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             let recv = clock.now_ns();
             let points = sample.payload();
             if let Err(e) = points.validate() {
-                stats.label("rejected_points", e.label());
+                stats.label(Group::RejectedPoints, e.label());
                 continue;
             }
             if points.header.frame.as_str() != Ok("base_link") {
-                stats.label("rejected_points", "not_in_base_link");
+                stats.label(Group::RejectedPoints, "not_in_base_link");
                 continue;
             }
             let X_WB = isometry(&points.X_WB);
@@ -149,7 +150,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 }
                 target.header.trail.push_woken_hop(StageId::REACH, woke, recv, clock.now_ns())?;
                 verdicts_out.send_unnotified(target)?;
-                stats.count("verdicts", 1);
+                stats.count(Counter::Verdicts, 1);
             }
             // One wake-up for the frame's verdicts: a notification after each cost every later
             // verdict a system call (reach's work p90 / p99 34 / 102 µs, now 22 / 40, at five

@@ -39,6 +39,7 @@ use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
 use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, StageId};
 use serde::Deserialize;
 
+use crate::metric::{Counter, Group, Measure};
 use crate::pipeline::{StagePorts, may, needs};
 
 /// The ports of a refine stage: observations only when it calibrates.
@@ -172,8 +173,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     let mut last_sent = clock.now_ns();
     let mut published = vec![extrinsic_json(&config.initial, version, "config", 0)];
     let mut tree = FrameTree::new(0);
-    tree.add_dynamic("world", "base_link", 4096, Provenance::si("robot state stream"))
-        .map_err(|e| StageError::Other(e.to_string()))?;
+    tree.add_dynamic("world", "base_link", 4096, Provenance::si("robot state stream"))?;
     let mut waiting: VecDeque<Observation> = VecDeque::new();
     let mut pairs: Vec<PosePair> = Vec::new();
     let mut since_solve = 0usize;
@@ -199,14 +199,14 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                         isometry(&s.X_PC),
                     );
                 }
-                Err(e) => stats.label("rejected_state", e.label()),
+                Err(e) => stats.label(Group::RejectedState, e.label()),
             }
         }
         let Some(input) = &observations_in else { return Ok(()) };
         while let Some(sample) = input.receive()? {
             match sample.payload().validate() {
                 Ok(()) => waiting.push_back(*sample.payload()),
-                Err(e) => stats.label("rejected_observations", e.label()),
+                Err(e) => stats.label(Group::RejectedObservations, e.label()),
             }
         }
         while let Some(obs) = waiting.front() {
@@ -218,14 +218,14 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                         X_CT: Transform::from_isometry(isometry(&obs.X_CT)),
                     });
                     since_solve += 1;
-                    stats.count("pairs", 1);
+                    stats.count(Counter::Pairs, 1);
                     waiting.pop_front();
                 }
                 // The state after the capture has not arrived yet: try again on the next wake-up,
                 // unless the observation is older than the buffer could ever cover.
                 Err(_) if clock.now_ns() - obs.header.capture_ns < 1_000_000_000 => break,
                 Err(_) => {
-                    stats.label("rejected_observations", "no_state_at_capture");
+                    stats.label(Group::RejectedObservations, "no_state_at_capture");
                     waiting.pop_front();
                 }
             }
@@ -251,12 +251,12 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 })
             };
             match solved.as_ref().map(|c| (c, quality(c))) {
-                Ok((_, None)) => stats.label("solves_refused", "undetermined_direction"),
+                Ok((_, None)) => stats.label(Group::SolvesRefused, "undetermined_direction"),
                 Ok((_, Some((std_r, std_t))))
                     if !(std_t <= config.accept_std_translation_m && std_r <= config.accept_std_rotation_deg) =>
                 {
                     // Not yet determined well enough to act on: wait for more (and more varied) poses.
-                    stats.label("solves_refused", "uncertain");
+                    stats.label(Group::SolvesRefused, "uncertain");
                     eprintln!(
                         "refine: {} pairs: uncertainty {std_r:.3} deg / {:.1} mm is above the acceptance ({} deg / {} mm); waiting for more poses",
                         pairs.len(),
@@ -276,11 +276,11 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                     publish(&current.0, version, current.1, current.2, current.3)?;
                     last_sent = clock.now_ns();
                     published.push(extrinsic_json(&c.X, version, "refined", pairs.len()));
-                    stats.count("solves", 1);
-                    stats.sample("solve_ms", (clock.now_ns() - started) as f64 * 1e-6);
+                    stats.count(Counter::Solves, 1);
+                    stats.sample(Measure::SolveMs, (clock.now_ns() - started) as f64 * 1e-6);
                 }
                 Err(e) => {
-                    stats.label("solves_refused", "degenerate_or_failed");
+                    stats.label(Group::SolvesRefused, "degenerate_or_failed");
                     eprintln!("refine: {} pairs not enough yet: {e}", pairs.len());
                 }
             }
@@ -288,7 +288,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         Ok(())
     })?;
     extrinsic_out.end()?;
-    stats.count("extrinsic_sent", sent.get());
+    stats.count(Counter::ExtrinsicSent, sent.get());
     stats.extra.insert("extrinsics".into(), serde_json::Value::Array(published));
     Ok(stats)
 }

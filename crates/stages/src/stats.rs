@@ -12,6 +12,7 @@ use hdrhistogram::Histogram;
 use serde_json::{Map, Value, json};
 
 use crate::distribution::Distribution;
+use crate::metric::{Counter, Group, SeriesId};
 
 /// Values are stored as integers in millionths of their unit (ps for µs, µm for m).
 const SCALE: f64 = 1e6;
@@ -91,47 +92,44 @@ impl Series {
     }
 }
 
-/// A stage's report: named counters, per-label counts and latency or error samples.
+/// A stage's report: counters, per-label counts and latency or error samples, each named by
+/// an enum of [`crate::metric`].
 #[derive(Debug, Default, Clone)]
 pub struct Stats {
-    /// Plain counters (`frames`, `detections`, ...).
-    pub counters: BTreeMap<String, u64>,
-    /// Counts per label (`rejected.stale`, ...), grouped by the map's key.
-    pub labelled: BTreeMap<String, BTreeMap<String, u64>>,
-    /// Samples summarised as percentiles (`e2e_us`, `world_error_m`, ...).
-    pub samples: BTreeMap<String, Series>,
+    /// Plain counters.
+    pub counters: BTreeMap<Counter, u64>,
+    /// Counts per label (`rejected` per reason, ...), grouped.
+    pub labelled: BTreeMap<Group, BTreeMap<String, u64>>,
+    /// Samples summarised as percentiles.
+    pub samples: BTreeMap<SeriesId, Series>,
     /// Anything else, verbatim.
     pub extra: Map<String, Value>,
 }
 
 impl Stats {
     /// Adds `n` to a counter.
-    pub fn count(&mut self, name: &str, n: u64) {
-        // Stages count on their hot path: allocate the key only the first time.
-        match self.counters.get_mut(name) {
+    pub fn count(&mut self, counter: Counter, n: u64) {
+        *self.counters.entry(counter).or_default() += n;
+    }
+
+    /// Adds `n` to `group`'s `label`.
+    pub fn add(&mut self, group: Group, label: &str, n: u64) {
+        let labels = self.labelled.entry(group).or_default();
+        // Stages count on their hot path: allocate the label only the first time.
+        match labels.get_mut(label) {
             Some(c) => *c += n,
-            None => _ = self.counters.insert(name.to_string(), n),
+            None => _ = labels.insert(label.to_string(), n),
         }
     }
 
     /// Adds one to `group`'s `label`.
-    pub fn label(&mut self, group: &str, label: &str) {
-        let labels = match self.labelled.get_mut(group) {
-            Some(labels) => labels,
-            None => self.labelled.entry(group.to_string()).or_default(),
-        };
-        match labels.get_mut(label) {
-            Some(c) => *c += 1,
-            None => _ = labels.insert(label.to_string(), 1),
-        }
+    pub fn label(&mut self, group: Group, label: &str) {
+        self.add(group, label, 1);
     }
 
-    /// Records one sample of `name`.
-    pub fn sample(&mut self, name: &str, value: f64) {
-        match self.samples.get_mut(name) {
-            Some(series) => series.record(value),
-            None => self.samples.entry(name.to_string()).or_default().record(value),
-        }
+    /// Records one sample of `series`.
+    pub fn sample(&mut self, series: impl Into<SeriesId>, value: f64) {
+        self.samples.entry(series.into()).or_default().record(value);
     }
 
     /// The JSON a stage writes when it stops: counters, labelled counts, and for each sample
@@ -140,11 +138,14 @@ impl Stats {
         let samples: Map<String, Value> = self
             .samples
             .iter()
-            .map(|(k, v)| (k.clone(), json!({ "summary": v.summary(), "distribution": v.distribution().to_json() })))
+            .map(|(k, v)| (k.key(), json!({ "summary": v.summary(), "distribution": v.distribution().to_json() })))
             .collect();
+        let counters: BTreeMap<&str, u64> = self.counters.iter().map(|(c, n)| (c.name(), *n)).collect();
+        let labelled: BTreeMap<&str, &BTreeMap<String, u64>> =
+            self.labelled.iter().map(|(g, l)| (g.name(), l)).collect();
         json!({
-            "counters": self.counters,
-            "labelled": self.labelled,
+            "counters": counters,
+            "labelled": labelled,
             "samples": samples,
             "extra": self.extra,
         })
@@ -246,9 +247,9 @@ mod tests {
         for v in 1..=300 {
             let part = if v % 3 == 0 { &mut b } else { &mut a };
             for s in [part, &mut whole] {
-                s.count("frames", 1);
-                s.label("rejected", if v % 7 == 0 { "stale" } else { "unreachable" });
-                s.sample("e2e_us", f64::from(v));
+                s.count(Counter::Frames, 1);
+                s.label(Group::Rejected, if v % 7 == 0 { "stale" } else { "unreachable" });
+                s.sample(crate::metric::Measure::E2eUs, f64::from(v));
             }
         }
         b.extra.insert("file".into(), "b".into());

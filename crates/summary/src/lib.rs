@@ -326,6 +326,7 @@ mod empty_as_null {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use reachline_wire::service::{DETECTIONS, FRAMES};
     use serde_json::{Value, json};
 
     fn percentiles(n: u64) -> Percentiles {
@@ -372,14 +373,14 @@ mod tests {
             }),
             recording: Some(Recording {
                 file: Some("runs/default/recording.mcap".into()),
-                recorded: counts("frames", 90),
-                subsampled: counts("frames", 0),
-                not_recorded: counts("frames", 0),
-                lost: counts("frames", 0),
+                recorded: counts(FRAMES.name(), 90),
+                subsampled: counts(FRAMES.name(), 0),
+                not_recorded: counts(FRAMES.name(), 0),
+                lost: counts(FRAMES.name(), 0),
                 chunks: 4,
             }),
             boundaries: [(
-                "frames".to_string(),
+                FRAMES.name().to_string(),
                 BoundaryTraffic {
                     producers: vec!["ingest".into()],
                     sent: 90,
@@ -416,7 +417,7 @@ mod tests {
                 "detect".to_string(),
                 StageCounts {
                     counters: counts("frames", 90),
-                    labelled: [("sent".to_string(), counts("detections", 90))].into_iter().collect(),
+                    labelled: [("sent".to_string(), counts(DETECTIONS.name(), 90))].into_iter().collect(),
                 },
             )]
             .into_iter()

@@ -422,10 +422,10 @@ mod tests {
             let outer = tracing::info_span!("detect", seq = tracing::field::Empty).entered();
             outer.record("seq", 7u64);
             {
-                let _send = tracing::info_span!("send", boundary = "detections").entered();
+                let _send = tracing::info_span!("send", boundary = "out").entered();
             }
             {
-                let _nothing = tracing::info_span!("receive", boundary = "frames", empty = true).entered();
+                let _nothing = tracing::info_span!("receive", boundary = "in", empty = true).entered();
             }
             drop(outer);
             for _ in 0..3 {
@@ -434,7 +434,7 @@ mod tests {
         });
         let spans = recorder.spans();
         assert_eq!(spans.len(), 3, "{spans:?}");
-        assert_eq!((spans[0].name, spans[0].boundary.as_deref()), ("send", Some("detections")));
+        assert_eq!((spans[0].name, spans[0].boundary.as_deref()), ("send", Some("out")));
         assert_eq!((spans[1].name, spans[1].seq), ("detect", Some(7)));
         assert!(spans[1].start_ns < spans[0].start_ns && spans[0].end_ns < spans[1].end_ns, "nested: {spans:?}");
         assert!(spans.iter().all(|s| s.end_ns > s.start_ns && s.start_ns >= 1_000));

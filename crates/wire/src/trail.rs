@@ -9,7 +9,7 @@ use crate::WireError;
 /// The pipeline's own stages have the constants below; an external producer (a Python detector,
 /// a marker detector) picks any other non-zero value, and [`StageId::EXTERNAL`] is there for one
 /// that does not care.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, ZeroCopySend)]
 #[type_name("reachline.StageId.v2")]
 #[repr(C)]
 pub struct StageId(pub u16);

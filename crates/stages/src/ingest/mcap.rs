@@ -33,12 +33,13 @@ use reachline_record::reachline::{DetectionsRecord, ObservationRecord, TruthReco
 use reachline_record::{FRAMES_METADATA, RECORDING_METADATA, Recording};
 use reachline_wire::service::{BoundaryId, DETECTIONS, OBSERVATIONS, STATE, TRUTH};
 use reachline_wire::{
-    Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TruthPoint, WireError,
+    Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TransportError, TruthPoint,
 };
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 
 use super::{CameraOutputs, Frame, Timing};
+use crate::metric::{Counter, Group, Measure};
 use crate::ports::{Input, Output, Wake};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -226,20 +227,22 @@ fn plan(recording: Recording) -> Result<Plan, String> {
 
 /// Refuses ports the recording cannot serve.
 pub(crate) fn check_ports(spec: &StageSpec, plan: &Plan) -> Result<(), StageError> {
-    let refuse = |port: BoundaryId, why: &str| {
-        Err(StageError::Other(format!("stage {:?}: the recording {why}, so it cannot serve `{port}`", spec.name)))
+    let refuse = |boundary: BoundaryId, why: &str, fix: &'static str| {
+        Err(StageError::Port { stage: spec.name.clone(), boundary, reason: format!("the recording {why}"), fix })
     };
+    const REMOVE: &str = "remove it from the stage's ports";
     if spec.has_output(TRUTH) && plan.truth.is_empty() {
-        return refuse(TRUTH.id(), "has no ground truth");
+        return refuse(TRUTH.id(), "has no ground truth", REMOVE);
     }
     if spec.has_output(TRUTH) != spec.has_input(DETECTIONS) {
         return refuse(
             TRUTH.id(),
             "answers detections with truth only with both a `detections` input and a `truth` output",
+            "list both or neither",
         );
     }
     if spec.has_output(OBSERVATIONS) && !plan.items.iter().any(|(_, i)| matches!(i, Item::Observation(_))) {
-        return refuse(OBSERVATIONS.id(), "has no calibration observations");
+        return refuse(OBSERVATIONS.id(), "has no calibration observations", REMOVE);
     }
     Ok(())
 }
@@ -263,7 +266,7 @@ pub(crate) fn run(
     let detections_in = ports.optional_input(&DETECTIONS)?;
     let (world, base) = (FrameName::new("world")?, FrameName::new("base_link")?);
     let mut stats = Stats::default();
-    stats.count("unnumbered_frames", plan.unnumbered_frames as u64);
+    stats.count(Counter::UnnumberedFrames, plan.unnumbered_frames as u64);
     let frames = limits.frames.map_or(usize::MAX, |f| f as usize);
     ready();
 
@@ -308,7 +311,7 @@ pub(crate) fn run(
                 let start = clock.now_ns();
                 copied = Some(copy_frame(plan, &camera, frame_k, replay(plan.items[frame_k].0))?);
                 last_copy_ns = clock.now_ns() - start;
-                stats.sample("copy_ahead_ms", (frame_deliver_ns - clock.now_ns()) as f64 * 1e-6);
+                stats.sample(Measure::CopyAheadMs, (frame_deliver_ns - clock.now_ns()) as f64 * 1e-6);
                 next_frame += 1;
             }
         }
@@ -322,25 +325,22 @@ pub(crate) fn run(
                 let now = clock.now_ns().max(capture_ns);
                 state.header.trail.push_hop(StageId::INGEST, now, now)?;
                 if let Err(e) = state.validate() {
-                    stats.label("rejected_states", e.label());
+                    stats.label(Group::RejectedStates, e.label());
                     continue;
                 }
                 state_out.send(state)?;
                 state_seq += 1;
-                stats.count("states", 1);
+                stats.count(Counter::States, 1);
             }
             Item::Frame { seq, .. } => {
                 let (rgb_out, depth_out) = match copied.take() {
                     Some((copied_k, rgb, depth)) if copied_k == k => (rgb, depth),
-                    _ => {
-                        let m = format!("frame {seq} was not copied ahead of its delivery");
-                        return Err(StageError::Other(m));
-                    }
+                    _ => return Err(StageError::FrameNotCopied { seq: *seq }),
                 };
                 let late_ns = clock.now_ns() - deliver_ns;
                 if late_ns > 0 {
-                    stats.count("late_frames", 1);
-                    stats.sample("late_by_ms", late_ns as f64 * 1e-6);
+                    stats.count(Counter::LateFrames, 1);
+                    stats.sample(Measure::LateByMs, late_ns as f64 * 1e-6);
                 }
                 clock.sleep_until(deliver_ns);
                 {
@@ -349,7 +349,8 @@ pub(crate) fn run(
                 }
                 last_send_ns = clock.now_ns();
                 sent_frames += 1;
-                stats.count("frames", 1);
+                stats.count(Counter::Frames, 1);
+                ports.snapshot(clock.now_ns(), &stats);
             }
             Item::Observation(o) => {
                 let Some(out) = &observations_out else { continue };
@@ -359,7 +360,7 @@ pub(crate) fn run(
                 let now = clock.now_ns();
                 obs.header.trail.push_hop(StageId::INGEST, now, now)?;
                 out.send(obs)?;
-                stats.count("observations", 1);
+                stats.count(Counter::Observations, 1);
             }
         }
         if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
@@ -373,11 +374,11 @@ pub(crate) fn run(
             input
                 .listener()
                 .timed_wait(|_| {}, core::time::Duration::from_millis(50))
-                .map_err(|e| WireError::transport("wait for detections", e))?;
+                .map_err(|e| TransportError::new("wait for detections", e))?;
             crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
             answered += answer(plan, input, out, clock, &mut stats)?;
         }
-        stats.count("truth_unanswered", (sent_frames as u64).saturating_sub(answered));
+        stats.count(Counter::TruthUnanswered, (sent_frames as u64).saturating_sub(answered));
     }
     camera.end()?;
     state_out.end()?;
@@ -402,7 +403,7 @@ fn copy_frame(
     capture_ns: i64,
 ) -> Result<(usize, Frame, Frame), StageError> {
     let Item::Frame { seq, rgb, depth } = &plan.items[k].1 else {
-        return Err(StageError::Other(format!("item {k} of the recording is not a frame")));
+        return Err(StageError::NotAFrame { item: k });
     };
     let (rgb_image, depth_image) =
         (image(&plan.recording.messages[*rgb].data)?, image(&plan.recording.messages[*depth].data)?);
@@ -413,7 +414,7 @@ fn copy_frame(
 }
 
 fn image(message: &[u8]) -> Result<RawImage<'_>, StageError> {
-    RawImage::decode(message).map_err(|e| StageError::Other(e.to_string()))
+    Ok(RawImage::decode(message)?)
 }
 
 /// A recorded image's pixels without the padding at the end of each row (borrowed when it has none).
@@ -421,12 +422,12 @@ fn packed<'a>(image: &RawImage<'a>) -> Result<Cow<'a, [u8]>, StageError> {
     let row = (image.width * image.encoding.bytes_per_pixel()) as usize;
     let (step, rows) = (image.step as usize, image.height as usize);
     if step < row || image.data.len() < step * rows {
-        return Err(StageError::Other(format!(
-            "a recorded {}x{} image with {step} B rows in {} B",
-            image.width,
-            image.height,
-            image.data.len()
-        )));
+        return Err(StageError::RecordedImage {
+            width: image.width,
+            height: image.height,
+            step,
+            len: image.data.len(),
+        });
     }
     if step == row {
         return Ok(Cow::Borrowed(&image.data[..row * rows]));
@@ -447,12 +448,12 @@ fn answer(
     while let Some(sample) = input.receive()? {
         let d = sample.payload();
         if let Err(e) = d.validate() {
-            stats.label("rejected_detections", e.label());
+            stats.label(Group::RejectedDetections, e.label());
             continue;
         }
         n += 1;
         let Some(t) = plan.truth.get(&d.header.seq) else {
-            stats.count("truth_unknown_frame", 1);
+            stats.count(Counter::TruthUnknownFrame, 1);
             continue;
         };
         let header = Header::new(d.header.seq, d.header.capture_ns, FrameName::new("world")?);
@@ -463,7 +464,7 @@ fn answer(
         let now = clock.now_ns();
         truth.header.trail.push_hop(StageId::INGEST, now, now)?;
         out.send(truth)?;
-        stats.count("truth", 1);
+        stats.count(Counter::Truth, 1);
     }
     Ok(n)
 }
@@ -497,9 +498,10 @@ mod tests {
     #[test]
     fn an_image_shorter_than_its_rows_is_refused() {
         let data = [0u8; 10];
-        let e = packed(&image(2, 2, 6, &data)).unwrap_err().to_string();
-        assert!(e.contains("2x2") && e.contains("6 B rows in 10 B"), "{e}");
-        let e = packed(&image(4, 1, 6, &data)).unwrap_err().to_string();
-        assert!(e.contains("6 B rows"), "{e}");
+        let e = packed(&image(2, 2, 6, &data)).unwrap_err();
+        assert!(matches!(e, StageError::RecordedImage { width: 2, height: 2, step: 6, len: 10 }), "{e:?}");
+        assert_eq!(e.to_string(), "a recorded 2x2 image with 6 B rows in 10 B");
+        let e = packed(&image(4, 1, 6, &data)).unwrap_err();
+        assert!(matches!(e, StageError::RecordedImage { width: 4, step: 6, .. }), "{e:?}");
     }
 }

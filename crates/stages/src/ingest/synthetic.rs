@@ -34,12 +34,13 @@ use reachline_camera::Pixel;
 use reachline_config::ConfigError;
 use reachline_frames::{CameraOptical, Point, Stamp};
 use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
-use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TruthPoint, WireError};
+use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TransportError, TruthPoint};
 use reachline_world::{Surface, World};
 use serde::Deserialize;
 
 use super::{CameraOutputs, Timing, non_negative_ms, send_state};
 use crate::math::{pose, pose_of};
+use crate::metric::{Counter, Group, Measure};
 use crate::ports::{Input, Wake};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -198,7 +199,7 @@ pub(crate) fn run(
         let ready_at = clock.now_ns() + last_render_ns;
         while anchor + world.frame_time(n).nanos() + common.camera_latency_ns < ready_at {
             n += 1;
-            stats.count("dropped_frames", 1);
+            stats.count(Counter::DroppedFrames, 1);
         }
         let t = world.frame_time(n);
         let capture_ns = anchor + t.nanos();
@@ -206,18 +207,18 @@ pub(crate) fn run(
         let header = Header::new(n, capture_ns, optical);
 
         let (mut rgb, mut depth) = camera.loan(header, scale)?;
-        let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
-            .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
+        let depth_px: &mut [u16] =
+            bytemuck::try_cast_slice_mut(depth.payload_mut()).map_err(|cast| StageError::DepthNotAligned { cast })?;
         let render = tracing::info_span!("render", seq = n).entered();
         let render_start = clock.now_ns();
         let valid = render_bands(&world, t, config.render_threads, rgb.payload_mut(), depth_px)?;
         last_render_ns = clock.now_ns() - render_start;
         drop(render);
-        stats.sample("render_ms", last_render_ns as f64 * 1e-6);
-        stats.count("valid_depth_pixels", valid as u64);
+        stats.sample(Measure::RenderMs, last_render_ns as f64 * 1e-6);
+        stats.count(Counter::ValidDepthPixels, valid as u64);
 
         if clock.now_ns() > deliver_ns {
-            stats.count("late_frames", 1); // rendering overran the delivery time
+            stats.count(Counter::LateFrames, 1); // rendering overran the delivery time
         }
         clock.sleep_until(deliver_ns);
         let until = Stamp::from_nanos(deliver_ns - anchor);
@@ -227,7 +228,7 @@ pub(crate) fn run(
                 break;
             }
             send_state(&state_out, next_state, anchor + ts.nanos(), world.X_WB(ts).isometry(), clock)?;
-            stats.count("states", 1);
+            stats.count(Counter::States, 1);
             next_state += 1;
         }
 
@@ -236,11 +237,12 @@ pub(crate) fn run(
             camera.send(rgb, depth, clock.now_ns(), clock)?;
         }
         last_send_ns = clock.now_ns();
-        stats.count("frames", 1);
+        stats.count(Counter::Frames, 1);
+        ports.snapshot(clock.now_ns(), &stats);
         awaiting.push_back(n);
         while awaiting.len() > 256 {
             awaiting.pop_front();
-            stats.count("truth_unanswered", 1);
+            stats.count(Counter::TruthUnanswered, 1);
         }
 
         if let (Some(marker), Some(out)) = (&config.marker, &observations_out)
@@ -255,7 +257,7 @@ pub(crate) fn run(
             let now = clock.now_ns();
             obs.header.trail.push_hop(StageId::INGEST, now, now)?;
             out.send(obs)?;
-            stats.count("observations", 1);
+            stats.count(Counter::Observations, 1);
         }
         if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
             answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
@@ -271,11 +273,11 @@ pub(crate) fn run(
             input
                 .listener()
                 .timed_wait(|_| {}, core::time::Duration::from_millis(50))
-                .map_err(|e| WireError::transport("wait for detections", e))?;
+                .map_err(|e| TransportError::new("wait for detections", e))?;
             crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
             answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
         }
-        stats.count("truth_unanswered", awaiting.len() as u64);
+        stats.count(Counter::TruthUnanswered, awaiting.len() as u64);
     }
     camera.end()?;
     state_out.end()?;
@@ -333,17 +335,17 @@ fn answer(
     while let Some(sample) = input.receive()? {
         let d = sample.payload();
         if let Err(e) = d.validate() {
-            stats.label("rejected_detections", e.label());
+            stats.label(Group::RejectedDetections, e.label());
             continue;
         }
         let Some(pos) = awaiting.iter().position(|&s| s == d.header.seq) else {
-            stats.count("truth_unknown_frame", 1); // a detector of another run, or an answered frame
+            stats.count(Counter::TruthUnknownFrame, 1); // a detector of another run, or an answered frame
             continue;
         };
         awaiting.remove(pos);
         let t = Stamp::from_nanos(d.header.capture_ns - anchor);
         if world.frame_time(d.header.seq) != t {
-            stats.count("truth_mismatched_capture_time", 1);
+            stats.count(Counter::TruthMismatchedCaptureTime, 1);
             continue;
         }
         let world_frame = FrameName::new("world")?;
@@ -369,7 +371,7 @@ fn answer(
         let now = clock.now_ns();
         truth.header.trail.push_hop(StageId::INGEST, now, now)?;
         out.send(truth)?;
-        stats.count("truth", 1);
+        stats.count(Counter::Truth, 1);
     }
     Ok(())
 }

@@ -41,6 +41,7 @@ use reachline_wire::{FrameName, Header};
 use serde::Deserialize;
 
 use super::{CameraOutputs, Timing, non_negative_ms, send_state};
+use crate::metric::{Counter, Measure};
 use crate::mount::{MountKeys, read_mount};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -159,10 +160,12 @@ pub(crate) fn check_ports(spec: &StageSpec) -> Result<(), StageError> {
         (DETECTIONS.id(), spec.has_input(DETECTIONS)),
     ] {
         if has {
-            return Err(StageError::Other(format!(
-                "stage {:?}: the tum source has no ground truth or calibration target, so it cannot serve `{port}`: remove it from the stage's ports",
-                spec.name
-            )));
+            return Err(StageError::Port {
+                stage: spec.name.clone(),
+                boundary: port,
+                reason: "the tum source has no ground truth or calibration target".into(),
+                fix: "remove it from the stage's ports",
+            });
         }
     }
     Ok(())
@@ -184,7 +187,7 @@ pub(crate) fn run(
     let state_out = ports.output(&STATE)?;
     let optical = FrameName::new("camera_optical")?;
     let mut stats = Stats::default();
-    stats.count("unpaired_rgb", seq.unpaired_rgb as u64);
+    stats.count(Counter::UnpairedRgb, seq.unpaired_rgb as u64);
     let frames = limits.frames.map_or(seq.pairs.len(), |f| (f as usize).min(seq.pairs.len()));
     ready();
 
@@ -212,17 +215,15 @@ pub(crate) fn run(
         let (mut rgb, mut depth) = camera.loan(Header::new(n as u64, capture_ns, optical), DEPTH_UNITS_PER_M)?;
         let decode = tracing::info_span!("decode", seq = n).entered();
         let decode_start = clock.now_ns();
-        read_rgb(&seq.rgb_path(n), config.width, config.height, rgb.payload_mut())
-            .map_err(|e| StageError::Other(e.to_string()))?;
-        let depth_px: &mut [u16] = bytemuck::try_cast_slice_mut(depth.payload_mut())
-            .map_err(|e| StageError::Other(format!("depth frame in shared memory is not u16-aligned: {e}")))?;
-        read_depth(&seq.depth_path(n), config.width, config.height, depth_px)
-            .map_err(|e| StageError::Other(e.to_string()))?;
-        stats.sample("decode_ms", (clock.now_ns() - decode_start) as f64 * 1e-6);
+        read_rgb(&seq.rgb_path(n), config.width, config.height, rgb.payload_mut())?;
+        let depth_px: &mut [u16] =
+            bytemuck::try_cast_slice_mut(depth.payload_mut()).map_err(|cast| StageError::DepthNotAligned { cast })?;
+        read_depth(&seq.depth_path(n), config.width, config.height, depth_px)?;
+        stats.sample(Measure::DecodeMs, (clock.now_ns() - decode_start) as f64 * 1e-6);
         drop(decode);
-        stats.count("valid_depth_pixels", depth_px.iter().filter(|&&d| d != 0).count() as u64);
+        stats.count(Counter::ValidDepthPixels, depth_px.iter().filter(|&&d| d != 0).count() as u64);
         if clock.now_ns() > deliver_ns {
-            stats.count("late_frames", 1);
+            stats.count(Counter::LateFrames, 1);
         }
         clock.sleep_until(deliver_ns);
 
@@ -234,13 +235,13 @@ pub(crate) fn run(
                         break;
                     }
                     send_state(&state_out, next_pose as u64, at, X_WB, clock)?;
-                    stats.count("states", 1);
+                    stats.count(Counter::States, 1);
                     next_pose += 1;
                 }
             }
             BodyPose::Static => {
                 send_state(&state_out, n as u64, capture_ns, &Isometry3::identity(), clock)?;
-                stats.count("states", 1);
+                stats.count(Counter::States, 1);
             }
         }
         {
@@ -248,7 +249,8 @@ pub(crate) fn run(
             camera.send(rgb, depth, clock.now_ns(), clock)?;
         }
         last_send_ns = clock.now_ns();
-        stats.count("frames", 1);
+        stats.count(Counter::Frames, 1);
+        ports.snapshot(clock.now_ns(), &stats);
     }
     camera.end()?;
     state_out.end()?;

@@ -76,6 +76,7 @@ use serde::Deserialize;
 
 pub use metadata::run_metadata;
 
+use crate::metric::{Counter, Group, Measure};
 use crate::pipeline::StagePorts;
 use crate::ports::{Input, Wake, run_until_end};
 
@@ -191,7 +192,7 @@ struct Recorder {
 
 impl Recorder {
     fn channel<M: Encode>(&mut self, topic: String) -> Result<(), StageError> {
-        let id = self.writer.add_typed_channel::<M>(&topic).map_err(record_error)?;
+        let id = self.writer.add_typed_channel::<M>(&topic)?;
         self.channels.insert(topic, id);
         Ok(())
     }
@@ -203,7 +204,7 @@ impl Recorder {
     /// Writes one message; after a write error the recorder only counts what it cannot write.
     fn write<M: Encode>(&mut self, topic: &str, recv_ns: i64, capture_ns: i64, message: &M, stats: &mut Stats) {
         if self.failed.is_some() {
-            stats.label("not_recorded", topic_tail(topic));
+            stats.label(Group::NotRecorded, topic_tail(topic));
             return;
         }
         let Some(&id) = self.channels.get(topic) else { return };
@@ -212,12 +213,12 @@ impl Recorder {
             .encode(&mut self.scratch)
             .and_then(|()| self.writer.write(id, self.unix(recv_ns), self.unix(capture_ns), &self.scratch));
         match result {
-            Ok(()) => stats.label("recorded", topic_tail(topic)),
+            Ok(()) => stats.label(Group::Recorded, topic_tail(topic)),
             // A message the schema refuses is counted and skipped; the file stays valid.
-            Err(RecordError::InvalidMessage { .. }) => stats.label("unrecordable", topic_tail(topic)),
+            Err(RecordError::InvalidMessage { .. }) => stats.label(Group::Unrecordable, topic_tail(topic)),
             Err(e) => {
                 eprintln!("record: {e}; recording stops, the rest of the run is counted as not recorded");
-                stats.label("not_recorded", topic_tail(topic));
+                stats.label(Group::NotRecorded, topic_tail(topic));
                 self.failed = Some(e);
             }
         }
@@ -226,10 +227,6 @@ impl Recorder {
 
 fn topic_tail(topic: &str) -> &str {
     topic.splitn(3, '/').nth(2).unwrap_or(topic)
-}
-
-fn record_error(e: RecordError) -> StageError {
-    StageError::Other(e.to_string())
 }
 
 /// Runs the recorder until every boundary it records has ended.
@@ -251,11 +248,12 @@ pub fn run(
     };
     let path = limits.out_dir.join(&file);
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| StageError::Other(format!("create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|source| StageError::Io { what: format!("create {}", dir.display()), source })?;
     }
     let options =
         WriterOptions { compression: config.compression, max_chunk_duration: config.chunk, ..WriterOptions::default() };
-    let writer = RecordWriter::create(&path, options).map_err(record_error)?;
+    let writer = RecordWriter::create(&path, options)?;
     let unix_now = reachline_wire::unix_ns();
     let mut rec = Recorder {
         writer,
@@ -264,7 +262,7 @@ pub fn run(
         failed: None,
         scratch: Vec::new(),
     };
-    rec.writer.write_run(&run_metadata(&limits.pipeline)?).map_err(record_error)?;
+    rec.writer.write_run(&run_metadata(&limits.pipeline)?)?;
     let mut recording = BTreeMap::new();
     recording.insert(
         "clock".to_string(),
@@ -274,7 +272,7 @@ pub fn run(
     recording.insert("frames.subsample".to_string(), config.frames_every.to_string());
     recording.insert("frames.downscale".to_string(), config.downscale.to_string());
     recording.insert("boundaries".to_string(), spec.inputs.iter().map(|b| b.name()).collect::<Vec<_>>().join(","));
-    rec.writer.write_recording_metadata(&recording).map_err(record_error)?;
+    rec.writer.write_recording_metadata(&recording)?;
 
     let frames_in = ports.optional_image_input(&FRAMES)?;
     let depth_in = ports.optional_image_input(&DEPTH)?;
@@ -357,7 +355,7 @@ pub fn run(
     }
     wake!(state_in, extrinsic_in, detections_in, points_in, verdicts_in, targets_in, truth_in, observations_in);
     if inputs.is_empty() {
-        return Err(StageError::Other(format!("stage {:?}: a recorder needs at least one input", spec.name)));
+        return Err(StageError::NoInputs { stage: spec.name.clone() });
     }
 
     let t = |b: &str| topic(b).unwrap_or_default();
@@ -394,18 +392,18 @@ pub fn run(
                     _ => Encoding::DepthU16,
                 };
                 if let Err(e) = h.validate(sample.payload().len()) {
-                    stats.label("rejected", e.label());
+                    stats.label(Group::Rejected, e.label());
                     continue;
                 }
                 if h.encoding() != Ok(expected) {
-                    stats.label("rejected", "unexpected_encoding");
+                    stats.label(Group::Rejected, "unexpected_encoding");
                     continue;
                 }
                 if let Some(sent) = h.header.trail.last_send_ns() {
                     pace.frame(sent);
                     // How long after its send the recorder took the frame: `after_frame_ms` plus
                     // whole periods when its wake-ups are timed to the frames.
-                    stats.sample("frame_taken_after_send_ms", (recv - sent) as f64 * 1e-6);
+                    stats.sample(Measure::FrameTakenAfterSendMs, (recv - sent) as f64 * 1e-6);
                 }
                 let seq = h.header.seq;
                 let keep = match decided.iter().find(|(s, _)| *s == seq) {
@@ -421,7 +419,7 @@ pub fn run(
                     }
                 };
                 if !keep {
-                    stats.label("subsampled", topic_tail(topic));
+                    stats.label(Group::Subsampled, topic_tail(topic));
                     continue;
                 }
                 let capture = h.header.capture_ns;
@@ -473,7 +471,7 @@ pub fn run(
             while let Some(sample) = input.receive()? {
                 let s = sample.payload();
                 if let Err(e) = s.validate() {
-                    stats.label("rejected", e.label());
+                    stats.label(Group::Rejected, e.label());
                     continue;
                 }
                 let tf = [FrameTransform {
@@ -490,7 +488,7 @@ pub fn run(
             while let Some(sample) = input.receive()? {
                 let e = sample.payload();
                 if let Err(err) = e.validate() {
-                    stats.label("rejected", err.label());
+                    stats.label(Group::Rejected, err.label());
                     continue;
                 }
                 let recv = clock.now_ns();
@@ -524,7 +522,7 @@ pub fn run(
             while let Some(sample) = input.receive()? {
                 let target = sample.payload();
                 if let Err(e) = target.validate() {
-                    stats.label("rejected", e.label());
+                    stats.label(Group::Rejected, e.label());
                     continue;
                 }
                 let (recv, capture) = (clock.now_ns(), target.header.capture_ns);
@@ -562,7 +560,7 @@ pub fn run(
             boundary != FRAMES.id() && boundary != DEPTH.id() && (input.received() - before) * 2 >= depth
         });
         if behind {
-            stats.count("batches_skipped_behind", 1);
+            stats.count(Counter::BatchesSkippedBehind, 1);
         } else {
             let earliest = clock.now_ns() + config.batch.as_nanos() as i64;
             clock.sleep_until(pace.wake_at(earliest, config.after_frame.as_nanos() as i64));
@@ -570,11 +568,11 @@ pub fn run(
         Ok(())
     })?;
     record_logs(&mut rec, &mut logs, &mut stats);
-    stats.count("chunks", rec.writer.chunks_written());
+    stats.count(Counter::Chunks, rec.writer.chunks_written());
     if let Some(e) = rec.failed {
-        return Err(record_error(e));
+        return Err(StageError::Record(e));
     }
-    rec.writer.finish().map_err(record_error)?;
+    rec.writer.finish()?;
     Ok(stats)
 }
 
@@ -591,7 +589,7 @@ fn drain<T: core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static, M: Enc
     while let Some(sample) = input.receive()? {
         match record(sample.payload()) {
             Ok((capture, message)) => rec.write(topic, clock.now_ns(), capture, &message, stats),
-            Err(e) => stats.label("rejected", e.label()),
+            Err(e) => stats.label(Group::Rejected, e.label()),
         }
     }
     Ok(())
