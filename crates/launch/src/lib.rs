@@ -19,7 +19,8 @@ pub mod summary;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use reachline_stages::{Kind, Pipeline, StageError, check_stage};
+use reachline_pipeline::{Kind, Pipeline};
+use reachline_stages::{StageError, check_stage};
 use thiserror::Error;
 
 pub use process::run;
@@ -100,7 +101,7 @@ impl From<StageError> for LaunchError {
 
 /// Checks a pipeline file and every stage's config file, as `reachline validate` does.
 pub fn validate(path: &Path) -> Result<Pipeline, LaunchError> {
-    let pipeline = Pipeline::load(path)?;
+    let pipeline = Pipeline::load(path).map_err(StageError::from)?;
     let mut checked = Vec::new();
     for stage in &pipeline.stages {
         let c = check_stage(stage).map_err(|source| LaunchError::StageConfig {

@@ -12,9 +12,8 @@ use iceoryx2::node::{Node, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
+use reachline_pipeline::{Pipeline, Restart, StageSpec};
 use reachline_stages::live;
-use reachline_stages::pipeline::Restart;
-use reachline_stages::{Pipeline, StageSpec};
 use reachline_summary::{Summary, Trace};
 use reachline_wire::service;
 

@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use reachline_pipeline::{Kind, Pipeline};
 use reachline_stages::live::{self, Flow};
-use reachline_stages::{Kind, Pipeline};
 pub use reachline_summary::Summary;
 use reachline_summary::{
     Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, Percentiles, Recording,

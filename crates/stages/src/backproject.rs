@@ -42,14 +42,6 @@ use reachline_wire::{
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group};
-use crate::pipeline::{StagePorts, needs};
-
-/// The ports of a backproject stage.
-pub const PORTS: StagePorts = StagePorts {
-    inputs: &[needs(DEPTH), needs(DETECTIONS), needs(STATE), needs(EXTRINSIC)],
-    outputs: &[needs(POINTS)],
-    any_input: false,
-};
 
 use crate::math::{isometry, pose};
 use crate::ports::{Wake, run_until_end};

@@ -15,12 +15,8 @@ use reachline_wire::service::{DETECTIONS, FRAMES};
 use reachline_wire::{Detection, Detections, Encoding, StageId};
 
 use crate::metric::{Counter, Group};
-use crate::pipeline::{StagePorts, needs};
 use crate::ports::run_until_end;
 use crate::{Clock, Ports, StageError, Stats};
-
-/// The ports of a detect stage.
-pub const PORTS: StagePorts = StagePorts { inputs: &[needs(FRAMES)], outputs: &[needs(DETECTIONS)], any_input: false };
 
 /// The detect stage's config: the detector.
 pub struct Config {

@@ -34,7 +34,6 @@ pub mod live;
 mod math;
 pub mod metric;
 mod mount;
-pub mod pipeline;
 pub mod ports;
 pub mod publish;
 pub mod reach;
@@ -48,6 +47,8 @@ pub use clock::{Clock, MonotonicClock};
 pub use error::StageError;
 pub use pipeline::{Kind, Pipeline, StageSpec};
 pub use ports::Ports;
+/// The pipeline file (its own crate, `reachline-pipeline`), re-exported under its old path.
+pub use reachline_pipeline as pipeline;
 pub use stats::Stats;
 
 /// How long a stage runs and what it was started with, beyond its config file.

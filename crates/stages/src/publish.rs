@@ -21,11 +21,6 @@ use reachline_wire::{GroundTruth, StageId, Target, Verdict};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure, SeriesId};
-use crate::pipeline::{StagePorts, may, needs};
-
-/// The ports of a publish stage: the ground truth only to score the run.
-pub const PORTS: StagePorts =
-    StagePorts { inputs: &[needs(VERDICTS), may(TRUTH)], outputs: &[needs(TARGETS)], any_input: false };
 
 use crate::ports::{Input, Wake, run_until_end};
 use crate::{Clock, Ports, RunLimits, StageError, Stats};

@@ -22,10 +22,6 @@ use reachline_workspace::{ReasonCode, Workspace};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group};
-use crate::pipeline::{StagePorts, needs};
-
-/// The ports of a reach stage.
-pub const PORTS: StagePorts = StagePorts { inputs: &[needs(POINTS)], outputs: &[needs(VERDICTS)], any_input: false };
 
 use crate::math::isometry;
 use crate::ports::run_until_end;

@@ -40,11 +40,6 @@ use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation,
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure};
-use crate::pipeline::{StagePorts, may, needs};
-
-/// The ports of a refine stage: observations only when it calibrates.
-pub const PORTS: StagePorts =
-    StagePorts { inputs: &[needs(STATE), may(OBSERVATIONS)], outputs: &[needs(EXTRINSIC)], any_input: false };
 
 use crate::math::{isometry, pose};
 use crate::mount::{MountKeys, read_mount};

@@ -32,12 +32,11 @@ use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
-use reachline_wire::service::{DEPTH, DETECTIONS, FRAMES, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::service::{DEPTH, FRAMES};
 use reachline_wire::{Encoding, FrameName, Header, ImageHeader, RobotState, StageId, TransportError};
 use serde::Deserialize;
 
 use crate::math::pose;
-use crate::pipeline::{StagePorts, may, needs};
 use crate::ports::{ImageOutput, Output};
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
@@ -130,15 +129,6 @@ impl Source {
         }
     }
 }
-
-/// The ports of an ingest stage: detections in and truth out only to answer a detector with the
-/// true point behind each pixel (synthetic and recorded sources), observations only with a
-/// calibration target.
-pub const PORTS: StagePorts = StagePorts {
-    inputs: &[may(DETECTIONS)],
-    outputs: &[needs(FRAMES), needs(DEPTH), needs(STATE), may(TRUTH), may(OBSERVATIONS)],
-    any_input: false,
-};
 
 /// Runs ingest: `limits.frames` frames (or the whole recording, or until SIGINT/SIGTERM), then
 /// ends every output.

@@ -77,11 +77,8 @@ use serde::Deserialize;
 pub use metadata::run_metadata;
 
 use crate::metric::{Counter, Group, Measure};
-use crate::pipeline::StagePorts;
 use crate::ports::{Input, Wake, run_until_end};
 
-/// The ports of a record stage: any boundary in, nothing out (no stage waits for it).
-pub const PORTS: StagePorts = StagePorts { inputs: &[], outputs: &[], any_input: true };
 use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
 
 /// The record stage's config.

@@ -30,7 +30,8 @@
 //! [`Pipeline::load`] refuses unknown keys and stage kinds, a stage whose inputs or outputs are
 //! not its kind's ports, an input nobody produces (unless listed in `external_inputs`), two
 //! producers of one boundary, a duplicate name and a missing config file; each error names the
-//! file, the entry and the key. Each stage's own config is checked by [`crate::check_stage`].
+//! file, the entry and the key. Each stage's own config is checked by
+//! `reachline_stages::check_stage`.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -39,7 +40,7 @@ use reachline_config::ConfigError;
 use reachline_wire::service::{self, Boundary, BoundaryId};
 use serde::Deserialize;
 
-use crate::StageError;
+pub mod kinds;
 
 /// A stage kind: which program a stage process runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -83,16 +84,16 @@ impl Kind {
         Kind::ALL.into_iter().find(|k| k.as_str() == s)
     }
 
-    /// The ports the kind declares, from the stage's own module (where its `run` opens them).
+    /// The ports the kind declares ([`kinds`]); the stage's `run` opens those its entry lists.
     pub fn ports(self) -> &'static StagePorts {
         match self {
-            Kind::Ingest => &crate::ingest::PORTS,
-            Kind::Detect => &crate::detect::PORTS,
-            Kind::Backproject => &crate::backproject::PORTS,
-            Kind::Refine => &crate::refine::PORTS,
-            Kind::Reach => &crate::reach::PORTS,
-            Kind::Publish => &crate::publish::PORTS,
-            Kind::Record => &crate::record::PORTS,
+            Kind::Ingest => &kinds::INGEST,
+            Kind::Detect => &kinds::DETECT,
+            Kind::Backproject => &kinds::BACKPROJECT,
+            Kind::Refine => &kinds::REFINE,
+            Kind::Reach => &kinds::REACH,
+            Kind::Publish => &kinds::PUBLISH,
+            Kind::Record => &kinds::RECORD,
         }
     }
 }
@@ -117,8 +118,8 @@ pub const fn may<P: ?Sized, H>(boundary: Boundary<P, H>) -> PortDecl {
 }
 
 /// The ports a stage kind declares. The pipeline file gives each stage a subset, which must hold
-/// every required one; the stage opens only what its entry lists ([`crate::Ports::input`] refuses
-/// anything else), so the declaration, the file and the running process cannot disagree.
+/// every required one; the stage opens only what its entry lists (`reachline_stages::Ports::input`
+/// refuses anything else), so the declaration, the file and the running process cannot disagree.
 #[derive(Debug, Clone, Copy)]
 pub struct StagePorts {
     /// What it may subscribe to.
@@ -244,14 +245,14 @@ struct StageDoc {
 
 impl Pipeline {
     /// Reads and checks a pipeline file (not the stages' own config files: see
-    /// [`crate::check_stage`]).
-    pub fn load(path: &Path) -> Result<Pipeline, StageError> {
+    /// `reachline_stages::check_stage`).
+    pub fn load(path: &Path) -> Result<Pipeline, ConfigError> {
         Pipeline::parse(&reachline_config::read(path)?, path)
     }
 
     /// Checks the text of a pipeline file read from `path` (its stages' config files are
     /// named relative to `path`'s folder, and must exist).
-    pub fn parse(text: &str, path: &Path) -> Result<Pipeline, StageError> {
+    pub fn parse(text: &str, path: &Path) -> Result<Pipeline, ConfigError> {
         let doc: Doc = reachline_config::from_toml(text, path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let bad = |entry: String, key: &'static str, message: String| ConfigError::value(path, entry, key, message);
@@ -260,22 +261,20 @@ impl Pipeline {
                 "pipeline".into(),
                 "instance",
                 format!("{:?}: expected 1 to 32 of [a-z0-9_-]", doc.instance),
-            )
-            .into());
+            ));
         }
         if !(doc.latency_budget_ms.is_finite() && doc.latency_budget_ms > 0.0) {
             return Err(bad(
                 "pipeline".into(),
                 "latency_budget_ms",
                 format!("{}: expected a finite number of milliseconds > 0", doc.latency_budget_ms),
-            )
-            .into());
+            ));
         }
         if doc.frames == Some(0) {
-            return Err(bad("pipeline".into(), "frames", "0: expected at least 1 frame".into()).into());
+            return Err(bad("pipeline".into(), "frames", "0: expected at least 1 frame".into()));
         }
         if doc.stage.is_empty() {
-            return Err(bad("pipeline".into(), "stage", "no [[stage]] entries".into()).into());
+            return Err(bad("pipeline".into(), "stage", "no [[stage]] entries".into()));
         }
         let mut stages = Vec::new();
         let mut names = BTreeSet::new();
@@ -295,10 +294,10 @@ impl Pipeline {
         for (i, s) in doc.stage.into_iter().enumerate() {
             let entry = format!("stage[{i}] {:?}", s.name);
             if service::validate_name("stage", &s.name).is_err() {
-                return Err(bad(entry, "name", format!("{:?}: expected 1 to 32 of [a-z0-9_-]", s.name)).into());
+                return Err(bad(entry, "name", format!("{:?}: expected 1 to 32 of [a-z0-9_-]", s.name)));
             }
             if !names.insert(s.name.clone()) {
-                return Err(bad(entry, "name", format!("{:?} is used by an earlier stage", s.name)).into());
+                return Err(bad(entry, "name", format!("{:?} is used by an earlier stage", s.name)));
             }
             let kind = Kind::parse(&s.kind).ok_or_else(|| {
                 bad(
@@ -328,8 +327,7 @@ impl Pipeline {
                             entry.clone(),
                             key,
                             format!("a {} stage needs {:?}", kind.as_str(), r.boundary.name()),
-                        )
-                        .into());
+                        ));
                     }
                 }
             }
@@ -340,28 +338,25 @@ impl Pipeline {
                         entry,
                         "outputs",
                         format!("{:?} is already published by stage {other:?}", b.name()),
-                    )
-                    .into());
+                    ));
                 }
             }
             let config = dir.join(&s.config);
             if !config.is_file() {
-                return Err(bad(entry, "config", format!("{} does not exist", config.display())).into());
+                return Err(bad(entry, "config", format!("{} does not exist", config.display())));
             }
             let restart = match s.restart.as_deref() {
                 None | Some("never") => Restart::Never,
                 Some("on-failure") => Restart::OnFailure,
                 Some("always") => Restart::Always,
                 Some(other) => {
-                    return Err(
-                        bad(entry, "restart", format!("{other:?} (accepted: never, on-failure, always)")).into()
-                    );
+                    return Err(bad(entry, "restart", format!("{other:?} (accepted: never, on-failure, always)")));
                 }
             };
             let budget_ns = match s.budget_ms {
                 Some(ms) if ms.is_finite() && ms > 0.0 && ms < 60_000.0 => Some((ms * 1e6).round() as i64),
                 Some(ms) => {
-                    return Err(bad(entry, "budget_ms", format!("{ms}: expected milliseconds, > 0 and < 60000")).into());
+                    return Err(bad(entry, "budget_ms", format!("{ms}: expected milliseconds, > 0 and < 60000")));
                 }
                 None => None,
             };
@@ -369,9 +364,7 @@ impl Pipeline {
                 None => 0,
                 Some(n @ 0..=19) => n as u8,
                 Some(n) => {
-                    return Err(
-                        bad(entry, "nice", format!("{n}: expected 0 to 19 (a stage may only be lowered)")).into()
-                    );
+                    return Err(bad(entry, "nice", format!("{n}: expected 0 to 19 (a stage may only be lowered)")));
                 }
             };
             let idle = s.idle.unwrap_or(false);
@@ -380,8 +373,7 @@ impl Pipeline {
                     entry,
                     "idle",
                     format!("given with nice = {nice}: SCHED_IDLE ignores nice levels; give one of the two"),
-                )
-                .into());
+                ));
             }
             stages.push(StageSpec {
                 name: s.name,
@@ -406,20 +398,19 @@ impl Pipeline {
                             "nothing publishes {:?}: add the stage that does, or list it in external_inputs",
                             b.name()
                         ),
-                    )
-                    .into());
+                    ));
                 }
             }
         }
         if !stages.iter().any(|s| s.kind == Kind::Ingest) {
-            return Err(bad("pipeline".into(), "stage", "no ingest stage: nothing would produce frames".into()).into());
+            return Err(bad("pipeline".into(), "stage", "no ingest stage: nothing would produce frames".into()));
         }
         let heartbeat_timeout_ns = match doc.heartbeat_timeout_ms.unwrap_or(3000.0) {
             0.0 => None,
             ms if ms.is_finite() && (500.0..=600_000.0).contains(&ms) => Some((ms * 1e6).round() as i64),
             ms => {
                 let m = format!("{ms}: expected 500 to 600000 ms, or 0 to not watch the stages");
-                return Err(bad("pipeline".into(), "heartbeat_timeout_ms", m).into());
+                return Err(bad("pipeline".into(), "heartbeat_timeout_ms", m));
             }
         };
         Ok(Pipeline {
