@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use reachline_stages::ports::{Wake, run_until_end};
 use reachline_stages::stats::Series;
-use reachline_stages::{Clock, MonotonicClock, Ports};
+use reachline_stages::{Clock, MonotonicClock, Ports, RuntimeError};
 use reachline_wire::service::TARGETS;
 use serde_json::json;
 
@@ -28,8 +28,6 @@ pub struct TargetsArgs<'a> {
 }
 
 /// Subscribes until the stream ends; prints each target and the summary to `out`.
-// The step's error type is the stages' own `StageError`, which `run_until_end` fixes.
-#[allow(clippy::result_large_err)]
 pub fn run(args: &TargetsArgs<'_>, out: &mut impl Write) -> Result<ExitCode> {
     let clock = MonotonicClock;
     // Node names need not be unique, but one per process keeps `iox2 node list` readable.
@@ -43,7 +41,7 @@ pub fn run(args: &TargetsArgs<'_>, out: &mut impl Write) -> Result<ExitCode> {
     out.flush()?;
     let inputs: [&dyn Wake; 1] = [&targets];
     let mut stats = reachline_stages::Stats::default(); // a subscriber writes no report
-    run_until_end(&clock, &ports, &inputs, &mut stats, |_, _| {
+    run_until_end::<RuntimeError>(&clock, &ports, &inputs, &mut stats, |_, _| {
         while let Some(sample) = targets.receive()? {
             let now = clock.now_ns();
             let t = sample.payload();

@@ -13,7 +13,7 @@ use iceoryx2::prelude::{CallbackProgression, ipc};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
 use reachline_pipeline::{Pipeline, Restart, StageSpec};
-use reachline_stages::live;
+use reachline_runtime::live;
 use reachline_summary::{Summary, Trace};
 use reachline_wire::service;
 

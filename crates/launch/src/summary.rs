@@ -2,7 +2,7 @@
 //! [`reachline_summary::Summary`] (its fields say what each key means; its JSON Schema is
 //! `crates/report/schemas/summary.schema.json`).
 //!
-//! The stages' reports (`stages/<name>.json`, [`reachline_stages::Stats::to_json`]) are read
+//! The stages' reports (`stages/<name>.json`, [`reachline_runtime::Stats::to_json`]) are read
 //! as JSON by the small functions at the end of this file.
 
 use std::collections::BTreeMap;
@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use reachline_pipeline::{Kind, Pipeline};
-use reachline_stages::live::{self, Flow};
+use reachline_runtime::live::{self, Flow};
 pub use reachline_summary::Summary;
 use reachline_summary::{
     Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, Percentiles, Recording,
@@ -77,7 +77,7 @@ pub fn build(
             }
             let all: Vec<Value> =
                 e.earlier_reports.iter().map(|p| read(p).unwrap_or(Value::Null)).chain(last).collect();
-            Some((e.name.as_str(), reachline_stages::stats::merge_reports(&all)))
+            Some((e.name.as_str(), reachline_runtime::stats::merge_reports(&all)))
         })
         .collect();
     let of_kind = |kind: Kind| exits.iter().find(|e| e.kind == kind).and_then(|e| reports.get(e.name.as_str()));
@@ -352,7 +352,7 @@ pub fn table(summary: &Summary) -> String {
     out
 }
 
-// Reading the stages' reports: `stages/<name>.json`, as `reachline_stages::Stats::to_json`
+// Reading the stages' reports: `stages/<name>.json`, as `reachline_runtime::Stats::to_json`
 // writes them (`counters`, `labelled`, `samples.<series>.summary`, `extra`).
 
 fn read(path: &Path) -> Option<Value> {

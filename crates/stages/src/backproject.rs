@@ -195,7 +195,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         Ok(())
     };
     let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
-    run_until_end(clock, ports, &inputs, &mut stats, |woke_ns, stats| {
+    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |woke_ns, stats| {
         while let Some(sample) = extrinsic_in.receive()? {
             frames.apply_extrinsic(sample.payload(), stats)?;
         }

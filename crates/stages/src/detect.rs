@@ -44,7 +44,7 @@ pub fn run(
     let mut blobs: Vec<Blob> = Vec::with_capacity(Detections::CAPACITY);
     let mut stats = Stats::default();
     ready();
-    run_until_end(clock, ports, &[&frames_in], &mut stats, |woke, stats| {
+    run_until_end::<StageError>(clock, ports, &[&frames_in], &mut stats, |woke, stats| {
         // Newest first: behind a faster camera, older frames are released unread.
         while let Some(sample) = frames_in.receive_newest()? {
             let _span = tracing::info_span!("detect", seq = sample.user_header().header.seq).entered();

@@ -49,14 +49,9 @@ pub enum StageError {
     /// The synthetic world could not render a frame.
     #[error("render: {0}")]
     Render(#[from] reachline_world::RenderError),
-    /// A stage opened a port its pipeline entry does not list.
-    #[error("the stage opened {} {boundary}, which its pipeline entry does not list", direction(.output))]
-    NotListed {
-        /// The boundary.
-        boundary: reachline_wire::BoundaryId,
-        /// An output (else an input).
-        output: bool,
-    },
+    /// A port could not be opened or used, or the wait loop could not wait.
+    #[error(transparent)]
+    Runtime(#[from] reachline_runtime::RuntimeError),
     /// A source stage's entry lists a port the source has nothing for.
     #[error("stage {stage:?}: {reason}, so it cannot serve `{boundary}`: {fix}")]
     Port {
@@ -117,8 +112,4 @@ pub enum StageError {
         /// The item's index in the replay plan.
         item: usize,
     },
-}
-
-fn direction(output: &bool) -> &'static str {
-    if *output { "output" } else { "input" }
 }

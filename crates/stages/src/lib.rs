@@ -24,32 +24,27 @@
 #![allow(non_snake_case)] // monogram names (X_WB, p_C) are the point
 
 pub mod backproject;
-mod clock;
 pub mod detect;
-pub mod distribution;
 mod error;
-pub mod heartbeat;
 pub mod ingest;
-pub mod live;
 mod math;
-pub mod metric;
 mod mount;
-pub mod ports;
 pub mod publish;
 pub mod reach;
 pub mod record;
 pub mod refine;
-pub mod stats;
 
 use std::path::PathBuf;
 
-pub use clock::{Clock, MonotonicClock};
 pub use error::StageError;
 pub use pipeline::{Kind, Pipeline, StageSpec};
-pub use ports::Ports;
 /// The pipeline file (its own crate, `reachline-pipeline`), re-exported under its old path.
 pub use reachline_pipeline as pipeline;
-pub use stats::Stats;
+/// The runtime every stage runs on (its own crate, `reachline-runtime`), re-exported under the
+/// old paths.
+pub use reachline_runtime::{
+    Clock, MonotonicClock, Ports, RuntimeError, Stats, distribution, heartbeat, live, metric, ports, stats,
+};
 
 /// How long a stage runs and what it was started with, beyond its config file.
 #[derive(Debug, Clone)]

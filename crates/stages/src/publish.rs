@@ -78,7 +78,7 @@ pub fn run(
     // its histogram: that held the run's first target 3.3 ms, and publish's work p50 was 17 µs
     // where the send alone is 3.
     let mut done: Vec<(Target, Verdict)> = Vec::new();
-    run_until_end(clock, ports, &inputs, &mut stats, |woke, stats| {
+    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |woke, stats| {
         while let Some(sample) = verdicts_in.receive()? {
             let _span = tracing::info_span!("publish", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();

@@ -81,7 +81,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     let world = FrameName::new("world")?;
     let mut stats = Stats::default();
     ready();
-    run_until_end(clock, ports, &[&points_in], &mut stats, |woke, stats| {
+    run_until_end::<StageError>(clock, ports, &[&points_in], &mut stats, |woke, stats| {
         while let Some(sample) = points_in.receive()? {
             let _span = tracing::info_span!("reach", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();

@@ -158,7 +158,8 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             rms_translation_m: quality[3],
         };
         e.header.trail.push_hop(StageId::REFINE, now, now)?;
-        extrinsic_out.send(e)
+        extrinsic_out.send(e)?;
+        Ok::<(), StageError>(())
     };
     // iceoryx2 delivers a sample only to the subscribers connected when it is sent, so the current
     // extrinsic is sent again every 100 ms (on the next wake-up): a backproject that starts, or
@@ -178,7 +179,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
     if let Some(o) = &observations_in {
         inputs.push(o);
     }
-    run_until_end(clock, ports, &inputs, &mut stats, |_, stats| {
+    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |_, stats| {
         if clock.now_ns() - last_sent >= 100_000_000 {
             publish(&current.0, version, current.1, current.2, current.3)?;
             last_sent = clock.now_ns();

@@ -238,13 +238,13 @@ impl CameraOutputs {
         }
         let _span = tracing::trace_span!("send", boundary = self.depth.boundary().name()).entered();
         depth.send().map_err(|e| TransportError::new("send a depth frame", e))?;
-        self.depth.sent()
+        Ok(self.depth.sent()?)
     }
 
     /// Ends both streams.
     pub(crate) fn end(&self) -> Result<(), StageError> {
         self.rgb.end()?;
-        self.depth.end()
+        Ok(self.depth.end()?)
     }
 }
 
@@ -263,7 +263,7 @@ pub(crate) fn send_state(
     };
     let now = clock.now_ns().max(capture_ns);
     state.header.trail.push_hop(StageId::INGEST, now, now)?;
-    out.send(state)
+    Ok(out.send(state)?)
 }
 
 #[cfg(test)]

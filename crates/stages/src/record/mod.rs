@@ -370,7 +370,7 @@ pub fn run(
     let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
     let mut wrote_frames_metadata = false;
     let mut pace = pace::Pace::default();
-    run_until_end(clock, ports, &inputs, &mut stats, |_, stats| {
+    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |_, stats| {
         let received_before: Vec<u64> = inputs.iter().map(|i| i.received()).collect();
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.

@@ -30,7 +30,9 @@ use tracing::field::Empty;
 
 use crate::live::{self, Flow};
 use crate::metric::Group;
-use crate::{StageError, StageSpec, Stats};
+use reachline_pipeline::StageSpec;
+
+use crate::{RuntimeError, Stats};
 
 /// One count of a port: in this process, and in the launcher's blackboard when there is one
 /// ([`crate::live`]), so that it survives the process.
@@ -77,7 +79,7 @@ pub struct Ports {
 impl Ports {
     /// Creates the node `<instance>/<name>` (cleaning up after dead nodes of the instance) for a
     /// process outside the pipeline (a controller, a test): it may open any boundary.
-    pub fn new(instance: &str, name: &str) -> Result<Ports, StageError> {
+    pub fn new(instance: &str, name: &str) -> Result<Ports, RuntimeError> {
         Ok(Ports {
             node: reachline_wire::create_node(instance, name)?,
             instance: instance.to_string(),
@@ -90,7 +92,7 @@ impl Ports {
 
     /// The ports of incarnation `incarnation` of the pipeline stage `spec`: it may open only the
     /// boundaries its entry lists, and counts its traffic in the launcher's blackboard too.
-    pub fn for_stage(instance: &str, spec: &StageSpec, incarnation: u32) -> Result<Ports, StageError> {
+    pub fn for_stage(instance: &str, spec: &StageSpec, incarnation: u32) -> Result<Ports, RuntimeError> {
         let mut ports = Ports::new(instance, &spec.name)?;
         ports.listed = Some((spec.inputs.clone(), spec.outputs.clone()));
         ports.live = live::LiveWriter::open(&ports.node, instance, &spec.name, incarnation)?;
@@ -130,8 +132,8 @@ impl Ports {
         self.listed.as_ref().is_none_or(|(i, o)| if output { o } else { i }.contains(&b))
     }
 
-    fn check(&self, output: bool, boundary: BoundaryId) -> Result<(), StageError> {
-        if self.has(output, boundary) { Ok(()) } else { Err(StageError::NotListed { boundary, output }) }
+    fn check(&self, output: bool, boundary: BoundaryId) -> Result<(), RuntimeError> {
+        if self.has(output, boundary) { Ok(()) } else { Err(RuntimeError::NotListed { boundary, output }) }
     }
 
     fn traffic(&self, boundary: BoundaryId) -> Rc<Traffic> {
@@ -169,7 +171,7 @@ impl Ports {
         &self.instance
     }
 
-    fn notifier(&self, boundary: BoundaryId) -> Result<Notifier<ipc::Service>, StageError> {
+    fn notifier(&self, boundary: BoundaryId) -> Result<Notifier<ipc::Service>, RuntimeError> {
         let events = reachline_wire::open_event_service(&self.node, &self.instance, boundary)?;
         Ok(events
             .notifier_builder()
@@ -178,7 +180,7 @@ impl Ports {
             .map_err(|e| TransportError::new(format!("create notifier on {boundary}"), e))?)
     }
 
-    fn listener(&self, boundary: BoundaryId) -> Result<Listener<ipc::Service>, StageError> {
+    fn listener(&self, boundary: BoundaryId) -> Result<Listener<ipc::Service>, RuntimeError> {
         let events = reachline_wire::open_event_service(&self.node, &self.instance, boundary)?;
         Ok(events
             .listener_builder()
@@ -190,7 +192,7 @@ impl Ports {
     pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(
         &self,
         boundary: &Boundary<T>,
-    ) -> Result<Output<T>, StageError> {
+    ) -> Result<Output<T>, RuntimeError> {
         let id = boundary.id();
         self.check(true, id)?;
         let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
@@ -205,12 +207,12 @@ impl Ports {
     pub fn optional_output<T: Debug + ZeroCopySend + Copy + 'static>(
         &self,
         boundary: &Boundary<T>,
-    ) -> Result<Option<Output<T>>, StageError> {
+    ) -> Result<Option<Output<T>>, RuntimeError> {
         self.has(true, *boundary).then(|| self.output(boundary)).transpose()
     }
 
     /// A subscriber of fixed-size messages `T` at `boundary`.
-    pub fn input<T: Debug + ZeroCopySend + 'static>(&self, boundary: &Boundary<T>) -> Result<Input<T>, StageError> {
+    pub fn input<T: Debug + ZeroCopySend + 'static>(&self, boundary: &Boundary<T>) -> Result<Input<T>, RuntimeError> {
         let id = boundary.id();
         self.check(false, id)?;
         let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
@@ -232,7 +234,7 @@ impl Ports {
     pub fn optional_input<T: Debug + ZeroCopySend + 'static>(
         &self,
         boundary: &Boundary<T>,
-    ) -> Result<Option<Input<T>>, StageError> {
+    ) -> Result<Option<Input<T>>, RuntimeError> {
         self.has(false, *boundary).then(|| self.input(boundary)).transpose()
     }
 
@@ -241,7 +243,7 @@ impl Ports {
         &self,
         boundary: &Boundary<[u8], ImageHeader>,
         max_len: usize,
-    ) -> Result<ImageOutput, StageError> {
+    ) -> Result<ImageOutput, RuntimeError> {
         let id = boundary.id();
         self.check(true, id)?;
         let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
@@ -254,7 +256,7 @@ impl Ports {
     }
 
     /// A subscriber of images at `boundary`.
-    pub fn image_input(&self, boundary: &Boundary<[u8], ImageHeader>) -> Result<ImageInput, StageError> {
+    pub fn image_input(&self, boundary: &Boundary<[u8], ImageHeader>) -> Result<ImageInput, RuntimeError> {
         let id = boundary.id();
         self.check(false, id)?;
         let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
@@ -276,7 +278,7 @@ impl Ports {
     pub fn optional_image_input(
         &self,
         boundary: &Boundary<[u8], ImageHeader>,
-    ) -> Result<Option<ImageInput>, StageError> {
+    ) -> Result<Option<ImageInput>, RuntimeError> {
         self.has(false, *boundary).then(|| self.image_input(boundary)).transpose()
     }
 }
@@ -291,7 +293,7 @@ pub struct Output<T: Debug + ZeroCopySend + 'static> {
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     /// Writes `value` once into shared memory, sends it and notifies.
-    pub fn send(&self, value: T) -> Result<(), StageError> {
+    pub fn send(&self, value: T) -> Result<(), RuntimeError> {
         self.send_unnotified(value)?;
         self.notify()
     }
@@ -299,7 +301,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     /// Writes `value` once into shared memory and sends it, without waking the subscribers:
     /// a stage sending several messages at once wakes them once, with [`Output::notify`], and
     /// does not pay a notification (a system call) between one message and the next.
-    pub fn send_unnotified(&self, value: T) -> Result<(), StageError> {
+    pub fn send_unnotified(&self, value: T) -> Result<(), RuntimeError> {
         let _span = tracing::trace_span!("send", boundary = self.boundary.name()).entered();
         let sample =
             self.publisher.loan_uninit().map_err(|e| TransportError::new(format!("loan on {}", self.boundary), e))?;
@@ -309,18 +311,18 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
     }
 
     /// Wakes the subscribers to what was sent.
-    pub fn notify(&self) -> Result<(), StageError> {
+    pub fn notify(&self) -> Result<(), RuntimeError> {
         self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
 
     /// Tells the subscribers nothing more will come.
-    pub fn end(&self) -> Result<(), StageError> {
+    pub fn end(&self) -> Result<(), RuntimeError> {
         end(&self.notifier, self.boundary)
     }
 }
 
-fn end(notifier: &Notifier<ipc::Service>, boundary: BoundaryId) -> Result<(), StageError> {
+fn end(notifier: &Notifier<ipc::Service>, boundary: BoundaryId) -> Result<(), RuntimeError> {
     notifier
         .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
         .map_err(|e| TransportError::new(format!("notify end of stream on {boundary}"), e))?;
@@ -338,14 +340,14 @@ pub struct ImageOutput {
 
 impl ImageOutput {
     /// Wakes the subscribers after a send.
-    pub fn sent(&self) -> Result<(), StageError> {
+    pub fn sent(&self) -> Result<(), RuntimeError> {
         bump(&self.traffic.sent);
         self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
         Ok(())
     }
 
     /// Tells the subscribers nothing more will come.
-    pub fn end(&self) -> Result<(), StageError> {
+    pub fn end(&self) -> Result<(), RuntimeError> {
         end(&self.notifier, self.boundary)
     }
 
@@ -360,7 +362,7 @@ pub trait Wake {
     /// The listener to attach to the wait set.
     fn listener(&self) -> &Listener<ipc::Service>;
     /// Consumes pending notifications; remembers an end of stream.
-    fn take_events(&self) -> Result<(), StageError>;
+    fn take_events(&self) -> Result<(), RuntimeError>;
     /// True once the producer has said it ended.
     fn ended(&self) -> bool;
     /// Samples received so far.
@@ -375,7 +377,7 @@ macro_rules! wake_impl {
             fn listener(&self) -> &Listener<ipc::Service> {
                 &self.listener
             }
-            fn take_events(&self) -> Result<(), StageError> {
+            fn take_events(&self) -> Result<(), RuntimeError> {
                 let ended = &self.ended;
                 self.listener
                     .try_wait(|event| {
@@ -410,7 +412,7 @@ pub struct Input<T: Debug + ZeroCopySend + 'static> {
 
 impl<T: Debug + ZeroCopySend + 'static> Input<T> {
     /// The next queued sample, oldest first; `None` when the queue is empty.
-    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, StageError> {
+    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, RuntimeError> {
         let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
         let sample =
             self.subscriber.receive().map_err(|e| TransportError::new(format!("receive on {}", self.boundary), e))?;
@@ -443,7 +445,7 @@ impl ImageInput {
     /// The newest queued image, releasing the older ones unread (counted as `superseded`):
     /// for a stage slower than its camera, the frame closest to now is the only one worth its
     /// work, and its latency stays one work time however far behind the camera is.
-    pub fn receive_newest(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
+    pub fn receive_newest(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, RuntimeError> {
         let mut newest = self.receive()?;
         if newest.is_some() {
             while let Some(next) = self.receive()? {
@@ -455,7 +457,7 @@ impl ImageInput {
     }
 
     /// The next queued image, oldest first.
-    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, StageError> {
+    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, RuntimeError> {
         let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
         let sample =
             self.subscriber.receive().map_err(|e| TransportError::new(format!("receive on {}", self.boundary), e))?;
@@ -494,20 +496,21 @@ pub const SNAPSHOT_EVERY_NS: i64 = 1_000_000_000;
 ///
 /// The wake-up time goes on each hop ([`reachline_wire::LatencyTrail::push_woken_hop`]), so a
 /// hop's transit splits into waking the stage and what it did after waking before the receive.
-pub fn run_until_end(
+pub fn run_until_end<E: From<RuntimeError>>(
     clock: &dyn crate::Clock,
     ports: &Ports,
     inputs: &[&dyn Wake],
     stats: &mut Stats,
-    mut step: impl FnMut(i64, &mut Stats) -> Result<(), StageError>,
-) -> Result<Stop, StageError> {
-    let waitset =
-        WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| TransportError::new("create wait set", e))?;
+    mut step: impl FnMut(i64, &mut Stats) -> Result<(), E>,
+) -> Result<Stop, E> {
+    let waitset = WaitSetBuilder::new()
+        .create::<ipc::Service>()
+        .map_err(|e| RuntimeError::from(TransportError::new("create wait set", e)))?;
     let guards = inputs
         .iter()
         .map(|i| waitset.attach_notification(i.listener()))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| TransportError::new("attach listener to wait set", e))?;
+        .map_err(|e| RuntimeError::from(TransportError::new("attach listener to wait set", e)))?;
     let mut fired = vec![false; inputs.len()];
     loop {
         crate::heartbeat::beat();
@@ -523,7 +526,7 @@ pub fn run_until_end(
                 },
                 Duration::from_millis(500),
             )
-            .map_err(|e| TransportError::new("wait", e))?;
+            .map_err(|e| RuntimeError::from(TransportError::new("wait", e)))?;
         let woke_ns = clock.now_ns();
         // Only the inputs that woke the stage have events to take (a system call each, one
         // more per event): backproject, woken by one of its four, no longer asks the other

@@ -21,7 +21,7 @@ use iceoryx2::service::port_factory::blackboard::PortFactory;
 use iceoryx2::service::service_name::ServiceName;
 use reachline_wire::{BoundaryId, TransportError};
 
-use crate::{StageError, StageSpec};
+use reachline_pipeline::StageSpec;
 
 /// One direction of a port's traffic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -89,7 +89,7 @@ impl Board {
         instance: &str,
         spec: &StageSpec,
         incarnation: u32,
-    ) -> Result<Board, StageError> {
+    ) -> Result<Board, TransportError> {
         let name = name(instance, &spec.name, incarnation)?;
         let entries = entries(spec);
         let mut creator = node.service_builder(&name).blackboard_creator::<u32>();
@@ -132,12 +132,12 @@ impl LiveWriter {
         instance: &str,
         stage: &str,
         incarnation: u32,
-    ) -> Result<Option<LiveWriter>, StageError> {
+    ) -> Result<Option<LiveWriter>, TransportError> {
         let name = name(instance, stage, incarnation)?;
         let service = match node.service_builder(&name).blackboard_opener::<u32>().open() {
             Ok(s) => s,
             Err(BlackboardOpenError::DoesNotExist) => return Ok(None),
-            Err(e) => return Err(TransportError::new(format!("open blackboard {name}"), e).into()),
+            Err(e) => return Err(TransportError::new(format!("open blackboard {name}"), e)),
         };
         let writer = service
             .writer_builder()
@@ -158,7 +158,7 @@ mod tests {
     use std::path::PathBuf;
 
     use super::*;
-    use crate::pipeline::Restart;
+    use reachline_pipeline::Restart;
 
     /// Over real shared memory: counts written by a writer are read by the launcher's board
     /// after the writer is gone, and a board exists per incarnation.
@@ -167,7 +167,7 @@ mod tests {
         let instance = format!("t-live-{}", std::process::id());
         let spec = StageSpec {
             name: "reach".into(),
-            kind: crate::Kind::Reach,
+            kind: reachline_pipeline::Kind::Reach,
             config: PathBuf::new(),
             inputs: vec![BoundaryId::Points],
             outputs: vec![BoundaryId::Verdicts],

@@ -1,0 +1,19 @@
+//! What a reachline stage process runs on, whatever the stage: its [`Ports`] (typed iceoryx2
+//! publishers and subscribers that open only what the stage's pipeline entry lists), the wait
+//! loop ([`ports::run_until_end`]), the [`Clock`], the [`heartbeat`], the traffic counts that
+//! outlive the process ([`live`]) and its metrics ([`Stats`], named by the enums of [`metric`]).
+//! The stages themselves are in `reachline-stages`.
+
+mod clock;
+pub mod distribution;
+mod error;
+pub mod heartbeat;
+pub mod live;
+pub mod metric;
+pub mod ports;
+pub mod stats;
+
+pub use clock::{Clock, MonotonicClock};
+pub use error::RuntimeError;
+pub use ports::Ports;
+pub use stats::Stats;
