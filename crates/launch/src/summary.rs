@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use reachline_pipeline::{Kind, Pipeline};
 use reachline_runtime::live::{self, Flow};
+use reachline_runtime::metric::Counter;
 pub use reachline_summary::Summary;
 use reachline_summary::{
     Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, Percentiles, Recording,
@@ -88,7 +89,7 @@ pub fn build(
         subsampled: labels(Some(r), "subsampled"),
         not_recorded: labels(Some(r), "not_recorded"),
         lost: exits.iter().find(|e| e.kind == Kind::Record).map(|e| lost(&e.name, &traffic)).unwrap_or_default(),
-        chunks: counter(Some(r), "chunks"),
+        chunks: counter(Some(r), Counter::Chunks),
     });
     let (ingest, detect, backproject, publish, refine) = (
         of_kind(Kind::Ingest),
@@ -125,8 +126,8 @@ pub fn build(
         frames_requested: frames,
         ran_for_s: ran_for.as_secs_f64(),
         latency_budget_ms: pipeline.latency_budget_ns as f64 * 1e-6,
-        frames_captured: counter(ingest, "frames"),
-        frames_dropped_by_camera: counter(ingest, "dropped_frames"),
+        frames_captured: counter(ingest, Counter::Frames),
+        frames_dropped_by_camera: counter(ingest, Counter::DroppedFrames),
         // A frame is processed when backproject sends its points: counted in shared memory, so
         // the frames of a killed backproject's last second are not lost with it.
         frames_processed: exits
@@ -134,9 +135,9 @@ pub fn build(
             .filter(|e| e.kind == Kind::Backproject)
             .map(|e| e.counted().then(|| e.total(BoundaryId::Points, Flow::Sent)))
             .sum::<Option<u64>>()
-            .unwrap_or_else(|| counter(backproject, "frames")),
-        detections: counter(detect, "detections"),
-        targets_published: counter(publish, "published"),
+            .unwrap_or_else(|| counter(backproject, Counter::Frames)),
+        detections: counter(detect, Counter::Detections),
+        targets_published: counter(publish, Counter::Published),
         rejected: labels(publish, "rejected"),
         accuracy: Accuracy { world_error_m: series(publish, "world_error_m"), by_extrinsic: by.by_extrinsic },
         latency_us: Latency {
@@ -360,8 +361,8 @@ fn read(path: &Path) -> Option<Value> {
 }
 
 /// A report's counter (0 when absent).
-fn counter(report: Option<&Value>, name: &str) -> u64 {
-    report.and_then(|r| r["counters"][name].as_u64()).unwrap_or(0)
+fn counter(report: Option<&Value>, counter: Counter) -> u64 {
+    report.and_then(|r| r["counters"][counter.name()].as_u64()).unwrap_or(0)
 }
 
 /// A report's count of `label` in `group` (0 when absent).
