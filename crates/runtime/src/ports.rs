@@ -103,23 +103,38 @@ impl Ports {
     /// while it runs ([`run_until_end`] does), so a killed process leaves its counts and
     /// histograms of at most a second ago; the stage's last act overwrites it with the whole report.
     pub fn snapshot_to(&mut self, path: PathBuf) {
-        self.report = Some((path, Cell::new(i64::MIN)));
+        // The first one is due a period after the ports opened, not at the first frame.
+        self.report = Some((path, Cell::new(reachline_wire::monotonic_ns())));
     }
 
-    /// Writes the snapshot when the last one is [`SNAPSHOT_EVERY_NS`] old. A failed write is
-    /// said on stderr and does not stop the stage (the report at its end is what counts).
+    /// Whether a snapshot of the report is due at `now_ns`.
+    pub fn snapshot_due(&self, now_ns: i64) -> Due {
+        let Some((_, last)) = &self.report else { return Due::No };
+        match now_ns.saturating_sub(last.get()) {
+            age if age >= 2 * SNAPSHOT_EVERY_NS => Due::Overdue,
+            age if age >= SNAPSHOT_EVERY_NS => Due::Yes,
+            _ => Due::No,
+        }
+    }
+
+    /// Writes a snapshot of the stage's report (and its ports' traffic). A failed write is said
+    /// on stderr and does not stop the stage (the report at its end is what counts).
+    ///
+    /// It is not cheap (publish's two dozen histograms take milliseconds to write out), which is
+    /// why [`run_until_end`] writes it when the stage has been idle for [`SNAPSHOT_IDLE`].
     pub fn snapshot(&self, now_ns: i64, stats: &Stats) {
         let Some((path, last)) = &self.report else { return };
-        if now_ns.saturating_sub(last.get()) < SNAPSHOT_EVERY_NS {
-            return;
-        }
         last.set(now_ns);
-        let mut copy = stats.clone();
-        self.count_traffic(&mut copy);
-        copy.extra.insert("snapshot".into(), true.into());
+        let mut report = stats.to_json();
+        let mut traffic = Stats::default();
+        self.count_traffic(&mut traffic);
+        for (group, labels) in &traffic.labelled {
+            report["labelled"][group.name()] = serde_json::json!(labels);
+        }
+        report["extra"]["snapshot"] = true.into();
         // Written beside it, then renamed over it: a reader sees the old snapshot or the new one.
         let tmp = path.with_extension("json.tmp");
-        let written = std::fs::write(&tmp, copy.to_json().to_string()).and_then(|()| std::fs::rename(&tmp, path));
+        let written = std::fs::write(&tmp, report.to_string()).and_then(|()| std::fs::rename(&tmp, path));
         if let Err(e) = written {
             eprintln!("cannot write the report snapshot {}: {e}", path.display());
         }
@@ -489,6 +504,22 @@ pub enum Stop {
 /// How often a running stage writes a snapshot of its report ([`Ports::snapshot`]).
 pub const SNAPSHOT_EVERY_NS: i64 = 1_000_000_000;
 
+/// A due snapshot waits until the stage has had no input for this long, so that writing it
+/// does not hold a message or take a core while the stages after it work on a frame; one
+/// overdue by a whole period is written after the next wake-up however busy the stage is.
+pub const SNAPSHOT_IDLE: Duration = Duration::from_millis(3);
+
+/// Whether a report snapshot is due ([`Ports::snapshot_due`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Due {
+    /// The last one is fresh, or the stage writes no report.
+    No,
+    /// Due: written at the next idle moment.
+    Yes,
+    /// Two periods old: written now.
+    Overdue,
+}
+
 /// Runs a stage's event loop: sleeps until any input is notified (no polling), then calls
 /// `step` with the time it woke (on `clock`) and the stage's `stats` to drain every input, and
 /// keeps the report's snapshot fresh ([`Ports::snapshot`]). Returns once every input has ended
@@ -514,7 +545,12 @@ pub fn run_until_end<E: From<RuntimeError>>(
     let mut fired = vec![false; inputs.len()];
     loop {
         crate::heartbeat::beat();
-        // A timeout only as a safety net against a lost wake-up; an idle stage sleeps.
+        // A timeout only as a safety net against a lost wake-up (an idle stage sleeps), or to
+        // find an idle moment for a due snapshot.
+        let timeout = match ports.snapshot_due(clock.now_ns()) {
+            Due::No => Duration::from_millis(500),
+            Due::Yes | Due::Overdue => SNAPSHOT_IDLE,
+        };
         fired.fill(false);
         let result = waitset
             .wait_and_process_once_with_timeout(
@@ -524,7 +560,7 @@ pub fn run_until_end<E: From<RuntimeError>>(
                     }
                     CallbackProgression::Continue
                 },
-                Duration::from_millis(500),
+                timeout,
             )
             .map_err(|e| RuntimeError::from(TransportError::new("wait", e)))?;
         let woke_ns = clock.now_ns();
@@ -540,7 +576,11 @@ pub fn run_until_end<E: From<RuntimeError>>(
         // Drain after taking the events: a sample is queued before its producer's end of
         // stream is notified, so this step sees everything an ended input will ever send.
         tracing::trace_span!("wake").in_scope(|| step(woke_ns, stats))?;
-        ports.snapshot(woke_ns, stats);
+        match ports.snapshot_due(woke_ns) {
+            Due::Overdue => ports.snapshot(woke_ns, stats),
+            Due::Yes if timed_out => ports.snapshot(woke_ns, stats),
+            _ => {}
+        }
         match result {
             WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(Stop::Signal),
             _ => {}

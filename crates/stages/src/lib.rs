@@ -60,7 +60,7 @@ pub struct RunLimits {
     /// 0 for the first process of the stage, N for its N-th restart (a restarted recorder writes
     /// a file of its own rather than over the one its predecessor left).
     pub incarnation: u32,
-    /// Where the stage's report goes: a snapshot every second while it runs
+    /// Where the stage's report goes: a snapshot about every second while it runs
     /// ([`ports::Ports::snapshot`]), so a killed stage's counts are not all lost.
     pub report: Option<PathBuf>,
 }

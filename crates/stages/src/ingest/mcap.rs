@@ -350,7 +350,6 @@ pub(crate) fn run(
                 last_send_ns = clock.now_ns();
                 sent_frames += 1;
                 stats.count(Counter::Frames, 1);
-                ports.snapshot(clock.now_ns(), &stats);
             }
             Item::Observation(o) => {
                 let Some(out) = &observations_out else { continue };

@@ -238,7 +238,6 @@ pub(crate) fn run(
         }
         last_send_ns = clock.now_ns();
         stats.count(Counter::Frames, 1);
-        ports.snapshot(clock.now_ns(), &stats);
         awaiting.push_back(n);
         while awaiting.len() > 256 {
             awaiting.pop_front();

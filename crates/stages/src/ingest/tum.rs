@@ -250,7 +250,6 @@ pub(crate) fn run(
         }
         last_send_ns = clock.now_ns();
         stats.count(Counter::Frames, 1);
-        ports.snapshot(clock.now_ns(), &stats);
     }
     camera.end()?;
     state_out.end()?;
