@@ -120,7 +120,7 @@ impl Ports {
     /// Writes a snapshot of the stage's report (and its ports' traffic). A failed write is said
     /// on stderr and does not stop the stage (the report at its end is what counts).
     ///
-    /// It is not cheap (publish's two dozen histograms take milliseconds to write out), which is
+    /// It is not cheap (every histogram's bins are written out, and publish has two dozen), which is
     /// why [`run_until_end`] writes it when the stage has been idle for [`SNAPSHOT_IDLE`].
     pub fn snapshot(&self, now_ns: i64, stats: &Stats) {
         let Some((path, last)) = &self.report else { return };
@@ -416,6 +416,24 @@ macro_rules! wake_impl {
     };
 }
 
+/// One receive on `boundary`, of fixed-size messages or of images alike: a `receive` span
+/// (marked `empty` when the queue was), the sample counted, iceoryx2's error kept as the source.
+fn traced_receive<S>(
+    boundary: BoundaryId,
+    traffic: &Traffic,
+    receive: impl FnOnce() -> Result<Option<S>, iceoryx2::port::ReceiveError>,
+) -> Result<Option<S>, RuntimeError> {
+    let span = tracing::trace_span!("receive", boundary = boundary.name(), empty = Empty).entered();
+    let sample = receive().map_err(|e| TransportError::new(format!("receive on {boundary}"), e))?;
+    match sample {
+        Some(_) => bump(&traffic.received),
+        None => {
+            span.record("empty", true);
+        }
+    }
+    Ok(sample)
+}
+
 /// Receives `T` from a boundary.
 pub struct Input<T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<ipc::Service, T, ()>,
@@ -428,16 +446,7 @@ pub struct Input<T: Debug + ZeroCopySend + 'static> {
 impl<T: Debug + ZeroCopySend + 'static> Input<T> {
     /// The next queued sample, oldest first; `None` when the queue is empty.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, RuntimeError> {
-        let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
-        let sample =
-            self.subscriber.receive().map_err(|e| TransportError::new(format!("receive on {}", self.boundary), e))?;
-        match sample {
-            Some(_) => bump(&self.traffic.received),
-            None => {
-                span.record("empty", true);
-            }
-        }
-        Ok(sample)
+        traced_receive(self.boundary, &self.traffic, || self.subscriber.receive())
     }
 
     /// The boundary.
@@ -473,16 +482,7 @@ impl ImageInput {
 
     /// The next queued image, oldest first.
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, RuntimeError> {
-        let span = tracing::trace_span!("receive", boundary = self.boundary.name(), empty = Empty).entered();
-        let sample =
-            self.subscriber.receive().map_err(|e| TransportError::new(format!("receive on {}", self.boundary), e))?;
-        match sample {
-            Some(_) => bump(&self.traffic.received),
-            None => {
-                span.record("empty", true);
-            }
-        }
-        Ok(sample)
+        traced_receive(self.boundary, &self.traffic, || self.subscriber.receive())
     }
 
     /// The boundary.
