@@ -13,7 +13,7 @@ use reachline_stages::{Kind, MonotonicClock, Pipeline, RunLimits};
 pub fn validate(files: &[PathBuf], out: &mut impl Write) -> Result<ExitCode> {
     let mut failed = 0;
     for file in files {
-        match reachline_launch::validate(file) {
+        match reachline_stages::validate(file) {
             Ok(p) => writeln!(
                 out,
                 "{}: ok ({} stages: {}; instance {:?}; budget {} ms)",
@@ -32,7 +32,8 @@ pub fn validate(files: &[PathBuf], out: &mut impl Write) -> Result<ExitCode> {
     Ok(if failed == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
-/// `reachline run`: validates, runs, prints the table; exit 1 when a stage failed.
+/// `reachline run`: validates (`reachline_stages::validate`), runs (`reachline_launch::run`),
+/// prints the table; exit 1 when a stage failed.
 pub fn run(
     pipeline: &Path,
     frames: Option<u64>,
@@ -42,7 +43,7 @@ pub fn run(
     quiet: bool,
     trace: bool,
 ) -> Result<ExitCode> {
-    let p = reachline_launch::validate(pipeline)?;
+    let p = reachline_stages::validate(pipeline)?;
     let duration = match duration {
         Some(d) if d.is_finite() && d > 0.0 && d < 1e7 => Some(Duration::from_secs_f64(d)),
         Some(d) => bail!("--duration {d}: expected a positive number of seconds"),

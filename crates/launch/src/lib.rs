@@ -1,8 +1,10 @@
-//! The launcher behind `reachline run` and `reachline validate`.
+//! The launcher behind `reachline run`.
 //!
-//! [`validate`] checks a pipeline file and every stage config it names, before any process
-//! starts. [`run`] then starts one child process per stage (`reachline stage ... --name N`),
-//! each in its own process group so a terminal's Ctrl-C reaches only the launcher; waits until
+//! [`run`] takes a pipeline that `reachline_stages::validate` has already checked (the pipeline
+//! file and every stage config it names: this crate does not link the stages, so the caller,
+//! `reachline run`, validates first). It starts one child process per stage (`reachline stage
+//! ... --name N`), each in its own process group so a terminal's Ctrl-C reaches only the
+//! launcher; waits until
 //! every stage says it is ready (a `READY` line on its stdout), starting the sources last; lets
 //! ingest produce its frames; and, when ingest ends (or on Ctrl-C / `--duration`, when the
 //! launcher tells ingest to stop), lets the end of stream drain through the graph so no message
@@ -16,11 +18,10 @@
 mod process;
 pub mod summary;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
-use reachline_pipeline::{Kind, Pipeline};
-use reachline_stages::{StageError, check_stage};
+use reachline_pipeline::Kind;
 use thiserror::Error;
 
 pub use process::run;
@@ -28,36 +29,6 @@ pub use process::run;
 /// Why a run could not start or failed.
 #[derive(Debug, Error)]
 pub enum LaunchError {
-    /// The pipeline file or a stage config is invalid.
-    #[error("{0}")]
-    Invalid(Box<StageError>),
-    /// A stage config is invalid; names the stage.
-    #[error("stage {stage:?} ({kind}): {source}")]
-    StageConfig {
-        /// The stage's name.
-        stage: String,
-        /// Its kind.
-        kind: &'static str,
-        /// What is wrong.
-        source: Box<StageError>,
-    },
-    /// A stage's camera file does not describe the frames the source delivers.
-    #[error(
-        "stage {stage:?}: camera file {} is {}x{} but the frames are {}x{} ({frames_from}): name a camera file of the frames' size",
-        camera.display(), camera_size.0, camera_size.1, frames.0, frames.1
-    )]
-    CameraMismatch {
-        /// The stage reading the frames through the camera file.
-        stage: String,
-        /// The camera file.
-        camera: PathBuf,
-        /// Its width and height.
-        camera_size: (u32, u32),
-        /// The frames' width and height.
-        frames: (u32, u32),
-        /// Where the frames' size comes from.
-        frames_from: String,
-    },
     /// Another run of the same instance is alive.
     #[error("instance {instance:?} is already running (live iceoryx2 node {node}); stop it or use another --instance")]
     Busy {
@@ -91,45 +62,6 @@ pub enum LaunchError {
     /// instance's files) failed; iceoryx2's error is the source.
     #[error(transparent)]
     Transport(#[from] reachline_wire::TransportError),
-}
-
-impl From<StageError> for LaunchError {
-    fn from(e: StageError) -> Self {
-        LaunchError::Invalid(Box::new(e))
-    }
-}
-
-/// Checks a pipeline file and every stage's config file, as `reachline validate` does.
-pub fn validate(path: &Path) -> Result<Pipeline, LaunchError> {
-    let pipeline = Pipeline::load(path).map_err(StageError::from)?;
-    let mut checked = Vec::new();
-    for stage in &pipeline.stages {
-        let c = check_stage(stage).map_err(|source| LaunchError::StageConfig {
-            stage: stage.name.clone(),
-            kind: stage.kind.as_str(),
-            source: Box::new(source),
-        })?;
-        checked.push((stage, c));
-    }
-    // Across stages: every camera file must describe the frames the source delivers (a
-    // different size would reject every frame at run time, or mis-scale every pixel).
-    let source = checked.iter().find_map(|(_, c)| c.frames.clone());
-    if let Some((frames, frames_from)) = source {
-        for (stage, c) in &checked {
-            if let Some((camera_size, camera)) = &c.camera
-                && *camera_size != frames
-            {
-                return Err(LaunchError::CameraMismatch {
-                    stage: stage.name.clone(),
-                    camera: camera.clone(),
-                    camera_size: *camera_size,
-                    frames,
-                    frames_from: frames_from.clone(),
-                });
-            }
-        }
-    }
-    Ok(pipeline)
 }
 
 /// How to run a pipeline.

@@ -199,6 +199,8 @@ fn spawn(
 
 /// Runs `pipeline` to completion (or Ctrl-C) and returns the summary written to
 /// `<out>/summary.json`; the summary's `ok` is false when a stage failed or files were left.
+/// `pipeline` is one `reachline_stages::validate` returned: the launcher does not check the
+/// stages' configs itself.
 pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchError> {
     SignalHandler::termination_requested(); // installs the SIGINT/SIGTERM handlers now
     let instance = options.instance.clone().unwrap_or_else(|| pipeline.instance.clone());

@@ -33,6 +33,7 @@ pub mod publish;
 pub mod reach;
 pub mod record;
 pub mod refine;
+mod validate;
 
 use std::path::PathBuf;
 
@@ -45,6 +46,7 @@ pub use reachline_pipeline as pipeline;
 pub use reachline_runtime::{
     Clock, MonotonicClock, Ports, RuntimeError, Stats, distribution, heartbeat, live, metric, ports, stats,
 };
+pub use validate::{Checked, ValidateError, check_stage, validate};
 
 /// How long a stage runs and what it was started with, beyond its config file.
 #[derive(Debug, Clone)]
@@ -63,45 +65,6 @@ pub struct RunLimits {
     /// Where the stage's report goes: a snapshot about every second while it runs
     /// ([`ports::Ports::snapshot`]), so a killed stage's counts are not all lost.
     pub report: Option<PathBuf>,
-}
-
-/// What a checked stage config says about image sizes, for the checks across stages.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Checked {
-    /// A source: the size of every frame it delivers, and where that size comes from.
-    pub frames: Option<((u32, u32), String)>,
-    /// A stage that reads frames through a camera file: the file's image size, and the file.
-    pub camera: Option<((u32, u32), PathBuf)>,
-}
-
-/// Checks a stage's config file the way the stage would load it, and that its source can serve
-/// the ports the pipeline gives it, without starting anything.
-pub fn check_stage(spec: &StageSpec) -> Result<Checked, StageError> {
-    let path = spec.config.as_path();
-    let camera =
-        |c: &reachline_camera::Camera, file: &std::path::Path| Some(((c.width(), c.height()), file.to_path_buf()));
-    match spec.kind {
-        Kind::Ingest => {
-            let source = ingest::Config::load(path)?.source;
-            match &source {
-                ingest::Source::Tum(_) => ingest::tum::check_ports(spec)?,
-                ingest::Source::Mcap(m) => ingest::mcap::check_ports(spec, &m.plan)?,
-                ingest::Source::Synthetic(_) => {}
-            }
-            Ok(Checked { frames: Some(source.frame_size()), camera: None })
-        }
-        Kind::Detect => detect::Config::load(path).map(|_| Checked::default()),
-        Kind::Backproject => {
-            backproject::Config::load(path).map(|c| Checked { frames: None, camera: camera(&c.camera, &c.camera_file) })
-        }
-        Kind::Refine => refine::Config::load(path).map(|_| Checked::default()),
-        Kind::Reach => reach::Config::load(path).map(|_| Checked::default()),
-        Kind::Publish => publish::Config::load(path).map(|_| Checked::default()),
-        Kind::Record => record::Config::load(path).map(|c| Checked {
-            frames: None,
-            camera: c.camera.as_ref().zip(c.camera_file.as_deref()).and_then(|(cam, file)| camera(cam, file)),
-        }),
-    }
 }
 
 /// Runs the stage `spec` of a pipeline until its inputs end or a signal arrives; `ready` is

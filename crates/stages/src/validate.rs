@@ -1,0 +1,127 @@
+//! `reachline validate`: a pipeline file and every stage config it names, checked before any
+//! process starts.
+//!
+//! [`validate`] loads the pipeline ([`Pipeline::load`]), checks each stage's config the way the
+//! stage would load it ([`check_stage`]), and, across stages, that every camera file describes
+//! the frames the source delivers. The launcher (`reachline-launch`) runs only a pipeline that
+//! passed; it does not link the stages.
+
+use std::path::{Path, PathBuf};
+
+use reachline_config::ConfigError;
+use thiserror::Error;
+
+use crate::{Kind, Pipeline, StageError, StageSpec, backproject, detect, ingest, publish, reach, record, refine};
+
+/// Why a pipeline file, or a stage config it names, is invalid.
+#[derive(Debug, Error)]
+pub enum ValidateError {
+    /// The pipeline file is invalid.
+    #[error(transparent)]
+    Pipeline(Box<ConfigError>),
+    /// A stage config is invalid; names the stage.
+    #[error("stage {stage:?} ({kind}): {source}")]
+    StageConfig {
+        /// The stage's name.
+        stage: String,
+        /// Its kind.
+        kind: &'static str,
+        /// What is wrong.
+        source: Box<StageError>,
+    },
+    /// A stage's camera file does not describe the frames the source delivers.
+    #[error(
+        "stage {stage:?}: camera file {} is {}x{} but the frames are {}x{} ({frames_from}): name a camera file of the frames' size",
+        camera.display(), camera_size.0, camera_size.1, frames.0, frames.1
+    )]
+    CameraMismatch {
+        /// The stage reading the frames through the camera file.
+        stage: String,
+        /// The camera file.
+        camera: PathBuf,
+        /// Its width and height.
+        camera_size: (u32, u32),
+        /// The frames' width and height.
+        frames: (u32, u32),
+        /// Where the frames' size comes from.
+        frames_from: String,
+    },
+}
+
+impl From<ConfigError> for ValidateError {
+    fn from(e: ConfigError) -> Self {
+        ValidateError::Pipeline(Box::new(e))
+    }
+}
+
+/// Checks a pipeline file and every stage's config file, as `reachline validate` does, and
+/// returns the pipeline.
+pub fn validate(path: &Path) -> Result<Pipeline, ValidateError> {
+    let pipeline = Pipeline::load(path)?;
+    let mut checked = Vec::new();
+    for stage in &pipeline.stages {
+        let c = check_stage(stage).map_err(|source| ValidateError::StageConfig {
+            stage: stage.name.clone(),
+            kind: stage.kind.as_str(),
+            source: Box::new(source),
+        })?;
+        checked.push((stage, c));
+    }
+    // Across stages: every camera file must describe the frames the source delivers (a
+    // different size would reject every frame at run time, or mis-scale every pixel).
+    let source = checked.iter().find_map(|(_, c)| c.frames.clone());
+    if let Some((frames, frames_from)) = source {
+        for (stage, c) in &checked {
+            if let Some((camera_size, camera)) = &c.camera
+                && *camera_size != frames
+            {
+                return Err(ValidateError::CameraMismatch {
+                    stage: stage.name.clone(),
+                    camera: camera.clone(),
+                    camera_size: *camera_size,
+                    frames,
+                    frames_from: frames_from.clone(),
+                });
+            }
+        }
+    }
+    Ok(pipeline)
+}
+
+/// What a checked stage config says about image sizes, for the checks across stages.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Checked {
+    /// A source: the size of every frame it delivers, and where that size comes from.
+    pub frames: Option<((u32, u32), String)>,
+    /// A stage that reads frames through a camera file: the file's image size, and the file.
+    pub camera: Option<((u32, u32), PathBuf)>,
+}
+
+/// Checks a stage's config file the way the stage would load it, and that its source can serve
+/// the ports the pipeline gives it, without starting anything.
+pub fn check_stage(spec: &StageSpec) -> Result<Checked, StageError> {
+    let path = spec.config.as_path();
+    let camera = |c: &reachline_camera::Camera, file: &Path| Some(((c.width(), c.height()), file.to_path_buf()));
+    match spec.kind {
+        Kind::Ingest => {
+            let source = ingest::Config::load(path)?.source;
+            match &source {
+                ingest::Source::Tum(_) => ingest::tum::check_ports(spec)?,
+                ingest::Source::Mcap(m) => ingest::mcap::check_ports(spec, &m.plan)?,
+                ingest::Source::Synthetic(_) => {}
+            }
+            Ok(Checked { frames: Some(source.frame_size()), camera: None })
+        }
+        Kind::Detect => detect::Config::load(path).map(|_| Checked::default()),
+        Kind::Backproject => {
+            backproject::Config::load(path).map(|c| Checked { frames: None, camera: camera(&c.camera, &c.camera_file) })
+        }
+        Kind::Refine => refine::Config::load(path).map(|_| Checked::default()),
+        Kind::Reach => reach::Config::load(path).map(|_| Checked::default()),
+        Kind::Publish => publish::Config::load(path).map(|_| Checked::default()),
+        Kind::Record => record::Config::load(path).map(|c| Checked {
+            frames: None,
+            camera: c.camera.as_ref().zip(c.camera_file.as_deref()).and_then(|(cam, file)| camera(cam, file)),
+        }),
+    }
+}
