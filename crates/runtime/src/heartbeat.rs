@@ -4,8 +4,9 @@
 //! With [`enable`] (the launcher starts stages with `--heartbeat`), [`beat`] prints `ALIVE` on
 //! stdout at most every [`PERIOD_NS`]. It is called from the places a working stage passes
 //! often: each turn of the wait loop (which wakes at least every 500 ms even when idle) and
-//! every slice of [`crate::MonotonicClock::sleep_until`], so a long planned sleep beats while a
-//! stuck loop does not. It is process-wide because a stage is a process.
+//! every slice of [`MonotonicClock`](crate::MonotonicClock)'s
+//! [`sleep_until`](crate::Clock::sleep_until), so a long planned sleep beats while a stuck loop
+//! does not. It is process-wide because a stage is a process.
 
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
