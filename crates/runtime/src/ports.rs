@@ -11,18 +11,24 @@
 
 use core::cell::{Cell, RefCell};
 use core::fmt::Debug;
+use core::mem::MaybeUninit;
 use core::time::Duration;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::rc::Rc;
 
 use iceoryx2::node::Node;
+use iceoryx2::port::ReceiveError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{CallbackProgression, EventId, WaitSetBuilder, ZeroCopySend, ipc};
+use iceoryx2::prelude::{CallbackProgression, EventId, IceoryxSend, WaitSetBuilder, ZeroCopySend, ipc};
 use iceoryx2::sample::Sample;
+use iceoryx2::sample_mut::SampleMut;
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use iceoryx2::service::port_factory::publisher::PortFactoryPublisher;
 use iceoryx2::waitset::WaitSetRunResult;
 use reachline_wire::service::{Boundary, BoundaryId, DATA_EVENT, END_OF_STREAM};
 use reachline_wire::{ImageHeader, TransportError};
@@ -204,33 +210,51 @@ impl Ports {
     }
 
     /// A publisher of fixed-size messages `T` at `boundary`.
-    pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(
+    pub fn output<T: Payload<Header = ()> + ZeroCopySend + Copy>(
         &self,
         boundary: &Boundary<T>,
     ) -> Result<Output<T>, RuntimeError> {
-        let id = boundary.id();
-        self.check(true, id)?;
-        let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
-        let publisher = service
-            .publisher_builder()
-            .create()
-            .map_err(|e| TransportError::new(format!("create publisher on {id}"), e))?;
-        Ok(Output { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
+        self.publisher(boundary, |b| b)
     }
 
     /// [`Ports::output`] when the stage's entry lists `boundary`, else `None`.
-    pub fn optional_output<T: Debug + ZeroCopySend + Copy + 'static>(
+    pub fn optional_output<T: Payload<Header = ()> + ZeroCopySend + Copy>(
         &self,
         boundary: &Boundary<T>,
     ) -> Result<Option<Output<T>>, RuntimeError> {
         self.has(true, *boundary).then(|| self.output(boundary)).transpose()
     }
 
-    /// A subscriber of fixed-size messages `T` at `boundary`.
-    pub fn input<T: Debug + ZeroCopySend + 'static>(&self, boundary: &Boundary<T>) -> Result<Input<T>, RuntimeError> {
+    /// A publisher of images at `boundary`, with room for `max_len` bytes per image.
+    pub fn image_output(
+        &self,
+        boundary: &Boundary<[u8], ImageHeader>,
+        max_len: usize,
+    ) -> Result<ImageOutput, RuntimeError> {
+        self.publisher(boundary, |b| b.initial_max_slice_len(max_len))
+    }
+
+    fn publisher<P: Payload + ?Sized>(
+        &self,
+        boundary: &Boundary<P, P::Header>,
+        settings: impl for<'a> FnOnce(
+            PortFactoryPublisher<'a, ipc::Service, P, P::Header>,
+        ) -> PortFactoryPublisher<'a, ipc::Service, P, P::Header>,
+    ) -> Result<Output<P>, RuntimeError> {
+        let id = boundary.id();
+        self.check(true, id)?;
+        let service = P::open_service(&self.node, &self.instance, boundary)?;
+        let publisher = settings(service.publisher_builder())
+            .create()
+            .map_err(|e| TransportError::new(format!("create publisher on {id}"), e))?;
+        Ok(Output { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
+    }
+
+    /// A subscriber of `boundary`: fixed-size messages, or images ([`ImageInput`]).
+    pub fn input<P: Payload + ?Sized>(&self, boundary: &Boundary<P, P::Header>) -> Result<Input<P>, RuntimeError> {
         let id = boundary.id();
         self.check(false, id)?;
-        let service = reachline_wire::open_message_service::<T>(&self.node, &self.instance, boundary)?;
+        let service = P::open_service(&self.node, &self.instance, boundary)?;
         let subscriber = service
             .subscriber_builder()
             .buffer_size(boundary.qos().buffer)
@@ -246,67 +270,103 @@ impl Ports {
     }
 
     /// [`Ports::input`] when the stage's entry lists `boundary`, else `None`.
-    pub fn optional_input<T: Debug + ZeroCopySend + 'static>(
+    pub fn optional_input<P: Payload + ?Sized>(
         &self,
-        boundary: &Boundary<T>,
-    ) -> Result<Option<Input<T>>, RuntimeError> {
+        boundary: &Boundary<P, P::Header>,
+    ) -> Result<Option<Input<P>>, RuntimeError> {
         self.has(false, *boundary).then(|| self.input(boundary)).transpose()
-    }
-
-    /// A publisher of images at `boundary`, with room for `max_len` bytes per image.
-    pub fn image_output(
-        &self,
-        boundary: &Boundary<[u8], ImageHeader>,
-        max_len: usize,
-    ) -> Result<ImageOutput, RuntimeError> {
-        let id = boundary.id();
-        self.check(true, id)?;
-        let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
-        let publisher = service
-            .publisher_builder()
-            .initial_max_slice_len(max_len)
-            .create()
-            .map_err(|e| TransportError::new(format!("create image publisher on {id}"), e))?;
-        Ok(ImageOutput { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
-    }
-
-    /// A subscriber of images at `boundary`.
-    pub fn image_input(&self, boundary: &Boundary<[u8], ImageHeader>) -> Result<ImageInput, RuntimeError> {
-        let id = boundary.id();
-        self.check(false, id)?;
-        let service = reachline_wire::open_image_service(&self.node, &self.instance, boundary)?;
-        let subscriber = service
-            .subscriber_builder()
-            .buffer_size(boundary.qos().buffer)
-            .create()
-            .map_err(|e| TransportError::new(format!("create image subscriber on {id}"), e))?;
-        Ok(ImageInput {
-            subscriber,
-            listener: self.listener(id)?,
-            ended: Cell::new(false),
-            boundary: id,
-            traffic: self.traffic(id),
-        })
-    }
-
-    /// [`Ports::image_input`] when the stage's entry lists `boundary`, else `None`.
-    pub fn optional_image_input(
-        &self,
-        boundary: &Boundary<[u8], ImageHeader>,
-    ) -> Result<Option<ImageInput>, RuntimeError> {
-        self.has(false, *boundary).then(|| self.image_input(boundary)).transpose()
     }
 }
 
-/// Publishes `T` and wakes the boundary's subscribers.
-pub struct Output<T: Debug + ZeroCopySend + 'static> {
-    publisher: Publisher<ipc::Service, T, ()>,
+/// What a port carries: a fixed-size message (its user header `()`), or the bytes of an image
+/// (its user header [`ImageHeader`]). iceoryx2 opens and receives the two shapes through
+/// different calls; this is where the one generic [`Input`] and [`Output`] pick the right one.
+pub trait Payload: Debug + IceoryxSend + 'static {
+    /// The user header every sample carries.
+    type Header: Debug + ZeroCopySend + 'static;
+
+    /// Opens (or creates) the boundary's service with its QoS.
+    fn open_service(
+        node: &Node<ipc::Service>,
+        instance: &str,
+        boundary: &Boundary<Self, Self::Header>,
+    ) -> Result<PortFactory<ipc::Service, Self, Self::Header>, TransportError>;
+
+    /// The next queued sample, oldest first.
+    fn receive(
+        subscriber: &Subscriber<ipc::Service, Self, Self::Header>,
+    ) -> Result<Option<Sample<ipc::Service, Self, Self::Header>>, ReceiveError>;
+}
+
+impl<T: Debug + ZeroCopySend + 'static> Payload for T {
+    type Header = ();
+
+    fn open_service(
+        node: &Node<ipc::Service>,
+        instance: &str,
+        boundary: &Boundary<T>,
+    ) -> Result<PortFactory<ipc::Service, T, ()>, TransportError> {
+        reachline_wire::open_message_service(node, instance, boundary)
+    }
+
+    fn receive(
+        subscriber: &Subscriber<ipc::Service, T, ()>,
+    ) -> Result<Option<Sample<ipc::Service, T, ()>>, ReceiveError> {
+        subscriber.receive()
+    }
+}
+
+impl Payload for [u8] {
+    type Header = ImageHeader;
+
+    fn open_service(
+        node: &Node<ipc::Service>,
+        instance: &str,
+        boundary: &Boundary<[u8], ImageHeader>,
+    ) -> Result<PortFactory<ipc::Service, [u8], ImageHeader>, TransportError> {
+        reachline_wire::open_image_service(node, instance, boundary)
+    }
+
+    fn receive(
+        subscriber: &Subscriber<ipc::Service, [u8], ImageHeader>,
+    ) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, ReceiveError> {
+        subscriber.receive()
+    }
+}
+
+/// Publishes on a boundary and wakes its subscribers; every send is counted.
+pub struct Output<P: Payload + ?Sized> {
+    publisher: Publisher<ipc::Service, P, P::Header>,
     notifier: Notifier<ipc::Service>,
     boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
+/// Publishes images loaned from shared memory ([`Output::loan_zeroed`], [`Output::loan_copied`]).
+pub type ImageOutput = Output<[u8]>;
+
+impl<P: Payload + ?Sized> Output<P> {
+    /// Wakes the subscribers to what was sent.
+    pub fn notify(&self) -> Result<(), RuntimeError> {
+        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
+        Ok(())
+    }
+
+    /// Tells the subscribers nothing more will come.
+    pub fn end(&self) -> Result<(), RuntimeError> {
+        self.notifier
+            .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
+            .map_err(|e| TransportError::new(format!("notify end of stream on {}", self.boundary), e))?;
+        Ok(())
+    }
+
+    /// The boundary.
+    pub fn boundary(&self) -> BoundaryId {
+        self.boundary
+    }
+}
+
+impl<T: Payload<Header = ()> + ZeroCopySend + Copy> Output<T> {
     /// Writes `value` once into shared memory, sends it and notifies.
     pub fn send(&self, value: T) -> Result<(), RuntimeError> {
         self.send_unnotified(value)?;
@@ -324,51 +384,64 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
         bump(&self.traffic.sent);
         Ok(())
     }
+}
 
-    /// Wakes the subscribers to what was sent.
-    pub fn notify(&self) -> Result<(), RuntimeError> {
-        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
-        Ok(())
+impl Output<[u8]> {
+    /// Loans an image of `len` bytes from shared memory, every byte zero.
+    pub fn loan_zeroed(&self, len: usize) -> Result<ImageLoan<'_>, RuntimeError> {
+        let sample = self.loan_uninit(len)?.write_from_fn(|_| 0);
+        Ok(ImageLoan { sample, output: self })
     }
 
-    /// Tells the subscribers nothing more will come.
-    pub fn end(&self) -> Result<(), RuntimeError> {
-        end(&self.notifier, self.boundary)
+    /// Loans an image from shared memory holding a copy of `bytes`: one write of each byte,
+    /// where [`Output::loan_zeroed`] and then filling it writes each twice.
+    pub fn loan_copied(&self, bytes: &[u8]) -> Result<ImageLoan<'_>, RuntimeError> {
+        let sample = self.loan_uninit(bytes.len())?.write_from_slice(bytes);
+        Ok(ImageLoan { sample, output: self })
+    }
+
+    fn loan_uninit(
+        &self,
+        len: usize,
+    ) -> Result<SampleMutUninit<ipc::Service, [MaybeUninit<u8>], ImageHeader>, RuntimeError> {
+        Ok(self
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(|e| TransportError::new(format!("loan {len} bytes on {}", self.boundary), e))?)
     }
 }
 
-fn end(notifier: &Notifier<ipc::Service>, boundary: BoundaryId) -> Result<(), RuntimeError> {
-    notifier
-        .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
-        .map_err(|e| TransportError::new(format!("notify end of stream on {boundary}"), e))?;
-    Ok(())
+/// An image being written in shared memory. [`ImageLoan::send`] sends, counts and wakes the
+/// subscribers in one step, so no caller can send an image that is not counted or not
+/// notified; dropped unsent, the memory goes back to the publisher.
+pub struct ImageLoan<'a> {
+    sample: SampleMut<ipc::Service, [u8], ImageHeader>,
+    output: &'a Output<[u8]>,
 }
 
-/// Publishes images loaned from shared memory.
-pub struct ImageOutput {
-    /// The publisher; loan with `loan_slice_uninit`, then [`ImageOutput::sent`] after sending.
-    pub publisher: Publisher<ipc::Service, [u8], ImageHeader>,
-    notifier: Notifier<ipc::Service>,
-    boundary: BoundaryId,
-    traffic: Rc<Traffic>,
-}
-
-impl ImageOutput {
-    /// Wakes the subscribers after a send.
-    pub fn sent(&self) -> Result<(), RuntimeError> {
-        bump(&self.traffic.sent);
-        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
-        Ok(())
+impl ImageLoan<'_> {
+    /// The image's bytes.
+    pub fn payload_mut(&mut self) -> &mut [u8] {
+        self.sample.payload_mut()
     }
 
-    /// Tells the subscribers nothing more will come.
-    pub fn end(&self) -> Result<(), RuntimeError> {
-        end(&self.notifier, self.boundary)
+    /// The image's header.
+    pub fn header(&self) -> &ImageHeader {
+        self.sample.user_header()
     }
 
-    /// The boundary.
-    pub fn boundary(&self) -> BoundaryId {
-        self.boundary
+    /// The image's header, to write.
+    pub fn header_mut(&mut self) -> &mut ImageHeader {
+        self.sample.user_header_mut()
+    }
+
+    /// Sends the image, counts it and wakes the subscribers.
+    pub fn send(self) -> Result<(), RuntimeError> {
+        let out = self.output;
+        let _span = tracing::trace_span!("send", boundary = out.boundary.name()).entered();
+        self.sample.send().map_err(|e| TransportError::new(format!("send on {}", out.boundary), e))?;
+        bump(&out.traffic.sent);
+        out.notify()
     }
 }
 
@@ -386,90 +459,65 @@ pub trait Wake {
     fn boundary_id(&self) -> BoundaryId;
 }
 
-macro_rules! wake_impl {
-    ($t:ty $(, $g:ident)?) => {
-        impl$(<$g: Debug + ZeroCopySend + 'static>)? Wake for $t {
-            fn listener(&self) -> &Listener<ipc::Service> {
-                &self.listener
-            }
-            fn take_events(&self) -> Result<(), RuntimeError> {
-                let ended = &self.ended;
-                self.listener
-                    .try_wait(|event| {
-                        if event.id.as_value() == END_OF_STREAM {
-                            ended.set(true);
-                        }
-                    })
-                    .map_err(|e| TransportError::new(format!("wait on {}", self.boundary), e))?;
-                Ok(())
-            }
-            fn ended(&self) -> bool {
-                self.ended.get()
-            }
-            fn received(&self) -> u64 {
-                self.traffic.received.get()
-            }
-            fn boundary_id(&self) -> BoundaryId {
-                self.boundary
-            }
-        }
-    };
-}
-
-/// One receive on `boundary`, of fixed-size messages or of images alike: a `receive` span
-/// (marked `empty` when the queue was), the sample counted, iceoryx2's error kept as the source.
-fn traced_receive<S>(
-    boundary: BoundaryId,
-    traffic: &Traffic,
-    receive: impl FnOnce() -> Result<Option<S>, iceoryx2::port::ReceiveError>,
-) -> Result<Option<S>, RuntimeError> {
-    let span = tracing::trace_span!("receive", boundary = boundary.name(), empty = Empty).entered();
-    let sample = receive().map_err(|e| TransportError::new(format!("receive on {boundary}"), e))?;
-    match sample {
-        Some(_) => bump(&traffic.received),
-        None => {
-            span.record("empty", true);
-        }
+impl<P: Payload + ?Sized> Wake for Input<P> {
+    fn listener(&self) -> &Listener<ipc::Service> {
+        &self.listener
     }
-    Ok(sample)
-}
-
-/// Receives `T` from a boundary.
-pub struct Input<T: Debug + ZeroCopySend + 'static> {
-    subscriber: Subscriber<ipc::Service, T, ()>,
-    listener: Listener<ipc::Service>,
-    ended: Cell<bool>,
-    boundary: BoundaryId,
-    traffic: Rc<Traffic>,
-}
-
-impl<T: Debug + ZeroCopySend + 'static> Input<T> {
-    /// The next queued sample, oldest first; `None` when the queue is empty.
-    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, RuntimeError> {
-        traced_receive(self.boundary, &self.traffic, || self.subscriber.receive())
+    fn take_events(&self) -> Result<(), RuntimeError> {
+        let ended = &self.ended;
+        self.listener
+            .try_wait(|event| {
+                if event.id.as_value() == END_OF_STREAM {
+                    ended.set(true);
+                }
+            })
+            .map_err(|e| TransportError::new(format!("wait on {}", self.boundary), e))?;
+        Ok(())
     }
-
-    /// The boundary.
-    pub fn boundary(&self) -> BoundaryId {
+    fn ended(&self) -> bool {
+        self.ended.get()
+    }
+    fn received(&self) -> u64 {
+        self.traffic.received.get()
+    }
+    fn boundary_id(&self) -> BoundaryId {
         self.boundary
     }
 }
-wake_impl!(Input<T>, T);
 
-/// Receives images from a boundary.
-pub struct ImageInput {
-    subscriber: Subscriber<ipc::Service, [u8], ImageHeader>,
+/// Receives from a boundary: fixed-size messages, or images ([`ImageInput`]).
+pub struct Input<P: Payload + ?Sized> {
+    subscriber: Subscriber<ipc::Service, P, P::Header>,
     listener: Listener<ipc::Service>,
     ended: Cell<bool>,
     boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
 
-impl ImageInput {
-    /// The newest queued image, releasing the older ones unread (counted as `superseded`):
+/// Receives images.
+pub type ImageInput = Input<[u8]>;
+
+impl<P: Payload + ?Sized> Input<P> {
+    /// The next queued sample, oldest first; `None` when the queue is empty. The receive is a
+    /// `receive` span (marked `empty` when the queue was), and a sample found is counted.
+    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, P, P::Header>>, RuntimeError> {
+        let boundary = self.boundary;
+        let span = tracing::trace_span!("receive", boundary = boundary.name(), empty = Empty).entered();
+        let sample =
+            P::receive(&self.subscriber).map_err(|e| TransportError::new(format!("receive on {boundary}"), e))?;
+        match sample {
+            Some(_) => bump(&self.traffic.received),
+            None => {
+                span.record("empty", true);
+            }
+        }
+        Ok(sample)
+    }
+
+    /// The newest queued sample, releasing the older ones unread (counted as `superseded`):
     /// for a stage slower than its camera, the frame closest to now is the only one worth its
     /// work, and its latency stays one work time however far behind the camera is.
-    pub fn receive_newest(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, RuntimeError> {
+    pub fn receive_newest(&self) -> Result<Option<Sample<ipc::Service, P, P::Header>>, RuntimeError> {
         let mut newest = self.receive()?;
         if newest.is_some() {
             while let Some(next) = self.receive()? {
@@ -480,17 +528,11 @@ impl ImageInput {
         Ok(newest)
     }
 
-    /// The next queued image, oldest first.
-    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [u8], ImageHeader>>, RuntimeError> {
-        traced_receive(self.boundary, &self.traffic, || self.subscriber.receive())
-    }
-
     /// The boundary.
     pub fn boundary(&self) -> BoundaryId {
         self.boundary
     }
 }
-wake_impl!(ImageInput);
 
 /// Why a stage's wait loop stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -604,14 +646,14 @@ mod tests {
     fn receive_newest_takes_the_last_frame_queued_and_counts_the_rest() {
         let instance = format!("t-newest-{}", std::process::id());
         let ports = Ports::new(&instance, "stage").unwrap();
-        let input = ports.image_input(&FRAMES).unwrap();
+        let input = ports.input(&FRAMES).unwrap();
         let output = ports.image_output(&FRAMES, 12).unwrap();
         let optical = FrameName::new("camera_optical").unwrap();
         for seq in 1..=3u64 {
-            let mut frame = output.publisher.loan_slice_uninit(12).unwrap().write_from_fn(|i| (seq as usize + i) as u8);
-            *frame.user_header_mut() = ImageHeader::packed(Header::new(seq, 0, optical), 2, 2, Encoding::Rgb8, 0.0);
+            let bytes: Vec<u8> = (0..12).map(|i| (seq as usize + i) as u8).collect();
+            let mut frame = output.loan_copied(&bytes).unwrap();
+            *frame.header_mut() = ImageHeader::packed(Header::new(seq, 0, optical), 2, 2, Encoding::Rgb8, 0.0);
             frame.send().unwrap();
-            output.sent().unwrap();
         }
         let newest = input.receive_newest().unwrap().expect("a frame");
         assert_eq!(newest.user_header().header.seq, 3);

@@ -44,8 +44,10 @@ use serde::Deserialize;
 use crate::metric::{Counter, Group};
 
 use crate::math::{isometry, pose};
-use crate::ports::{Wake, run_until_end};
-use crate::{Clock, Ports, StageError, Stats};
+use crate::ports::{ImageInput, Input, Output, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Checked, Checks, StageSpec};
+use crate::{Clock, Kind, Ports, StageError, Stats};
 
 /// Which `X_WB` a frame's points are placed with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,56 +158,88 @@ struct Waiting {
     received_ns: i64,
 }
 
-/// Runs backproject until its inputs end or a signal arrives.
-pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
-    let depth_in = ports.image_input(&DEPTH)?;
-    let detections_in = ports.input(&DETECTIONS)?;
-    let state_in = ports.input(&STATE)?;
-    let extrinsic_in = ports.input(&EXTRINSIC)?;
-    let points_out = ports.output(&POINTS)?;
-    let mut frames = Frames::new(config)?;
-    let mut waiting: VecDeque<Waiting> = VecDeque::new();
-    let mut stats = Stats::default();
-    // The extrinsic is needed for every point: wait (up to 10 s) for refine to serve one before
-    // saying ready, so the first frames are not all unresolved.
-    let deadline = clock.now_ns() + 10_000_000_000;
-    while frames.extrinsic_version == 0 && clock.now_ns() < deadline {
-        extrinsic_in
-            .listener()
-            .timed_wait(|_| {}, core::time::Duration::from_millis(100))
-            .map_err(|e| reachline_wire::TransportError::new("wait for the first extrinsic", e))?;
-        while let Some(sample) = extrinsic_in.receive()? {
-            frames.apply_extrinsic(sample.payload(), &mut stats)?;
-        }
-    }
-    if frames.extrinsic_version == 0 {
-        eprintln!("backproject: no extrinsic after 10 s; points stay unresolved until one arrives");
-    }
-    ready();
+/// The backproject stage.
+pub struct Backproject {
+    config: Config,
+    frames: Frames,
+    waiting: VecDeque<Waiting>,
+}
 
-    // The hop's receive is when the work on the frame starts: a wait for depth lies between the
-    // wake-up and the receive, apart from the stage's work.
-    let place_and_send = |w: Waiting, stats: &mut Stats, frames: &Frames| -> Result<(), StageError> {
-        let _span = tracing::info_span!("backproject", seq = w.detections.header.seq).entered();
-        let start_ns = clock.now_ns();
-        let mut points = frames.place(config, &w.detections, stats)?;
-        points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, start_ns, clock.now_ns())?;
-        points_out.send(points)?;
-        stats.count(Counter::Frames, 1);
-        Ok(())
-    };
-    let inputs: [&dyn Wake; 4] = [&depth_in, &detections_in, &state_in, &extrinsic_in];
-    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |woke_ns, stats| {
-        while let Some(sample) = extrinsic_in.receive()? {
+/// Backproject's ports.
+pub struct Io {
+    depth_in: ImageInput,
+    detections_in: Input<Detections>,
+    state_in: Input<RobotState>,
+    extrinsic_in: Input<Extrinsic>,
+    points_out: Output<Points>,
+}
+
+impl Checks for Backproject {
+    /// The camera file's image size, which the frames must have.
+    fn check(config: &Config, _: &StageSpec) -> Result<Checked, StageError> {
+        let size = (config.camera.width(), config.camera.height());
+        Ok(Checked { frames: None, camera: Some((size, config.camera_file.clone())) })
+    }
+}
+
+impl Stage for Backproject {
+    const KIND: Kind = Kind::Backproject;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
+    }
+
+    fn open(config: Config, ports: &Ports, cx: &Context<'_>, stats: &mut Stats) -> Result<(Self, Io), StageError> {
+        let io = Io {
+            depth_in: ports.input(&DEPTH)?,
+            detections_in: ports.input(&DETECTIONS)?,
+            state_in: ports.input(&STATE)?,
+            extrinsic_in: ports.input(&EXTRINSIC)?,
+            points_out: ports.output(&POINTS)?,
+        };
+        let mut frames = Frames::new(&config)?;
+        // The extrinsic is needed for every point: wait (up to 10 s) for refine to serve one
+        // before saying ready, so the first frames are not all unresolved.
+        let deadline = cx.clock.now_ns() + 10_000_000_000;
+        while frames.extrinsic_version == 0 && cx.clock.now_ns() < deadline {
+            io.extrinsic_in
+                .listener()
+                .timed_wait(|_| {}, core::time::Duration::from_millis(100))
+                .map_err(|e| reachline_wire::TransportError::new("wait for the first extrinsic", e))?;
+            while let Some(sample) = io.extrinsic_in.receive()? {
+                frames.apply_extrinsic(sample.payload(), stats)?;
+            }
+        }
+        if frames.extrinsic_version == 0 {
+            eprintln!("backproject: no extrinsic after 10 s; points stay unresolved until one arrives");
+        }
+        Ok((Backproject { config, frames, waiting: VecDeque::new() }, io))
+    }
+
+    fn inputs(io: &Io) -> Vec<&dyn Wake> {
+        vec![&io.depth_in, &io.detections_in, &io.state_in, &io.extrinsic_in]
+    }
+
+    fn outputs(io: &Io) -> Vec<&dyn Ending> {
+        vec![&io.points_out]
+    }
+
+    fn process(&mut self, io: &Io, cx: &Context<'_>, woke_ns: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        let Backproject { config, frames, waiting } = self;
+        let clock = cx.clock;
+        while let Some(sample) = io.extrinsic_in.receive()? {
             frames.apply_extrinsic(sample.payload(), stats)?;
         }
-        while let Some(sample) = state_in.receive()? {
+        while let Some(sample) = io.state_in.receive()? {
             frames.apply_state(sample.payload(), stats);
         }
-        while let Some(sample) = depth_in.receive()? {
+        while let Some(sample) = io.depth_in.receive()? {
             frames.hold_depth(config, sample, clock.now_ns(), stats);
         }
-        while let Some(sample) = detections_in.receive()? {
+        while let Some(sample) = io.detections_in.receive()? {
             let received_ns = clock.now_ns();
             match sample.payload().validate() {
                 Ok(()) => waiting.push_back(Waiting { detections: *sample.payload(), woke_ns, received_ns }),
@@ -215,7 +249,7 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
         while let Some(w) = waiting.pop_front() {
             let waited_ns = clock.now_ns() - w.received_ns;
             let seq = w.detections.header.seq;
-            if !depth_settled(seq, frames.depth_seen, depth_in.ended(), waiting.len() + 1, waited_ns) {
+            if !depth_settled(seq, frames.depth_seen, io.depth_in.ended(), waiting.len() + 1, waited_ns) {
                 waiting.push_front(w);
                 break;
             }
@@ -224,16 +258,37 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             } else if frames.depth_arrived_after(seq, w.received_ns) {
                 stats.count(Counter::DetectionsWaitedForDepth, 1);
             }
-            place_and_send(w, stats, &frames)?;
+            place_and_send(config, frames, w, io, clock, stats)?;
+        }
+        Ok(Progress::Continue)
+    }
+
+    /// A signal stops the loop with detections maybe still waiting: they go on with what there is.
+    fn finish(mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        while let Some(w) = self.waiting.pop_front() {
+            place_and_send(&self.config, &self.frames, w, io, cx.clock, stats)?;
         }
         Ok(())
-    })?;
-    // A signal stops the loop with detections maybe still waiting: they go on with what there is.
-    while let Some(w) = waiting.pop_front() {
-        place_and_send(w, &mut stats, &frames)?;
     }
-    points_out.end()?;
-    Ok(stats)
+}
+
+/// Places a frame's detections and sends its points. The hop's receive is when the work on the
+/// frame starts: a wait for depth lies between the wake-up and the receive, apart from the work.
+fn place_and_send(
+    config: &Config,
+    frames: &Frames,
+    w: Waiting,
+    io: &Io,
+    clock: &dyn Clock,
+    stats: &mut Stats,
+) -> Result<(), StageError> {
+    let _span = tracing::info_span!("backproject", seq = w.detections.header.seq).entered();
+    let start_ns = clock.now_ns();
+    let mut points = frames.place(config, &w.detections, stats)?;
+    points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, start_ns, clock.now_ns())?;
+    io.points_out.send(points)?;
+    stats.count(Counter::Frames, 1);
+    Ok(())
 }
 
 /// A depth frame borrowed from shared memory.

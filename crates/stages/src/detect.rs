@@ -14,9 +14,11 @@ use reachline_detect::{Blob, ColourBlobs};
 use reachline_wire::service::{DETECTIONS, FRAMES};
 use reachline_wire::{Detection, Detections, Encoding, StageId};
 
+use crate::Checks;
 use crate::metric::{Counter, Group};
-use crate::ports::run_until_end;
-use crate::{Clock, Ports, StageError, Stats};
+use crate::ports::{ImageInput, Output, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Kind, Ports, StageError, Stats};
 
 /// The detect stage's config: the detector.
 pub struct Config {
@@ -31,20 +33,46 @@ impl Config {
     }
 }
 
-/// Runs detect until its input ends or a signal arrives.
-pub fn run(
-    config: &mut Config,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    let detector = &mut config.detector;
-    let frames_in = ports.image_input(&FRAMES)?;
-    let detections_out = ports.output(&DETECTIONS)?;
-    let mut blobs: Vec<Blob> = Vec::with_capacity(Detections::CAPACITY);
-    let mut stats = Stats::default();
-    ready();
-    run_until_end::<StageError>(clock, ports, &[&frames_in], &mut stats, |woke, stats| {
+/// The detect stage.
+pub struct Detect {
+    detector: ColourBlobs,
+    blobs: Vec<Blob>,
+}
+
+/// Detect's ports.
+pub struct Io {
+    frames_in: ImageInput,
+    detections_out: Output<Detections>,
+}
+
+impl Checks for Detect {}
+
+impl Stage for Detect {
+    const KIND: Kind = Kind::Detect;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
+    }
+
+    fn open(config: Config, ports: &Ports, _: &Context<'_>, _: &mut Stats) -> Result<(Self, Io), StageError> {
+        let io = Io { frames_in: ports.input(&FRAMES)?, detections_out: ports.output(&DETECTIONS)? };
+        Ok((Detect { detector: config.detector, blobs: Vec::with_capacity(Detections::CAPACITY) }, io))
+    }
+
+    fn inputs(io: &Io) -> Vec<&dyn Wake> {
+        vec![&io.frames_in]
+    }
+
+    fn outputs(io: &Io) -> Vec<&dyn Ending> {
+        vec![&io.detections_out]
+    }
+
+    fn process(&mut self, io: &Io, cx: &Context<'_>, woke: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        let Detect { detector, blobs } = self;
+        let (Io { frames_in, detections_out }, clock) = (io, cx.clock);
         // Newest first: behind a faster camera, older frames are released unread.
         while let Some(sample) = frames_in.receive_newest()? {
             let _span = tracing::info_span!("detect", seq = sample.user_header().header.seq).entered();
@@ -59,7 +87,7 @@ pub fn run(
                 continue;
             }
             let mut out = Detections::new(image.header);
-            match detector.detect(sample.payload(), image.width, image.height, image.stride_bytes, &mut blobs) {
+            match detector.detect(sample.payload(), image.width, image.height, image.stride_bytes, blobs) {
                 Ok(()) => {
                     for b in blobs.iter().take(Detections::CAPACITY) {
                         out.push(Detection {
@@ -85,8 +113,6 @@ pub fn run(
             out.header.trail.push_woken_hop(StageId::DETECT, woke, recv, clock.now_ns())?;
             detections_out.send(out)?;
         }
-        Ok(())
-    })?;
-    detections_out.end()?;
-    Ok(stats)
+        Ok(Progress::Continue)
+    }
 }

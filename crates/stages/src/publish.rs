@@ -22,8 +22,10 @@ use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure, SeriesId};
 
-use crate::ports::{Input, Wake, run_until_end};
-use crate::{Clock, Ports, RunLimits, StageError, Stats};
+use crate::Checks;
+use crate::ports::{Input, Output, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Kind, Ports, StageError, Stats};
 
 /// The publish stage's config.
 #[derive(Debug, Clone)]
@@ -53,33 +55,67 @@ struct Placed {
     extrinsic_version: u32,
 }
 
-/// Runs publish until its inputs end or a signal arrives.
-pub fn run(
-    config: &Config,
-    limits: &RunLimits,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    let verdicts_in = ports.input(&VERDICTS)?;
-    let truth_in: Option<Input<GroundTruth>> = if config.score { ports.optional_input(&TRUTH)? } else { None };
-    let targets_out = ports.output(&TARGETS)?;
-    let mut stats = Stats::default();
-    let mut placed: BTreeMap<u64, Vec<Placed>> = BTreeMap::new();
-    let mut truths: BTreeMap<u64, GroundTruth> = BTreeMap::new();
-    ready();
+/// The publish stage.
+pub struct Publish {
+    latency_budget_ns: i64,
+    placed: BTreeMap<u64, Vec<Placed>>,
+    truths: BTreeMap<u64, GroundTruth>,
+    /// The wake-up's targets with their verdicts, for [`Stage::postprocess`].
+    done: Vec<(Target, Verdict)>,
+}
 
-    let mut inputs: Vec<&dyn Wake> = vec![&verdicts_in];
-    if let Some(t) = &truth_in {
-        inputs.push(t);
+/// Publish's ports.
+pub struct Io {
+    verdicts_in: Input<Target>,
+    truth_in: Option<Input<GroundTruth>>,
+    targets_out: Output<Target>,
+}
+
+impl Checks for Publish {}
+
+impl Stage for Publish {
+    const KIND: Kind = Kind::Publish;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
     }
-    // Targets go out first; their statistics wait until the batch is sent, so no target waits
-    // for another's bookkeeping. The first sample of each of publish's 20-odd series allocates
-    // its histogram: that held the run's first target 3.3 ms, and publish's work p50 was 17 µs
-    // where the send alone is 3.
-    let mut done: Vec<(Target, Verdict)> = Vec::new();
-    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |woke, stats| {
-        while let Some(sample) = verdicts_in.receive()? {
+
+    fn open(config: Config, ports: &Ports, cx: &Context<'_>, _: &mut Stats) -> Result<(Self, Io), StageError> {
+        let io = Io {
+            verdicts_in: ports.input(&VERDICTS)?,
+            truth_in: if config.score { ports.optional_input(&TRUTH)? } else { None },
+            targets_out: ports.output(&TARGETS)?,
+        };
+        let publish = Publish {
+            latency_budget_ns: cx.limits.latency_budget_ns,
+            placed: BTreeMap::new(),
+            truths: BTreeMap::new(),
+            done: Vec::new(),
+        };
+        Ok((publish, io))
+    }
+
+    fn inputs(io: &Io) -> Vec<&dyn Wake> {
+        let mut inputs: Vec<&dyn Wake> = vec![&io.verdicts_in];
+        if let Some(t) = &io.truth_in {
+            inputs.push(t);
+        }
+        inputs
+    }
+
+    fn outputs(io: &Io) -> Vec<&dyn Ending> {
+        vec![&io.targets_out]
+    }
+
+    /// Targets go out here; their statistics wait for [`Stage::postprocess`], so no target
+    /// waits for another's bookkeeping (the first sample of each of publish's series allocates
+    /// its histogram).
+    fn process(&mut self, io: &Io, cx: &Context<'_>, woke: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        let clock = cx.clock;
+        while let Some(sample) = io.verdicts_in.receive()? {
             let _span = tracing::info_span!("publish", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
             let target = sample.payload();
@@ -88,27 +124,31 @@ pub fn run(
                 continue;
             }
             let mut verdict = target.verdict()?;
-            if truth_in.is_some()
+            if io.truth_in.is_some()
                 && !matches!(verdict, Verdict::InvalidDepth | Verdict::UnresolvedTransform | Verdict::InvalidInput)
             {
-                placed.entry(target.header.seq).or_default().push(Placed {
+                self.placed.entry(target.header.seq).or_default().push(Placed {
                     detection_index: target.detection_index,
                     p_WT: target.p_WT,
                     extrinsic_version: target.extrinsic_version,
                 });
             }
             let age = recv - target.header.capture_ns;
-            if verdict == Verdict::Reachable && age > limits.latency_budget_ns {
+            if verdict == Verdict::Reachable && age > self.latency_budget_ns {
                 verdict = Verdict::Stale;
             }
             let mut out = *target;
             if verdict == Verdict::Reachable {
                 out.header.trail.push_woken_hop(StageId::PUBLISH, woke, recv, clock.now_ns())?;
-                targets_out.send(out)?;
+                io.targets_out.send(out)?;
             }
-            done.push((out, verdict));
+            self.done.push((out, verdict));
         }
-        for (target, verdict) in done.drain(..) {
+        Ok(Progress::Continue)
+    }
+
+    fn postprocess(&mut self, io: &Io, _: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        for (target, verdict) in self.done.drain(..) {
             for hop in target.header.trail.per_hop(target.header.capture_ns) {
                 sample_hop(stats, hop);
             }
@@ -122,24 +162,26 @@ pub fn run(
             let first_send = target.header.trail.hops().first().map_or(target.header.capture_ns, |h| h.send_ns);
             stats.sample(Measure::PipelineUs, (send_ns - first_send) as f64 * 1e-3);
         }
-        if let Some(input) = &truth_in {
+        if let Some(input) = &io.truth_in {
             while let Some(sample) = input.receive()? {
                 let truth = sample.payload();
                 match truth.validate() {
                     Ok(()) => {
-                        truths.insert(truth.header.seq, *truth);
+                        self.truths.insert(truth.header.seq, *truth);
                     }
                     Err(e) => stats.label(Group::RejectedTruth, e.label()),
                 }
             }
         }
-        score(&mut placed, &mut truths, stats);
+        score(&mut self.placed, &mut self.truths, stats);
         Ok(())
-    })?;
-    score(&mut placed, &mut truths, &mut stats);
-    stats.count(Counter::UnscoredFrames, placed.len() as u64);
-    targets_out.end()?;
-    Ok(stats)
+    }
+
+    fn finish(mut self, _: &Io, _: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        score(&mut self.placed, &mut self.truths, stats);
+        stats.count(Counter::UnscoredFrames, self.placed.len() as u64);
+        Ok(())
+    }
 }
 
 /// Scores every frame that has both its placed points and its truth; forgets old unmatched ones.

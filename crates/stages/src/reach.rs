@@ -17,15 +17,17 @@ use nalgebra::{Isometry3, Point3};
 use reachline_frames::tree::FrameTree;
 use reachline_frames::{Base, Point, Stamp};
 use reachline_wire::service::{POINTS, VERDICTS};
-use reachline_wire::{FrameName, PointStatus, StageId, Target, Verdict};
+use reachline_wire::{FrameName, PointStatus, Points, StageId, Target, Verdict};
 use reachline_workspace::{ReasonCode, Workspace};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group};
 
+use crate::Checks;
 use crate::math::isometry;
-use crate::ports::run_until_end;
-use crate::{Clock, Ports, StageError, Stats};
+use crate::ports::{Input, Output, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Kind, Ports, StageError, Stats};
 
 /// The reach stage's config.
 pub struct Config {
@@ -74,14 +76,46 @@ impl Config {
     }
 }
 
-/// Runs reach until its input ends or a signal arrives.
-pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
-    let points_in = ports.input(&POINTS)?;
-    let verdicts_out = ports.output(&VERDICTS)?;
-    let world = FrameName::new("world")?;
-    let mut stats = Stats::default();
-    ready();
-    run_until_end::<StageError>(clock, ports, &[&points_in], &mut stats, |woke, stats| {
+/// The reach stage.
+pub struct Reach {
+    config: Config,
+    world: FrameName,
+}
+
+/// Reach's ports.
+pub struct Io {
+    points_in: Input<Points>,
+    verdicts_out: Output<Target>,
+}
+
+impl Checks for Reach {}
+
+impl Stage for Reach {
+    const KIND: Kind = Kind::Reach;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
+    }
+
+    fn open(config: Config, ports: &Ports, _: &Context<'_>, _: &mut Stats) -> Result<(Self, Io), StageError> {
+        let io = Io { points_in: ports.input(&POINTS)?, verdicts_out: ports.output(&VERDICTS)? };
+        Ok((Reach { config, world: FrameName::new("world")? }, io))
+    }
+
+    fn inputs(io: &Io) -> Vec<&dyn Wake> {
+        vec![&io.points_in]
+    }
+
+    fn outputs(io: &Io) -> Vec<&dyn Ending> {
+        vec![&io.verdicts_out]
+    }
+
+    fn process(&mut self, io: &Io, cx: &Context<'_>, woke: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        let (config, world, clock) = (&self.config, self.world, cx.clock);
+        let Io { points_in, verdicts_out } = io;
         while let Some(sample) = points_in.receive()? {
             let _span = tracing::info_span!("reach", seq = sample.payload().header.seq).entered();
             let recv = clock.now_ns();
@@ -148,15 +182,12 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 verdicts_out.send_unnotified(target)?;
                 stats.count(Counter::Verdicts, 1);
             }
-            // One wake-up for the frame's verdicts: a notification after each cost every later
-            // verdict a system call (reach's work p90 / p99 34 / 102 µs, now 22 / 40, at five
-            // points a frame).
+            // One wake-up for the frame's verdicts: a notification after each would cost every
+            // later verdict of the frame a system call.
             if points.count > 0 {
                 verdicts_out.notify()?;
             }
         }
-        Ok(())
-    })?;
-    verdicts_out.end()?;
-    Ok(stats)
+        Ok(Progress::Continue)
+    }
 }

@@ -36,15 +36,17 @@ use reachline_frames::tree::{FrameTree, Provenance};
 use reachline_frames::{Stamp, Transform};
 use reachline_handeye::{NoProgress, Options, PosePair, Setup, TranslationPrior, calibrate};
 use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
-use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, StageId};
+use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure};
 
+use crate::Checks;
 use crate::math::{isometry, pose};
 use crate::mount::{MountKeys, read_mount};
-use crate::ports::{Input, Wake, run_until_end};
-use crate::{Clock, Ports, StageError, Stats};
+use crate::ports::{Input, Output, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Clock, Kind, Ports, StageError, Stats};
 
 /// The refine stage's config.
 #[derive(Debug, Clone)]
@@ -131,24 +133,44 @@ impl Config {
     }
 }
 
-/// Runs refine until its inputs end or a signal arrives.
-pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn FnMut()) -> Result<Stats, StageError> {
-    let state_in = ports.input(&STATE)?;
-    let observations_in: Option<Input<Observation>> =
-        if config.calibrate { ports.optional_input(&OBSERVATIONS)? } else { None };
-    let extrinsic_out = ports.output(&EXTRINSIC)?;
-    let (body, optical) = (FrameName::new("base_link")?, FrameName::new("camera_optical")?);
-    let mut stats = Stats::default();
-    let mut version = 1u32;
-    let sent = std::cell::Cell::new(0u64); // every send, re-sends included (the recorder's denominator)
-    let publish = |X_BC: &Isometry3<f64>, version: u32, source: ExtrinsicSource, quality: [f64; 4], pairs: usize| {
-        sent.set(sent.get() + 1);
+/// The extrinsic refine serves: the pose, where it came from, its quality (std rotation deg,
+/// std translation m, rms rotation deg, rms translation m) and the pairs it was solved from.
+type Served = (Isometry3<f64>, ExtrinsicSource, [f64; 4], usize);
+
+/// The refine stage.
+pub struct Refine {
+    config: Config,
+    body: FrameName,
+    optical: FrameName,
+    version: u32,
+    current: Served,
+    /// Every send, re-sends included (the recorder's denominator).
+    sent: u64,
+    last_sent: i64,
+    published: Vec<serde_json::Value>,
+    tree: FrameTree,
+    waiting: VecDeque<Observation>,
+    pairs: Vec<PosePair>,
+    since_solve: usize,
+}
+
+/// Refine's ports.
+pub struct Io {
+    state_in: Input<RobotState>,
+    observations_in: Option<Input<Observation>>,
+    extrinsic_out: Output<Extrinsic>,
+}
+
+impl Refine {
+    fn send(&mut self, io: &Io, clock: &dyn Clock) -> Result<(), StageError> {
+        self.sent += 1;
+        let (X_BC, source, quality, pairs) = self.current;
         let now = clock.now_ns();
         let mut e = Extrinsic {
-            header: Header::new(u64::from(version), now, body),
-            child: optical,
-            X_BC: pose(X_BC),
-            version,
+            header: Header::new(u64::from(self.version), now, self.body),
+            child: self.optical,
+            X_BC: pose(&X_BC),
+            version: self.version,
             source: source as u32,
             pairs: pairs as u32,
             reserved: 0,
@@ -158,37 +180,75 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             rms_translation_m: quality[3],
         };
         e.header.trail.push_hop(StageId::REFINE, now, now)?;
-        extrinsic_out.send(e)?;
-        Ok::<(), StageError>(())
-    };
-    // iceoryx2 delivers a sample only to the subscribers connected when it is sent, so the current
-    // extrinsic is sent again every 100 ms (on the next wake-up): a backproject that starts, or
-    // restarts, after a version was sent still gets it.
-    let mut current = (config.initial, ExtrinsicSource::Config, [0.0; 4], 0usize);
-    publish(&current.0, version, current.1, current.2, current.3)?;
-    let mut last_sent = clock.now_ns();
-    let mut published = vec![extrinsic_json(&config.initial, version, "config", 0)];
-    let mut tree = FrameTree::new(0);
-    tree.add_dynamic("world", "base_link", 4096, Provenance::si("robot state stream"))?;
-    let mut waiting: VecDeque<Observation> = VecDeque::new();
-    let mut pairs: Vec<PosePair> = Vec::new();
-    let mut since_solve = 0usize;
-    ready();
-
-    let mut inputs: Vec<&dyn Wake> = vec![&state_in];
-    if let Some(o) = &observations_in {
-        inputs.push(o);
+        io.extrinsic_out.send(e)?;
+        self.last_sent = now;
+        Ok(())
     }
-    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |_, stats| {
-        if clock.now_ns() - last_sent >= 100_000_000 {
-            publish(&current.0, version, current.1, current.2, current.3)?;
-            last_sent = clock.now_ns();
+}
+
+impl Checks for Refine {}
+
+impl Stage for Refine {
+    const KIND: Kind = Kind::Refine;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
+    }
+
+    fn open(config: Config, ports: &Ports, cx: &Context<'_>, _: &mut Stats) -> Result<(Self, Io), StageError> {
+        let io = Io {
+            state_in: ports.input(&STATE)?,
+            observations_in: if config.calibrate { ports.optional_input(&OBSERVATIONS)? } else { None },
+            extrinsic_out: ports.output(&EXTRINSIC)?,
+        };
+        let mut tree = FrameTree::new(0);
+        tree.add_dynamic("world", "base_link", 4096, Provenance::si("robot state stream"))?;
+        let mut refine = Refine {
+            body: FrameName::new("base_link")?,
+            optical: FrameName::new("camera_optical")?,
+            version: 1,
+            current: (config.initial, ExtrinsicSource::Config, [0.0; 4], 0),
+            sent: 0,
+            last_sent: 0,
+            published: vec![extrinsic_json(&config.initial, 1, "config", 0)],
+            tree,
+            waiting: VecDeque::new(),
+            pairs: Vec::new(),
+            since_solve: 0,
+            config,
+        };
+        refine.send(&io, cx.clock)?;
+        Ok((refine, io))
+    }
+
+    fn inputs(io: &Io) -> Vec<&dyn Wake> {
+        let mut inputs: Vec<&dyn Wake> = vec![&io.state_in];
+        if let Some(o) = &io.observations_in {
+            inputs.push(o);
         }
-        while let Some(sample) = state_in.receive()? {
+        inputs
+    }
+
+    fn outputs(io: &Io) -> Vec<&dyn Ending> {
+        vec![&io.extrinsic_out]
+    }
+
+    fn process(&mut self, io: &Io, cx: &Context<'_>, _: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        let clock = cx.clock;
+        // iceoryx2 delivers a sample only to the subscribers connected when it is sent, so the
+        // current extrinsic is sent again every 100 ms (on the next wake-up): a backproject that
+        // starts, or restarts, after a version was sent still gets it.
+        if clock.now_ns() - self.last_sent >= 100_000_000 {
+            self.send(io, clock)?;
+        }
+        while let Some(sample) = io.state_in.receive()? {
             let s = sample.payload();
             match s.validate() {
                 Ok(()) => {
-                    let _ = tree.push_sample(
+                    let _ = self.tree.push_sample(
                         "world",
                         "base_link",
                         Stamp::from_nanos(s.header.capture_ns),
@@ -198,47 +258,64 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
                 Err(e) => stats.label(Group::RejectedState, e.label()),
             }
         }
-        let Some(input) = &observations_in else { return Ok(()) };
+        let Some(input) = &io.observations_in else { return Ok(Progress::Continue) };
         while let Some(sample) = input.receive()? {
             match sample.payload().validate() {
-                Ok(()) => waiting.push_back(*sample.payload()),
+                Ok(()) => self.waiting.push_back(*sample.payload()),
                 Err(e) => stats.label(Group::RejectedObservations, e.label()),
             }
         }
-        while let Some(obs) = waiting.front() {
-            match tree.lookup("world", "base_link", Stamp::from_nanos(obs.header.capture_ns)) {
+        self.pair_and_solve(io, clock, stats)?;
+        Ok(Progress::Continue)
+    }
+
+    fn finish(self, _: &Io, _: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        stats.count(Counter::ExtrinsicSent, self.sent);
+        stats.extra.insert("extrinsics".into(), serde_json::Value::Array(self.published));
+        Ok(())
+    }
+}
+
+impl Refine {
+    /// Pairs each waiting observation with the body's pose at its capture, and solves once
+    /// enough new pairs have come; an accepted solve is served at once.
+    fn pair_and_solve(&mut self, io: &Io, clock: &dyn Clock, stats: &mut Stats) -> Result<(), StageError> {
+        while let Some(obs) = self.waiting.front() {
+            match self.tree.lookup("world", "base_link", Stamp::from_nanos(obs.header.capture_ns)) {
                 Ok(lookup) => {
-                    pairs.push(PosePair {
+                    self.pairs.push(PosePair {
                         id: obs.header.seq.to_string(),
                         X_BG: Transform::from_isometry(lookup.pose),
                         X_CT: Transform::from_isometry(isometry(&obs.X_CT)),
                     });
-                    since_solve += 1;
+                    self.since_solve += 1;
                     stats.count(Counter::Pairs, 1);
-                    waiting.pop_front();
+                    self.waiting.pop_front();
                 }
                 // The state after the capture has not arrived yet: try again on the next wake-up,
                 // unless the observation is older than the buffer could ever cover.
                 Err(_) if clock.now_ns() - obs.header.capture_ns < 1_000_000_000 => break,
                 Err(_) => {
                     stats.label(Group::RejectedObservations, "no_state_at_capture");
-                    waiting.pop_front();
+                    self.waiting.pop_front();
                 }
             }
         }
-        if pairs.len() > config.max_pairs {
-            pairs.drain(..pairs.len() - config.max_pairs);
+        if self.pairs.len() > self.config.max_pairs {
+            self.pairs.drain(..self.pairs.len() - self.config.max_pairs);
         }
-        if pairs.len() >= config.min_pairs && since_solve >= config.solve_every.min(pairs.len()) {
-            since_solve = 0;
-            let _span = tracing::info_span!("solve", pairs = pairs.len()).entered();
+        if self.pairs.len() >= self.config.min_pairs
+            && self.since_solve >= self.config.solve_every.min(self.pairs.len())
+        {
+            self.since_solve = 0;
+            let _span = tracing::info_span!("solve", pairs = self.pairs.len()).entered();
             let started = clock.now_ns();
-            let t0 = config.initial.translation.vector;
+            let t0 = self.config.initial.translation.vector;
             let options = Options {
-                prior: Some(TranslationPrior { nominal_m: [t0.x, t0.y, t0.z], radius_m: config.max_offset_m }),
+                prior: Some(TranslationPrior { nominal_m: [t0.x, t0.y, t0.z], radius_m: self.config.max_offset_m }),
                 ..Options::default()
             };
-            let solved = calibrate(&pairs, Setup::EyeInHand, &options, &mut NoProgress);
+            let solved = calibrate(&self.pairs, Setup::EyeInHand, &options, &mut NoProgress);
             let quality = |c: &reachline_handeye::Calibration| {
                 c.uncertainty.as_ref().map(|u| {
                     let std_r = u.rotation_std_deg.iter().fold(0.0f64, |m, v| m.max(*v));
@@ -249,44 +326,40 @@ pub fn run(config: &Config, clock: &dyn Clock, ports: &Ports, ready: &mut dyn Fn
             match solved.as_ref().map(|c| (c, quality(c))) {
                 Ok((_, None)) => stats.label(Group::SolvesRefused, "undetermined_direction"),
                 Ok((_, Some((std_r, std_t))))
-                    if !(std_t <= config.accept_std_translation_m && std_r <= config.accept_std_rotation_deg) =>
+                    if !(std_t <= self.config.accept_std_translation_m
+                        && std_r <= self.config.accept_std_rotation_deg) =>
                 {
                     // Not yet determined well enough to act on: wait for more (and more varied) poses.
                     stats.label(Group::SolvesRefused, "uncertain");
                     eprintln!(
                         "refine: {} pairs: uncertainty {std_r:.3} deg / {:.1} mm is above the acceptance ({} deg / {} mm); waiting for more poses",
-                        pairs.len(),
+                        self.pairs.len(),
                         std_t * 1e3,
-                        config.accept_std_rotation_deg,
-                        config.accept_std_translation_m * 1e3
+                        self.config.accept_std_rotation_deg,
+                        self.config.accept_std_translation_m * 1e3
                     );
                 }
                 Ok((c, Some((std_r, std_t)))) => {
-                    version += 1;
-                    current = (
+                    self.version += 1;
+                    self.current = (
                         c.X,
                         ExtrinsicSource::Refined,
                         [std_r, std_t, c.rotation_rms_deg, c.translation_rms_m],
-                        pairs.len(),
+                        self.pairs.len(),
                     );
-                    publish(&current.0, version, current.1, current.2, current.3)?;
-                    last_sent = clock.now_ns();
-                    published.push(extrinsic_json(&c.X, version, "refined", pairs.len()));
+                    self.send(io, clock)?;
+                    self.published.push(extrinsic_json(&c.X, self.version, "refined", self.pairs.len()));
                     stats.count(Counter::Solves, 1);
                     stats.sample(Measure::SolveMs, (clock.now_ns() - started) as f64 * 1e-6);
                 }
                 Err(e) => {
                     stats.label(Group::SolvesRefused, "degenerate_or_failed");
-                    eprintln!("refine: {} pairs not enough yet: {e}", pairs.len());
+                    eprintln!("refine: {} pairs not enough yet: {e}", self.pairs.len());
                 }
             }
         }
         Ok(())
-    })?;
-    extrinsic_out.end()?;
-    stats.count(Counter::ExtrinsicSent, sent.get());
-    stats.extra.insert("extrinsics".into(), serde_json::Value::Array(published));
-    Ok(stats)
+    }
 }
 
 fn extrinsic_json(x: &Isometry3<f64>, version: u32, source: &str, pairs: usize) -> serde_json::Value {

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use reachline_config::ConfigError;
 use thiserror::Error;
 
-use crate::{Kind, Pipeline, StageError, StageSpec, backproject, detect, ingest, publish, reach, record, refine};
+use crate::{Checks, Pipeline, StageError, StageSpec, WithKind, dispatch};
 
 /// Why a pipeline file, or a stage config it names, is invalid.
 #[derive(Debug, Error)]
@@ -97,31 +97,16 @@ pub struct Checked {
     pub camera: Option<((u32, u32), PathBuf)>,
 }
 
-/// Checks a stage's config file the way the stage would load it, and that its source can serve
-/// the ports the pipeline gives it, without starting anything.
+/// Checks a stage's config file the way the stage would load it
+/// ([`Stage::load`](reachline_runtime::Stage::load)), and that its source can serve the ports
+/// the pipeline gives it ([`Checks::check`]), without starting anything.
 pub fn check_stage(spec: &StageSpec) -> Result<Checked, StageError> {
-    let path = spec.config.as_path();
-    let camera = |c: &reachline_camera::Camera, file: &Path| Some(((c.width(), c.height()), file.to_path_buf()));
-    match spec.kind {
-        Kind::Ingest => {
-            let source = ingest::Config::load(path)?.source;
-            match &source {
-                ingest::Source::Tum(_) => ingest::tum::check_ports(spec)?,
-                ingest::Source::Mcap(m) => ingest::mcap::check_ports(spec, &m.plan)?,
-                ingest::Source::Synthetic(_) => {}
-            }
-            Ok(Checked { frames: Some(source.frame_size()), camera: None })
+    struct Check<'a>(&'a StageSpec);
+    impl WithKind for Check<'_> {
+        type Out = Result<Checked, StageError>;
+        fn with<S: Checks>(self) -> Self::Out {
+            S::check(&S::load(&self.0.config)?, self.0)
         }
-        Kind::Detect => detect::Config::load(path).map(|_| Checked::default()),
-        Kind::Backproject => {
-            backproject::Config::load(path).map(|c| Checked { frames: None, camera: camera(&c.camera, &c.camera_file) })
-        }
-        Kind::Refine => refine::Config::load(path).map(|_| Checked::default()),
-        Kind::Reach => reach::Config::load(path).map(|_| Checked::default()),
-        Kind::Publish => publish::Config::load(path).map(|_| Checked::default()),
-        Kind::Record => record::Config::load(path).map(|c| Checked {
-            frames: None,
-            camera: c.camera.as_ref().zip(c.camera_file.as_deref()).and_then(|(cam, file)| camera(cam, file)),
-        }),
     }
+    dispatch(spec.kind, Check(spec))
 }

@@ -31,17 +31,18 @@ use reachline_config::ConfigError;
 use reachline_record::foxglove::{ImageEncoding, RawImage, decode_frame_transforms};
 use reachline_record::reachline::{DetectionsRecord, ObservationRecord, TruthRecord};
 use reachline_record::{FRAMES_METADATA, RECORDING_METADATA, Recording};
-use reachline_wire::service::{BoundaryId, DETECTIONS, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::service::{BoundaryId, DETECTIONS, OBSERVATIONS, TRUTH};
 use reachline_wire::{
     Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TransportError, TruthPoint,
 };
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 
-use super::{CameraOutputs, Frame, Timing};
+use super::{CameraOutputs, Frame, Io, Timing};
 use crate::metric::{Counter, Group, Measure};
 use crate::ports::{Input, Output, Wake};
-use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+use crate::stage::{Context, Progress};
+use crate::{Clock, Ports, StageError, StageSpec, Stats};
 
 /// The MCAP source's config: the recording, read and checked.
 #[derive(Debug, Clone)]
@@ -247,147 +248,195 @@ pub(crate) fn check_ports(spec: &StageSpec, plan: &Plan) -> Result<(), StageErro
     Ok(())
 }
 
-/// Plays the recording: every recorded frame (or `limits.frames`), or until SIGINT/SIGTERM.
-pub(crate) fn run(
-    common: &super::Config,
-    config: &Config,
-    spec: &StageSpec,
-    limits: &RunLimits,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    let plan = &config.plan;
-    check_ports(spec, plan)?;
-    let camera = CameraOutputs::open(ports, plan.width, plan.height)?;
-    let state_out = ports.output(&STATE)?;
-    let observations_out = ports.optional_output(&OBSERVATIONS)?;
-    let truth_out = ports.optional_output(&TRUTH)?;
-    let detections_in = ports.optional_input(&DETECTIONS)?;
-    let (world, base) = (FrameName::new("world")?, FrameName::new("base_link")?);
-    let mut stats = Stats::default();
-    stats.count(Counter::UnnumberedFrames, plan.unnumbered_frames as u64);
-    let frames = limits.frames.map_or(usize::MAX, |f| f as usize);
-    ready();
+/// A recording, replaying.
+pub struct Replay {
+    config: Config,
+    /// Frames to send (`usize::MAX`: the whole recording).
+    frames: usize,
+    /// The first item's recorded time, and when it is replayed on the clock.
+    t0: i64,
+    anchor: i64,
+    /// Delivery order: (delivery time, 0 state / 1 frame / 2 observation, item).
+    order: Vec<(i64, u8, usize)>,
+    /// The next entry of `order` to deliver.
+    cursor: usize,
+    /// The entries of `order` that are frames, and the next of them to copy.
+    frame_at: Vec<usize>,
+    next_frame: usize,
+    answered: u64,
+    sent_frames: usize,
+    state_seq: u64,
+    last_send_ns: i64,
+    last_copy_ns: i64,
+    world: FrameName,
+    base: FrameName,
+}
 
-    let t0 = plan.items[0].0;
-    let anchor = clock.now_ns() + common.start_delay_ns;
-    let replay = |t: i64| anchor + ((t - t0) as f64 / config.speed).round() as i64;
-    // Delivery order: a state when it is captured, a frame (and its observation) a camera
-    // latency after, so the states up to a frame's delivery precede it, as from the camera.
-    let mut order: Vec<(i64, u8, usize)> = plan
-        .items
-        .iter()
-        .enumerate()
-        .map(|(k, (capture, item))| match item {
-            Item::State(_) => (replay(*capture), 0, k),
-            Item::Frame { .. } => (replay(*capture) + common.camera_latency_ns, 1, k),
-            Item::Observation(_) => (replay(*capture) + common.camera_latency_ns, 2, k),
-        })
-        .collect();
-    order.sort_unstable();
-    let mut answered = 0u64;
-    let mut sent_frames = 0usize;
-    let mut state_seq = 0u64;
-    // Frames are copied into shared memory ahead of their delivery, as the synthetic camera
-    // renders ahead: `COPY_QUIET_NS` after the previous frame's send, so the stages have that
-    // frame to themselves first, or sooner when the next delivery is nearer than twice the last
-    // copy took. Copied at their turn among the states instead, 1280x720 frames came late.
-    let frame_at: Vec<usize> = (0..order.len()).filter(|&i| order[i].1 == 1).collect();
-    let mut next_frame = 0; // the next entry of `frame_at` to copy
-    let mut copied: Option<(usize, Frame, Frame)> = None;
-    let (mut last_send_ns, mut last_copy_ns) = (i64::MIN / 4, 0i64);
-    for &(deliver_ns, _, k) in &order {
-        if sent_frames >= frames || iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
-            break;
-        }
-        if copied.is_none()
-            && let Some(&at) = frame_at.get(next_frame)
-        {
-            let (frame_deliver_ns, _, frame_k) = order[at];
-            let copy_at = (last_send_ns + COPY_QUIET_NS).min(frame_deliver_ns - 2 * last_copy_ns);
-            if copy_at <= deliver_ns {
-                clock.sleep_until(copy_at);
-                let start = clock.now_ns();
-                copied = Some(copy_frame(plan, &camera, frame_k, replay(plan.items[frame_k].0))?);
-                last_copy_ns = clock.now_ns() - start;
-                stats.sample(Measure::CopyAheadMs, (frame_deliver_ns - clock.now_ns()) as f64 * 1e-6);
-                next_frame += 1;
+impl Replay {
+    /// Opens the ports the recording can serve; the first capture is `start_delay_ns` from now.
+    pub(crate) fn open(
+        (camera_latency_ns, start_delay_ns): (i64, i64),
+        config: Config,
+        ports: &Ports,
+        cx: &Context<'_>,
+        stats: &mut Stats,
+    ) -> Result<(Replay, Io), StageError> {
+        let plan = &config.plan;
+        check_ports(cx.spec, plan)?;
+        let io = Io::open(ports, plan.width, plan.height, true)?;
+        stats.count(Counter::UnnumberedFrames, plan.unnumbered_frames as u64);
+        let t0 = plan.items[0].0;
+        let anchor = cx.clock.now_ns() + start_delay_ns;
+        let replay = |t: i64| anchor + ((t - t0) as f64 / config.speed).round() as i64;
+        // Delivery order: a state when it is captured, a frame (and its observation) a camera
+        // latency after, so the states up to a frame's delivery precede it, as from the camera.
+        let mut order: Vec<(i64, u8, usize)> = plan
+            .items
+            .iter()
+            .enumerate()
+            .map(|(k, (capture, item))| match item {
+                Item::State(_) => (replay(*capture), 0, k),
+                Item::Frame { .. } => (replay(*capture) + camera_latency_ns, 1, k),
+                Item::Observation(_) => (replay(*capture) + camera_latency_ns, 2, k),
+            })
+            .collect();
+        order.sort_unstable();
+        let frame_at: Vec<usize> = (0..order.len()).filter(|&i| order[i].1 == 1).collect();
+        let replay = Replay {
+            frames: cx.limits.frames.map_or(usize::MAX, |f| f as usize),
+            t0,
+            anchor,
+            order,
+            cursor: 0,
+            frame_at,
+            next_frame: 0,
+            answered: 0,
+            sent_frames: 0,
+            state_seq: 0,
+            last_send_ns: i64::MIN / 4,
+            last_copy_ns: 0,
+            world: FrameName::new("world")?,
+            base: FrameName::new("base_link")?,
+            config,
+        };
+        Ok((replay, io))
+    }
+
+    /// The clock time a recorded time is replayed at.
+    fn replay(&self, t: i64) -> i64 {
+        self.anchor + ((t - self.t0) as f64 / self.config.speed).round() as i64
+    }
+
+    /// Delivers the recording up to and including its next frame: the states and observations
+    /// before it, and the truth for the detections come back.
+    ///
+    /// Frames are copied into shared memory ahead of their delivery, as the synthetic camera
+    /// renders ahead: `COPY_QUIET_NS` after the previous frame's send, so the stages have that
+    /// frame to themselves first, or sooner when the next delivery is nearer than twice the
+    /// last copy took. Copied at their turn among the states instead, 1280x720 frames came late.
+    pub(crate) fn frame(&mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<Progress, StageError> {
+        let clock = cx.clock;
+        // The frame copied ahead: loaned from the camera outputs, and sent within this call.
+        let mut copied: Option<(usize, Frame<'_>, Frame<'_>)> = None;
+        while let Some(&(deliver_ns, _, k)) = self.order.get(self.cursor) {
+            if self.sent_frames >= self.frames {
+                break;
             }
-        }
-        let (capture, item) = &plan.items[k];
-        let capture_ns = replay(*capture);
-        match item {
-            Item::State(X_WB) => {
-                clock.sleep_until(deliver_ns);
-                let mut state =
-                    RobotState { header: Header::new(state_seq, capture_ns, world), child: base, X_PC: *X_WB };
-                let now = clock.now_ns().max(capture_ns);
-                state.header.trail.push_hop(StageId::INGEST, now, now)?;
-                if let Err(e) = state.validate() {
-                    stats.label(Group::RejectedStates, e.label());
-                    continue;
+            self.cursor += 1;
+            let plan = &self.config.plan;
+            let mut sent_frame = false;
+            if copied.is_none()
+                && let Some(&at) = self.frame_at.get(self.next_frame)
+            {
+                let (frame_deliver_ns, _, frame_k) = self.order[at];
+                let copy_at = (self.last_send_ns + COPY_QUIET_NS).min(frame_deliver_ns - 2 * self.last_copy_ns);
+                if copy_at <= deliver_ns {
+                    clock.sleep_until(copy_at);
+                    let start = clock.now_ns();
+                    copied = Some(copy_frame(plan, &io.camera, frame_k, self.replay(plan.items[frame_k].0))?);
+                    self.last_copy_ns = clock.now_ns() - start;
+                    stats.sample(Measure::CopyAheadMs, (frame_deliver_ns - clock.now_ns()) as f64 * 1e-6);
+                    self.next_frame += 1;
                 }
-                state_out.send(state)?;
-                state_seq += 1;
-                stats.count(Counter::States, 1);
             }
-            Item::Frame { seq, .. } => {
-                let (rgb_out, depth_out) = match copied.take() {
-                    Some((copied_k, rgb, depth)) if copied_k == k => (rgb, depth),
-                    _ => return Err(StageError::FrameNotCopied { seq: *seq }),
-                };
-                let late_ns = clock.now_ns() - deliver_ns;
-                if late_ns > 0 {
-                    stats.count(Counter::LateFrames, 1);
-                    stats.sample(Measure::LateByMs, late_ns as f64 * 1e-6);
+            let (capture, item) = &plan.items[k];
+            let capture_ns = self.replay(*capture);
+            match item {
+                Item::State(X_WB) => {
+                    clock.sleep_until(deliver_ns);
+                    let mut state = RobotState {
+                        header: Header::new(self.state_seq, capture_ns, self.world),
+                        child: self.base,
+                        X_PC: *X_WB,
+                    };
+                    let now = clock.now_ns().max(capture_ns);
+                    state.header.trail.push_hop(StageId::INGEST, now, now)?;
+                    if let Err(e) = state.validate() {
+                        stats.label(Group::RejectedStates, e.label());
+                        continue;
+                    }
+                    io.state_out.send(state)?;
+                    self.state_seq += 1;
+                    stats.count(Counter::States, 1);
                 }
-                clock.sleep_until(deliver_ns);
-                {
-                    let _span = tracing::info_span!("ingest", seq = *seq).entered();
-                    camera.send(rgb_out, depth_out, clock.now_ns(), clock)?;
+                Item::Frame { seq, .. } => {
+                    let (rgb_out, depth_out) = match copied.take() {
+                        Some((copied_k, rgb, depth)) if copied_k == k => (rgb, depth),
+                        _ => return Err(StageError::FrameNotCopied { seq: *seq }),
+                    };
+                    let late_ns = clock.now_ns() - deliver_ns;
+                    if late_ns > 0 {
+                        stats.count(Counter::LateFrames, 1);
+                        stats.sample(Measure::LateByMs, late_ns as f64 * 1e-6);
+                    }
+                    clock.sleep_until(deliver_ns);
+                    {
+                        let _span = tracing::info_span!("ingest", seq = *seq).entered();
+                        io.camera.send(rgb_out, depth_out, clock.now_ns(), clock)?;
+                    }
+                    self.last_send_ns = clock.now_ns();
+                    self.sent_frames += 1;
+                    sent_frame = true;
+                    stats.count(Counter::Frames, 1);
                 }
-                last_send_ns = clock.now_ns();
-                sent_frames += 1;
-                stats.count(Counter::Frames, 1);
+                Item::Observation(o) => {
+                    let Some(out) = &io.observations_out else { continue };
+                    clock.sleep_until(deliver_ns);
+                    let mut obs = **o;
+                    obs.header.capture_ns = capture_ns;
+                    let now = clock.now_ns();
+                    obs.header.trail.push_hop(StageId::INGEST, now, now)?;
+                    out.send(obs)?;
+                    stats.count(Counter::Observations, 1);
+                }
             }
-            Item::Observation(o) => {
-                let Some(out) = &observations_out else { continue };
-                clock.sleep_until(deliver_ns);
-                let mut obs = **o;
-                obs.header.capture_ns = capture_ns;
-                let now = clock.now_ns();
-                obs.header.trail.push_hop(StageId::INGEST, now, now)?;
-                out.send(obs)?;
-                stats.count(Counter::Observations, 1);
+            if let (Some(input), Some(out)) = (&io.detections_in, &io.truth_out) {
+                self.answered += answer(&self.config.plan, input, out, clock, stats)?;
+            }
+            if sent_frame {
+                return Ok(Progress::Continue);
             }
         }
-        if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
-            answered += answer(plan, input, out, clock, &mut stats)?;
+        Ok(Progress::Done)
+    }
+
+    /// The last frames' detections are still on their way: answers them (for up to 2 s).
+    pub(crate) fn finish(mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        let clock = cx.clock;
+        if let (Some(input), Some(out)) = (&io.detections_in, &io.truth_out) {
+            let give_up = clock.now_ns() + 2_000_000_000;
+            while self.answered < self.sent_frames as u64 && clock.now_ns() < give_up && !input.ended() {
+                input
+                    .listener()
+                    .timed_wait(|_| {}, core::time::Duration::from_millis(50))
+                    .map_err(|e| TransportError::new("wait for detections", e))?;
+                crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
+                self.answered += answer(&self.config.plan, input, out, clock, stats)?;
+            }
+            stats.count(Counter::TruthUnanswered, (self.sent_frames as u64).saturating_sub(self.answered));
         }
+        Ok(())
     }
-    // The last frames' detections are still on their way: answer them before ending.
-    if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
-        let give_up = clock.now_ns() + 2_000_000_000;
-        while answered < sent_frames as u64 && clock.now_ns() < give_up && !input.ended() {
-            input
-                .listener()
-                .timed_wait(|_| {}, core::time::Duration::from_millis(50))
-                .map_err(|e| TransportError::new("wait for detections", e))?;
-            crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
-            answered += answer(plan, input, out, clock, &mut stats)?;
-        }
-        stats.count(Counter::TruthUnanswered, (sent_frames as u64).saturating_sub(answered));
-    }
-    camera.end()?;
-    state_out.end()?;
-    if let Some(out) = &truth_out {
-        out.end()?;
-    }
-    if let Some(out) = &observations_out {
-        out.end()?;
-    }
-    Ok(stats)
 }
 
 /// How long after a frame's send the next frame's copy starts, unless its delivery is nearer.
@@ -395,12 +444,12 @@ const COPY_QUIET_NS: i64 = 3_000_000;
 
 /// Loans frame `k` of the plan (an [`Item::Frame`]) captured at `capture_ns`, its recorded
 /// pixels copied in.
-fn copy_frame(
+fn copy_frame<'a>(
     plan: &Plan,
-    camera: &CameraOutputs,
+    camera: &'a CameraOutputs,
     k: usize,
     capture_ns: i64,
-) -> Result<(usize, Frame, Frame), StageError> {
+) -> Result<(usize, Frame<'a>, Frame<'a>), StageError> {
     let Item::Frame { seq, rgb, depth } = &plan.items[k].1 else {
         return Err(StageError::NotAFrame { item: k });
     };

@@ -25,20 +25,22 @@ pub mod tum;
 
 use std::path::Path;
 
-use iceoryx2::prelude::ipc;
-use std::mem::MaybeUninit;
-
-use iceoryx2::sample_mut::SampleMut;
-use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
-use reachline_wire::service::{DEPTH, FRAMES};
-use reachline_wire::{Encoding, FrameName, Header, ImageHeader, RobotState, StageId, TransportError};
+use reachline_wire::service::{DEPTH, DETECTIONS, FRAMES, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::{
+    Detections, Encoding, FrameName, GroundTruth, Header, ImageHeader, Observation, RobotState, StageId,
+};
 use serde::Deserialize;
 
 use crate::math::pose;
-use crate::ports::{ImageOutput, Output};
-use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+use crate::ports::{ImageLoan, ImageOutput, Input, Output, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Checked, Checks, StageSpec};
+use crate::{Clock, Kind, Ports, StageError, Stats};
+
+/// A loaned RGB or depth frame being written.
+pub(crate) type Frame<'a> = ImageLoan<'a>;
 
 /// The ingest stage's config.
 #[derive(Debug, Clone)]
@@ -130,25 +132,115 @@ impl Source {
     }
 }
 
-/// Runs ingest: `limits.frames` frames (or the whole recording, or until SIGINT/SIGTERM), then
-/// ends every output.
-pub fn run(
-    config: &Config,
-    spec: &StageSpec,
-    limits: &RunLimits,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    match &config.source {
-        Source::Synthetic(s) => synthetic::run(config, s, spec, limits, clock, ports, ready),
-        Source::Tum(t) => tum::run(config, t, spec, limits, clock, ports, ready),
-        Source::Mcap(m) => mcap::run(config, m, spec, limits, clock, ports, ready),
+/// The ingest stage: one of its sources, running.
+pub enum Ingest {
+    /// The synthetic camera.
+    Synthetic(Box<synthetic::Camera>),
+    /// A TUM RGB-D sequence, replayed.
+    Tum(Box<tum::Replay>),
+    /// A run's recording, replayed.
+    Mcap(Box<mcap::Replay>),
+}
+
+/// Ingest's ports: the camera and the robot state always; the rest as the source can serve
+/// them and the stage's entry lists them.
+pub struct Io {
+    pub(crate) camera: CameraOutputs,
+    pub(crate) state_out: Output<RobotState>,
+    pub(crate) truth_out: Option<Output<GroundTruth>>,
+    pub(crate) observations_out: Option<Output<Observation>>,
+    pub(crate) detections_in: Option<Input<Detections>>,
+}
+
+impl Io {
+    /// The camera and state outputs, and the optional ports the entry lists; `observations`:
+    /// whether the source has observations to send.
+    pub(crate) fn open(ports: &Ports, width: u32, height: u32, observations: bool) -> Result<Io, StageError> {
+        Ok(Io {
+            camera: CameraOutputs::open(ports, width, height)?,
+            state_out: ports.output(&STATE)?,
+            truth_out: ports.optional_output(&TRUTH)?,
+            observations_out: if observations { ports.optional_output(&OBSERVATIONS)? } else { None },
+            detections_in: ports.optional_input(&DETECTIONS)?,
+        })
     }
 }
 
-/// A loaned RGB or depth frame being written.
-pub(crate) type Frame = SampleMut<ipc::Service, [u8], ImageHeader>;
+impl Checks for Ingest {
+    /// The size of every frame the source delivers, and that it can serve the ports the
+    /// pipeline gives it.
+    fn check(config: &Config, spec: &StageSpec) -> Result<Checked, StageError> {
+        match &config.source {
+            Source::Tum(_) => tum::check_ports(spec)?,
+            Source::Mcap(m) => mcap::check_ports(spec, &m.plan)?,
+            Source::Synthetic(_) => {}
+        }
+        Ok(Checked { frames: Some(config.source.frame_size()), camera: None })
+    }
+}
+
+impl Stage for Ingest {
+    const KIND: Kind = Kind::Ingest;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
+    }
+
+    fn open(config: Config, ports: &Ports, cx: &Context<'_>, stats: &mut Stats) -> Result<(Self, Io), StageError> {
+        let timing = (config.camera_latency_ns, config.start_delay_ns);
+        Ok(match config.source {
+            Source::Synthetic(s) => {
+                let (camera, io) = synthetic::Camera::open(timing, s, ports, cx)?;
+                (Ingest::Synthetic(Box::new(camera)), io)
+            }
+            Source::Tum(t) => {
+                let (replay, io) = tum::Replay::open(timing, t, ports, cx, stats)?;
+                (Ingest::Tum(Box::new(replay)), io)
+            }
+            Source::Mcap(m) => {
+                let (replay, io) = mcap::Replay::open(timing, *m, ports, cx, stats)?;
+                (Ingest::Mcap(Box::new(replay)), io)
+            }
+        })
+    }
+
+    /// None: a source paces itself (it answers detections between frames without waking for
+    /// them).
+    fn inputs(_: &Io) -> Vec<&dyn Wake> {
+        Vec::new()
+    }
+
+    fn outputs(io: &Io) -> Vec<&dyn Ending> {
+        let mut outputs: Vec<&dyn Ending> = vec![&io.camera.rgb, &io.camera.depth, &io.state_out];
+        if let Some(out) = &io.truth_out {
+            outputs.push(out);
+        }
+        if let Some(out) = &io.observations_out {
+            outputs.push(out);
+        }
+        outputs
+    }
+
+    /// One frame, and the robot state, observations and truth due with it.
+    fn process(&mut self, io: &Io, cx: &Context<'_>, _: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        match self {
+            Ingest::Synthetic(c) => c.frame(io, cx, stats),
+            Ingest::Tum(r) => r.frame(io, cx, stats),
+            Ingest::Mcap(r) => r.frame(io, cx, stats),
+        }
+    }
+
+    fn finish(self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        match self {
+            Ingest::Synthetic(c) => c.finish(io, cx, stats),
+            Ingest::Tum(_) => Ok(()),
+            Ingest::Mcap(r) => r.finish(io, cx, stats),
+        }
+    }
+}
 
 /// The camera's two image outputs, `frames` (RGB8) and `depth` (u16).
 pub(crate) struct CameraOutputs {
@@ -170,10 +262,10 @@ impl CameraOutputs {
     }
 
     /// Loans the next RGB and depth frames from shared memory, headers written, pixels zeroed.
-    pub(crate) fn loan(&self, header: Header, depth_units_per_m: f64) -> Result<(Frame, Frame), StageError> {
+    pub(crate) fn loan(&self, header: Header, depth_units_per_m: f64) -> Result<(Frame<'_>, Frame<'_>), StageError> {
         let px = self.width as usize * self.height as usize;
-        let rgb = self.loan_one(&self.rgb, px * 3, "RGB")?.write_from_fn(|_| 0);
-        let depth = self.loan_one(&self.depth, px * 2, "depth")?.write_from_fn(|_| 0);
+        let rgb = self.rgb.loan_zeroed(px * 3)?;
+        let depth = self.depth.loan_zeroed(px * 2)?;
         Ok(self.with_headers(rgb, depth, header, depth_units_per_m))
     }
 
@@ -185,30 +277,26 @@ impl CameraOutputs {
         depth_units_per_m: f64,
         rgb: &[u8],
         depth: &[u8],
-    ) -> Result<(Frame, Frame), StageError> {
+    ) -> Result<(Frame<'_>, Frame<'_>), StageError> {
         let px = self.width as usize * self.height as usize;
-        let copied = |out: &ImageOutput, bytes: &[u8], per_px: usize, what: &'static str| {
+        for (bytes, per_px, what) in [(rgb, 3, "RGB"), (depth, 2, "depth")] {
             if bytes.len() != px * per_px {
                 return Err(StageError::FrameSize { what, len: bytes.len(), width: self.width, height: self.height });
             }
-            Ok(self.loan_one(out, bytes.len(), what)?.write_from_slice(bytes))
-        };
-        let (rgb, depth) = (copied(&self.rgb, rgb, 3, "RGB")?, copied(&self.depth, depth, 2, "depth")?);
+        }
+        let (rgb, depth) = (self.rgb.loan_copied(rgb)?, self.depth.loan_copied(depth)?);
         Ok(self.with_headers(rgb, depth, header, depth_units_per_m))
     }
 
-    fn loan_one(
+    fn with_headers<'a>(
         &self,
-        out: &ImageOutput,
-        len: usize,
-        what: &str,
-    ) -> Result<SampleMutUninit<ipc::Service, [MaybeUninit<u8>], ImageHeader>, StageError> {
-        Ok(out.publisher.loan_slice_uninit(len).map_err(|e| TransportError::new(format!("loan a {what} frame"), e))?)
-    }
-
-    fn with_headers(&self, mut rgb: Frame, mut depth: Frame, header: Header, depth_units_per_m: f64) -> (Frame, Frame) {
-        *rgb.user_header_mut() = ImageHeader::packed(header, self.width, self.height, Encoding::Rgb8, 0.0);
-        *depth.user_header_mut() =
+        mut rgb: Frame<'a>,
+        mut depth: Frame<'a>,
+        header: Header,
+        depth_units_per_m: f64,
+    ) -> (Frame<'a>, Frame<'a>) {
+        *rgb.header_mut() = ImageHeader::packed(header, self.width, self.height, Encoding::Rgb8, 0.0);
+        *depth.header_mut() =
             ImageHeader::packed(header, self.width, self.height, Encoding::DepthU16, depth_units_per_m);
         (rgb, depth)
     }
@@ -216,35 +304,23 @@ impl CameraOutputs {
     /// Stamps ingest's hop (received at `recv_ns`, the delivery) and sends RGB, then depth: the
     /// detector, first on the frame's path, gets a core first, and backproject has the depth
     /// long before the detections (it waits for a frame's depth if they ever come first).
-    pub(crate) fn send(
-        &self,
-        mut rgb: Frame,
-        mut depth: Frame,
+    pub(crate) fn send<'a>(
+        &'a self,
+        mut rgb: Frame<'a>,
+        mut depth: Frame<'a>,
         recv_ns: i64,
         clock: &dyn Clock,
     ) -> Result<(), StageError> {
-        for sample in [&mut rgb, &mut depth] {
-            let capture = sample.user_header().header.capture_ns;
-            sample.user_header_mut().header.trail.push_hop(
+        for frame in [&mut rgb, &mut depth] {
+            let capture = frame.header().header.capture_ns;
+            frame.header_mut().header.trail.push_hop(
                 StageId::INGEST,
                 recv_ns.max(capture),
                 clock.now_ns().max(recv_ns),
             )?;
         }
-        {
-            let _span = tracing::trace_span!("send", boundary = self.rgb.boundary().name()).entered();
-            rgb.send().map_err(|e| TransportError::new("send an RGB frame", e))?;
-            self.rgb.sent()?;
-        }
-        let _span = tracing::trace_span!("send", boundary = self.depth.boundary().name()).entered();
-        depth.send().map_err(|e| TransportError::new("send a depth frame", e))?;
-        Ok(self.depth.sent()?)
-    }
-
-    /// Ends both streams.
-    pub(crate) fn end(&self) -> Result<(), StageError> {
-        self.rgb.end()?;
-        Ok(self.depth.end()?)
+        rgb.send()?;
+        Ok(depth.send()?)
     }
 }
 

@@ -33,16 +33,16 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use reachline_camera::Pixel;
 use reachline_config::ConfigError;
 use reachline_frames::{CameraOptical, Point, Stamp};
-use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
 use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TransportError, TruthPoint};
 use reachline_world::{Surface, World};
 use serde::Deserialize;
 
-use super::{CameraOutputs, Timing, non_negative_ms, send_state};
+use super::{Io, Timing, non_negative_ms, send_state};
 use crate::math::{pose, pose_of};
 use crate::metric::{Counter, Group, Measure};
 use crate::ports::{Input, Wake};
-use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+use crate::stage::{Context, Progress};
+use crate::{Clock, Ports, StageError, Stats};
 
 /// The synthetic source's config.
 #[derive(Debug, Clone)]
@@ -156,62 +156,87 @@ impl Config {
     }
 }
 
-/// Runs the synthetic camera: `limits.frames` frames (or until SIGINT/SIGTERM), then answers
-/// the last detections with ground truth and ends every output.
-pub(crate) fn run(
-    common: &super::Config,
-    config: &Config,
-    spec: &StageSpec,
-    limits: &RunLimits,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    let world = World::load(&config.world)?;
-    let (w, h) = (world.camera().width(), world.camera().height());
-    let camera = CameraOutputs::open(ports, w, h)?;
-    let state_out = ports.output(&STATE)?;
-    let truth_out = ports.optional_output(&TRUTH)?;
-    let observations_out = match (&config.marker, spec.has_output(OBSERVATIONS)) {
-        (Some(_), true) => Some(ports.output(&OBSERVATIONS)?),
-        _ => None,
-    };
-    let detections_in = ports.optional_input(&DETECTIONS)?;
-    let optical = FrameName::new("camera_optical")?;
-    let scale = world.spec().depth_scale.units_per_metre();
-    let mut rng = Rng(world.spec().seed ^ 0x9E37_79B9_7F4A_7C15);
-    let mut stats = Stats::default();
-    ready();
+/// The synthetic camera, running.
+pub struct Camera {
+    config: Config,
+    world: World,
+    optical: FrameName,
+    scale: f64,
+    rng: Rng,
+    camera_latency_ns: i64,
+    /// Frames to capture (`None`: until a signal).
+    frames: Option<u64>,
+    /// The world's time zero on the clock.
+    anchor: i64,
+    next_state: u64,
+    /// Frames whose detections are not yet answered.
+    awaiting: VecDeque<u64>,
+    /// The next frame slot, and the frames captured so far (slots skipped are dropped frames).
+    n: u64,
+    captured: u64,
+    last_send_ns: i64,
+    last_render_ns: i64,
+}
 
-    let anchor = clock.now_ns() + common.start_delay_ns;
-    let mut next_state = 0u64;
-    let mut awaiting: VecDeque<u64> = VecDeque::new(); // frames whose detections are not yet answered
-    let (mut n, mut captured) = (0u64, 0u64);
-    let (mut last_send_ns, mut last_render_ns) = (0i64, 0i64);
-    while limits.frames.is_none_or(|f| captured < f)
-        && !iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
-    {
+impl Camera {
+    /// Loads the world and opens the ports; the first capture is `start_delay_ns` from now.
+    pub(crate) fn open(
+        (camera_latency_ns, start_delay_ns): (i64, i64),
+        config: Config,
+        ports: &Ports,
+        cx: &Context<'_>,
+    ) -> Result<(Camera, Io), StageError> {
+        let world = World::load(&config.world)?;
+        let io = Io::open(ports, world.camera().width(), world.camera().height(), config.marker.is_some())?;
+        let camera = Camera {
+            optical: FrameName::new("camera_optical")?,
+            scale: world.spec().depth_scale.units_per_metre(),
+            rng: Rng(world.spec().seed ^ 0x9E37_79B9_7F4A_7C15),
+            camera_latency_ns,
+            frames: cx.limits.frames,
+            anchor: cx.clock.now_ns() + start_delay_ns,
+            next_state: 0,
+            awaiting: VecDeque::new(),
+            n: 0,
+            captured: 0,
+            last_send_ns: 0,
+            last_render_ns: 0,
+            world,
+            config,
+        };
+        Ok((camera, io))
+    }
+
+    /// Renders and delivers the next frame, with the robot state up to its delivery, its
+    /// observation of the calibration target and the truth for the detections come back.
+    pub(crate) fn frame(&mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<Progress, StageError> {
+        if self.frames.is_some_and(|f| self.captured >= f) {
+            return Ok(Progress::Done);
+        }
+        let clock = cx.clock;
+        let (anchor, mut n, mut next_state, mut last_send_ns, mut last_render_ns) =
+            (self.anchor, self.n, self.next_state, self.last_send_ns, self.last_render_ns);
         // The synthetic camera costs CPU a real one does not: give the pipeline the previous
         // frame first, then render on every core while the stages sleep.
-        clock.sleep_until(last_send_ns + config.render_quiet_ns);
+        clock.sleep_until(last_send_ns + self.config.render_quiet_ns);
         // Like a real camera it never falls behind: a slot whose frame could not be rendered
         // by its delivery time is skipped (a dropped frame, a gap in `seq`), not delivered late.
         let ready_at = clock.now_ns() + last_render_ns;
-        while anchor + world.frame_time(n).nanos() + common.camera_latency_ns < ready_at {
+        while anchor + self.world.frame_time(n).nanos() + self.camera_latency_ns < ready_at {
             n += 1;
             stats.count(Counter::DroppedFrames, 1);
         }
-        let t = world.frame_time(n);
+        let t = self.world.frame_time(n);
         let capture_ns = anchor + t.nanos();
-        let deliver_ns = capture_ns + common.camera_latency_ns;
-        let header = Header::new(n, capture_ns, optical);
+        let deliver_ns = capture_ns + self.camera_latency_ns;
+        let header = Header::new(n, capture_ns, self.optical);
 
-        let (mut rgb, mut depth) = camera.loan(header, scale)?;
+        let (mut rgb, mut depth) = io.camera.loan(header, self.scale)?;
         let depth_px: &mut [u16] =
             bytemuck::try_cast_slice_mut(depth.payload_mut()).map_err(|cast| StageError::DepthNotAligned { cast })?;
         let render = tracing::info_span!("render", seq = n).entered();
         let render_start = clock.now_ns();
-        let valid = render_bands(&world, t, config.render_threads, rgb.payload_mut(), depth_px)?;
+        let valid = render_bands(&self.world, t, self.config.render_threads, rgb.payload_mut(), depth_px)?;
         last_render_ns = clock.now_ns() - render_start;
         drop(render);
         stats.sample(Measure::RenderMs, last_render_ns as f64 * 1e-6);
@@ -223,33 +248,33 @@ pub(crate) fn run(
         clock.sleep_until(deliver_ns);
         let until = Stamp::from_nanos(deliver_ns - anchor);
         loop {
-            let ts = world.state_time(next_state);
+            let ts = self.world.state_time(next_state);
             if ts > until {
                 break;
             }
-            send_state(&state_out, next_state, anchor + ts.nanos(), world.X_WB(ts).isometry(), clock)?;
+            send_state(&io.state_out, next_state, anchor + ts.nanos(), self.world.X_WB(ts).isometry(), clock)?;
             stats.count(Counter::States, 1);
             next_state += 1;
         }
 
         {
             let _span = tracing::info_span!("ingest", seq = n).entered();
-            camera.send(rgb, depth, clock.now_ns(), clock)?;
+            io.camera.send(rgb, depth, clock.now_ns(), clock)?;
         }
         last_send_ns = clock.now_ns();
         stats.count(Counter::Frames, 1);
-        awaiting.push_back(n);
-        while awaiting.len() > 256 {
-            awaiting.pop_front();
+        self.awaiting.push_back(n);
+        while self.awaiting.len() > 256 {
+            self.awaiting.pop_front();
             stats.count(Counter::TruthUnanswered, 1);
         }
 
-        if let (Some(marker), Some(out)) = (&config.marker, &observations_out)
-            && captured.is_multiple_of(marker.every)
-            && let Some(X_CT) = observe(&world, t, marker, &mut rng)
+        if let (Some(marker), Some(out)) = (&self.config.marker, &io.observations_out)
+            && self.captured.is_multiple_of(marker.every)
+            && let Some(X_CT) = observe(&self.world, t, marker, &mut self.rng)
         {
             let mut obs = Observation {
-                header: Header::new(n, capture_ns, optical),
+                header: Header::new(n, capture_ns, self.optical),
                 target: FrameName::new("calibration_target")?,
                 X_CT: pose(&X_CT),
             };
@@ -258,38 +283,36 @@ pub(crate) fn run(
             out.send(obs)?;
             stats.count(Counter::Observations, 1);
         }
-        if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
-            answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
+        if let (Some(input), Some(out)) = (&io.detections_in, &io.truth_out) {
+            answer(&self.world, anchor, input, out, &mut self.awaiting, clock, stats)?;
         }
-        n += 1;
-        captured += 1;
+        self.next_state = next_state;
+        (self.n, self.last_send_ns, self.last_render_ns) = (n + 1, last_send_ns, last_render_ns);
+        self.captured += 1;
+        Ok(Progress::Continue)
     }
 
-    // The last frames' detections are still on their way: answer them before ending.
-    if let (Some(input), Some(out)) = (&detections_in, &truth_out) {
-        let give_up = clock.now_ns() + 2_000_000_000;
-        while !awaiting.is_empty() && clock.now_ns() < give_up && !input.ended() {
-            input
-                .listener()
-                .timed_wait(|_| {}, core::time::Duration::from_millis(50))
-                .map_err(|e| TransportError::new("wait for detections", e))?;
-            crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
-            answer(&world, anchor, input, out, &mut awaiting, clock, &mut stats)?;
+    /// The last frames' detections are still on their way: answers them (for up to 2 s) and
+    /// reports the true mount.
+    pub(crate) fn finish(mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        let clock = cx.clock;
+        if let (Some(input), Some(out)) = (&io.detections_in, &io.truth_out) {
+            let give_up = clock.now_ns() + 2_000_000_000;
+            while !self.awaiting.is_empty() && clock.now_ns() < give_up && !input.ended() {
+                input
+                    .listener()
+                    .timed_wait(|_| {}, core::time::Duration::from_millis(50))
+                    .map_err(|e| TransportError::new("wait for detections", e))?;
+                crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
+                answer(&self.world, self.anchor, input, out, &mut self.awaiting, clock, stats)?;
+            }
+            stats.count(Counter::TruthUnanswered, self.awaiting.len() as u64);
         }
-        stats.count(Counter::TruthUnanswered, awaiting.len() as u64);
+        let X_BC = self.world.X_BC_true();
+        stats.extra.insert("X_BC_true".into(), serde_json::to_value(pose_of(&X_BC).p).unwrap_or_default());
+        stats.extra.insert("q_BC_true".into(), serde_json::to_value(pose_of(&X_BC).q).unwrap_or_default());
+        Ok(())
     }
-    camera.end()?;
-    state_out.end()?;
-    if let Some(out) = &truth_out {
-        out.end()?;
-    }
-    if let Some(out) = &observations_out {
-        out.end()?;
-    }
-    let X_BC = world.X_BC_true();
-    stats.extra.insert("X_BC_true".into(), serde_json::to_value(pose_of(&X_BC).p).unwrap_or_default());
-    stats.extra.insert("q_BC_true".into(), serde_json::to_value(pose_of(&X_BC).q).unwrap_or_default());
-    Ok(stats)
 }
 
 /// Renders frame `t` in `threads` bands of rows at once; returns the pixels with depth.

@@ -36,14 +36,15 @@ use std::path::{Path, PathBuf};
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
 use reachline_tum::{DEPTH_UNITS_PER_M, Sequence, read_depth, read_rgb};
-use reachline_wire::service::{DETECTIONS, OBSERVATIONS, STATE, TRUTH};
+use reachline_wire::service::{DETECTIONS, OBSERVATIONS, TRUTH};
 use reachline_wire::{FrameName, Header};
 use serde::Deserialize;
 
-use super::{CameraOutputs, Timing, non_negative_ms, send_state};
+use super::{Io, Timing, non_negative_ms, send_state};
 use crate::metric::{Counter, Measure};
 use crate::mount::{MountKeys, read_mount};
-use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+use crate::stage::{Context, Progress};
+use crate::{Ports, StageError, StageSpec, Stats};
 
 /// Where the body is while the sequence plays.
 #[derive(Debug, Clone)]
@@ -171,54 +172,89 @@ pub(crate) fn check_ports(spec: &StageSpec) -> Result<(), StageError> {
     Ok(())
 }
 
-/// Replays the sequence: every pair (or `limits.frames`), or until SIGINT/SIGTERM.
-pub(crate) fn run(
-    common: &super::Config,
-    config: &Config,
-    spec: &StageSpec,
-    limits: &RunLimits,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    check_ports(spec)?;
-    let seq = &config.sequence;
-    let camera = CameraOutputs::open(ports, config.width, config.height)?;
-    let state_out = ports.output(&STATE)?;
-    let optical = FrameName::new("camera_optical")?;
-    let mut stats = Stats::default();
-    stats.count(Counter::UnpairedRgb, seq.unpaired_rgb as u64);
-    let frames = limits.frames.map_or(seq.pairs.len(), |f| (f as usize).min(seq.pairs.len()));
-    ready();
+/// A TUM sequence, replaying.
+pub struct Replay {
+    config: Config,
+    optical: FrameName,
+    camera_latency_ns: i64,
+    /// Pairs to replay.
+    frames: usize,
+    /// The first pair's recorded time, and when it is replayed on the clock.
+    t0: i64,
+    anchor: i64,
+    /// The body's poses from a second before the first frame on, so its capture time has one
+    /// either side.
+    poses: Vec<(i64, Isometry3<f64>)>,
+    next_pose: usize,
+    /// The next pair.
+    n: usize,
+    last_send_ns: i64,
+}
 
-    let t0 = seq.pairs[0].rgb.time_ns;
-    let anchor = clock.now_ns() + common.start_delay_ns;
-    let replay = |t_ns: i64| anchor + ((t_ns - t0) as f64 / config.speed).round() as i64;
-    // The poses from a second before the first frame on, so its capture time has one either side.
-    let poses: Vec<(i64, Isometry3<f64>)> = match (&config.pose, &seq.trajectory) {
-        (BodyPose::GroundTruth { X_BC }, Some(t)) => {
-            let X_CB = X_BC.inverse();
-            t.samples.iter().filter(|s| s.time_ns >= t0 - 1_000_000_000).map(|s| (s.time_ns, s.X_WC * X_CB)).collect()
-        }
-        _ => Vec::new(),
-    };
-    let mut next_pose = 0usize;
-    let mut last_send_ns = 0i64;
-    for (n, pair) in seq.pairs.iter().take(frames).enumerate() {
-        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
-            break;
-        }
+impl Replay {
+    /// Opens the ports; the first capture is `start_delay_ns` from now.
+    pub(crate) fn open(
+        (camera_latency_ns, start_delay_ns): (i64, i64),
+        config: Config,
+        ports: &Ports,
+        cx: &Context<'_>,
+        stats: &mut Stats,
+    ) -> Result<(Replay, Io), StageError> {
+        check_ports(cx.spec)?;
+        let io = Io::open(ports, config.width, config.height, false)?;
+        let seq = &config.sequence;
+        stats.count(Counter::UnpairedRgb, seq.unpaired_rgb as u64);
+        let t0 = seq.pairs[0].rgb.time_ns;
+        let poses = match (&config.pose, &seq.trajectory) {
+            (BodyPose::GroundTruth { X_BC }, Some(t)) => {
+                let X_CB = X_BC.inverse();
+                t.samples
+                    .iter()
+                    .filter(|s| s.time_ns >= t0 - 1_000_000_000)
+                    .map(|s| (s.time_ns, s.X_WC * X_CB))
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
+        let replay = Replay {
+            optical: FrameName::new("camera_optical")?,
+            camera_latency_ns,
+            frames: cx.limits.frames.map_or(seq.pairs.len(), |f| (f as usize).min(seq.pairs.len())),
+            t0,
+            anchor: cx.clock.now_ns() + start_delay_ns,
+            poses,
+            next_pose: 0,
+            n: 0,
+            last_send_ns: 0,
+            config,
+        };
+        Ok((replay, io))
+    }
+
+    /// The clock time a recorded time is replayed at.
+    fn replay(&self, t_ns: i64) -> i64 {
+        self.anchor + ((t_ns - self.t0) as f64 / self.config.speed).round() as i64
+    }
+
+    /// Decodes and delivers the next pair, with the body's poses up to its delivery.
+    pub(crate) fn frame(&mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<Progress, StageError> {
+        let (n, clock) = (self.n, cx.clock);
+        let Some(pair) = self.config.sequence.pairs.get(n).filter(|_| n < self.frames) else {
+            return Ok(Progress::Done);
+        };
+        let last_send_ns = self.last_send_ns;
         // Decoding a PNG takes a core for milliseconds: give the pipeline the previous frame first.
-        clock.sleep_until(last_send_ns + config.decode_quiet_ns);
-        let capture_ns = replay(pair.rgb.time_ns);
-        let deliver_ns = capture_ns + common.camera_latency_ns;
-        let (mut rgb, mut depth) = camera.loan(Header::new(n as u64, capture_ns, optical), DEPTH_UNITS_PER_M)?;
+        clock.sleep_until(last_send_ns + self.config.decode_quiet_ns);
+        let capture_ns = self.replay(pair.rgb.time_ns);
+        let deliver_ns = capture_ns + self.camera_latency_ns;
+        let (mut rgb, mut depth) =
+            io.camera.loan(Header::new(n as u64, capture_ns, self.optical), DEPTH_UNITS_PER_M)?;
         let decode = tracing::info_span!("decode", seq = n).entered();
         let decode_start = clock.now_ns();
-        read_rgb(&seq.rgb_path(n), config.width, config.height, rgb.payload_mut())?;
+        read_rgb(&self.config.sequence.rgb_path(n), self.config.width, self.config.height, rgb.payload_mut())?;
         let depth_px: &mut [u16] =
             bytemuck::try_cast_slice_mut(depth.payload_mut()).map_err(|cast| StageError::DepthNotAligned { cast })?;
-        read_depth(&seq.depth_path(n), config.width, config.height, depth_px)?;
+        read_depth(&self.config.sequence.depth_path(n), self.config.width, self.config.height, depth_px)?;
         stats.sample(Measure::DecodeMs, (clock.now_ns() - decode_start) as f64 * 1e-6);
         drop(decode);
         stats.count(Counter::ValidDepthPixels, depth_px.iter().filter(|&&d| d != 0).count() as u64);
@@ -227,31 +263,30 @@ pub(crate) fn run(
         }
         clock.sleep_until(deliver_ns);
 
-        match &config.pose {
+        match &self.config.pose {
             BodyPose::GroundTruth { .. } => {
-                while let Some(&(t, ref X_WB)) = poses.get(next_pose) {
-                    let at = replay(t);
+                while let Some(&(t, ref X_WB)) = self.poses.get(self.next_pose) {
+                    let at = self.replay(t);
                     if at > deliver_ns {
                         break;
                     }
-                    send_state(&state_out, next_pose as u64, at, X_WB, clock)?;
+                    send_state(&io.state_out, self.next_pose as u64, at, X_WB, clock)?;
                     stats.count(Counter::States, 1);
-                    next_pose += 1;
+                    self.next_pose += 1;
                 }
             }
             BodyPose::Static => {
-                send_state(&state_out, n as u64, capture_ns, &Isometry3::identity(), clock)?;
+                send_state(&io.state_out, n as u64, capture_ns, &Isometry3::identity(), clock)?;
                 stats.count(Counter::States, 1);
             }
         }
         {
             let _span = tracing::info_span!("ingest", seq = n).entered();
-            camera.send(rgb, depth, clock.now_ns(), clock)?;
+            io.camera.send(rgb, depth, clock.now_ns(), clock)?;
         }
-        last_send_ns = clock.now_ns();
+        self.last_send_ns = clock.now_ns();
+        self.n += 1;
         stats.count(Counter::Frames, 1);
+        Ok(Progress::Continue)
     }
-    camera.end()?;
-    state_out.end()?;
-    Ok(stats)
 }

@@ -8,7 +8,7 @@
 //! small machine its CPU is the pipeline's CPU, so it wakes in batches (`batch_ms`) rather than
 //! for each of the few hundred messages a second, and records one RGB-D frame in `frames_every`.
 //! It times those wake-ups to fall `after_frame_ms` after a frame was sent, once the pipeline is
-//! through it, and not while the stages work on the next ([`pace`]).
+//! through it, and not while the stages work on the next (`pace.rs`).
 //! Each wake-up takes at most a queue's worth of frames, and when a small message's queue
 //! filled to half its depth since the last one, the batch pause is skipped
 //! (`batches_skipped_behind`): a burst costs frames, not the small messages.
@@ -54,7 +54,7 @@ mod logs;
 mod metadata;
 mod pace;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -71,15 +71,18 @@ use reachline_record::{ChannelId, Compression, Encode, FRAMES_METADATA, RecordEr
 use reachline_wire::service::{
     DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS, service_name_raw,
 };
-use reachline_wire::{Encoding, ImageHeader};
+use reachline_wire::{
+    Detections, Encoding, Extrinsic, GroundTruth, ImageHeader, Observation, Points, RobotState, Target,
+};
 use serde::Deserialize;
 
 pub use metadata::run_metadata;
 
 use crate::metric::{Counter, Group, Measure};
-use crate::ports::{Input, Wake, run_until_end};
-
-use crate::{Clock, Ports, RunLimits, StageError, StageSpec, Stats};
+use crate::ports::{ImageInput, Input, Wake};
+use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Checked, Checks, StageSpec};
+use crate::{Clock, Kind, Ports, StageError, Stats};
 
 /// The record stage's config.
 #[derive(Debug, Clone)]
@@ -226,156 +229,249 @@ fn topic_tail(topic: &str) -> &str {
     topic.splitn(3, '/').nth(2).unwrap_or(topic)
 }
 
-/// Runs the recorder until every boundary it records has ended.
-pub fn run(
-    config: &Config,
-    spec: &StageSpec,
-    limits: &RunLimits,
-    clock: &dyn Clock,
-    ports: &Ports,
-    ready: &mut dyn FnMut(),
-) -> Result<Stats, StageError> {
-    let instance = ports.instance().to_string();
-    let topic = |b: &str| -> Result<String, StageError> { Ok(service_name_raw(&instance, b)?.as_str().to_string()) };
-    // A restarted recorder starts a file of its own (`recording.1.mcap`, ...): the one its
-    // predecessor left is readable up to its last whole chunk and must not be written over.
-    let file = match limits.incarnation {
-        0 => config.file.clone(),
-        n => config.file.with_extension(format!("{n}.mcap")),
-    };
-    let path = limits.out_dir.join(&file);
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)
-            .map_err(|source| StageError::Io { what: format!("create {}", dir.display()), source })?;
-    }
-    let options =
-        WriterOptions { compression: config.compression, max_chunk_duration: config.chunk, ..WriterOptions::default() };
-    let writer = RecordWriter::create(&path, options)?;
-    let unix_now = reachline_wire::unix_ns();
-    let mut rec = Recorder {
-        writer,
-        channels: BTreeMap::new(),
-        offset_ns: unix_now - clock.now_ns(),
-        failed: None,
-        scratch: Vec::new(),
-    };
-    rec.writer.write_run(&run_metadata(&limits.pipeline)?)?;
-    let mut recording = BTreeMap::new();
-    recording.insert(
-        "clock".to_string(),
-        "log and publish times: Unix ns; JSON *_ns fields: CLOCK_MONOTONIC ns".to_string(),
-    );
-    recording.insert("monotonic_to_unix_ns".to_string(), rec.offset_ns.to_string());
-    recording.insert("frames.subsample".to_string(), config.frames_every.to_string());
-    recording.insert("frames.downscale".to_string(), config.downscale.to_string());
-    recording.insert("boundaries".to_string(), spec.inputs.iter().map(|b| b.name()).collect::<Vec<_>>().join(","));
-    rec.writer.write_recording_metadata(&recording)?;
+/// The record stage.
+pub struct Record {
+    config: Config,
+    rec: Recorder,
+    topics: Topics,
+    logs: Option<logs::LogTail>,
+    lines: Vec<(String, String)>,
+    /// Which frames are recorded: decided by whichever of a frame's RGB and depth images comes
+    /// first, and looked up by its seq for the other, so both halves of a frame are kept or
+    /// neither, whichever queue the recorder drains first.
+    images_seen: u64,
+    decided: VecDeque<(u64, bool)>,
+    /// A downscaled frame, reused.
+    small: Vec<u8>,
+    wrote_frames_metadata: bool,
+    pace: pace::Pace,
+    /// Each input's received count before the wake-up.
+    received_before: Vec<u64>,
+}
 
-    let frames_in = ports.optional_image_input(&FRAMES)?;
-    let depth_in = ports.optional_image_input(&DEPTH)?;
-    let state_in = ports.optional_input(&STATE)?;
-    let extrinsic_in = ports.optional_input(&EXTRINSIC)?;
-    let detections_in = ports.optional_input(&DETECTIONS)?;
-    let points_in = ports.optional_input(&POINTS)?;
-    let verdicts_in = ports.optional_input(&VERDICTS)?;
-    let targets_in = ports.optional_input(&TARGETS)?;
-    let truth_in = ports.optional_input(&TRUTH)?;
-    let observations_in = ports.optional_input(&OBSERVATIONS)?;
-    if frames_in.is_some() {
-        rec.channel::<RawImage<'_>>(topic(FRAMES.name())?)?;
-        if config.camera.is_some() {
-            rec.channel::<CameraCalibration<'_>>(topic("camera_info")?)?;
+/// The MCAP topic of each boundary (and of what the recorder derives from them).
+struct Topics {
+    frames: String,
+    depth: String,
+    info: String,
+    state: String,
+    extrinsic: String,
+    extrinsic_tf: String,
+    detections: String,
+    points: String,
+    verdicts: String,
+    truth: String,
+    observations: String,
+    targets: String,
+    latency: String,
+    scene: String,
+    log: String,
+}
+
+/// The record stage's ports: any boundary its entry lists.
+pub struct Io {
+    frames_in: Option<ImageInput>,
+    depth_in: Option<ImageInput>,
+    state_in: Option<Input<RobotState>>,
+    extrinsic_in: Option<Input<Extrinsic>>,
+    detections_in: Option<Input<Detections>>,
+    points_in: Option<Input<Points>>,
+    verdicts_in: Option<Input<Target>>,
+    targets_in: Option<Input<Target>>,
+    truth_in: Option<Input<GroundTruth>>,
+    observations_in: Option<Input<Observation>>,
+}
+
+impl Checks for Record {
+    /// The camera file's image size, when it names one.
+    fn check(config: &Config, _: &StageSpec) -> Result<Checked, StageError> {
+        let camera = config.camera.as_ref().zip(config.camera_file.as_ref());
+        Ok(Checked { frames: None, camera: camera.map(|(c, file)| ((c.width(), c.height()), file.clone())) })
+    }
+}
+
+impl Stage for Record {
+    const KIND: Kind = Kind::Record;
+    type Config = Config;
+    type Io = Io;
+    type Error = StageError;
+
+    fn load(path: &Path) -> Result<Config, StageError> {
+        Config::load(path)
+    }
+
+    fn open(config: Config, ports: &Ports, cx: &Context<'_>, stats: &mut Stats) -> Result<(Self, Io), StageError> {
+        let (spec, limits, clock) = (cx.spec, cx.limits, cx.clock);
+        let io = Io {
+            frames_in: ports.optional_input(&FRAMES)?,
+            depth_in: ports.optional_input(&DEPTH)?,
+            state_in: ports.optional_input(&STATE)?,
+            extrinsic_in: ports.optional_input(&EXTRINSIC)?,
+            detections_in: ports.optional_input(&DETECTIONS)?,
+            points_in: ports.optional_input(&POINTS)?,
+            verdicts_in: ports.optional_input(&VERDICTS)?,
+            targets_in: ports.optional_input(&TARGETS)?,
+            truth_in: ports.optional_input(&TRUTH)?,
+            observations_in: ports.optional_input(&OBSERVATIONS)?,
+        };
+        if Record::inputs(&io).is_empty() {
+            return Err(StageError::NoInputs { stage: spec.name.clone() });
         }
-    }
-    if depth_in.is_some() {
-        rec.channel::<RawImage<'_>>(topic(DEPTH.name())?)?;
-    }
-    if state_in.is_some() {
-        rec.channel::<FrameTransforms<'_>>(topic(STATE.name())?)?;
-    }
-    if extrinsic_in.is_some() {
-        rec.channel::<ExtrinsicUpdate>(topic(EXTRINSIC.name())?)?;
-        rec.channel::<FrameTransforms<'_>>(format!("{}/tf", topic(EXTRINSIC.name())?))?;
-    }
-    if detections_in.is_some() {
-        rec.channel::<DetectionsRecord>(topic(DETECTIONS.name())?)?;
-    }
-    if points_in.is_some() {
-        rec.channel::<PointsRecord>(topic(POINTS.name())?)?;
-    }
-    if verdicts_in.is_some() {
-        rec.channel::<VerdictRecord>(topic(VERDICTS.name())?)?;
-    }
-    if targets_in.is_some() {
-        rec.channel::<VerdictRecord>(topic(TARGETS.name())?)?;
-        rec.channel::<LatencyRecord>(format!("{}/latency", topic(TARGETS.name())?))?;
-        rec.channel::<SceneUpdate<'_>>(format!("{}/scene", topic(TARGETS.name())?))?;
-    }
-    if truth_in.is_some() {
-        rec.channel::<TruthRecord>(topic(TRUTH.name())?)?;
-    }
-    if observations_in.is_some() {
-        rec.channel::<ObservationRecord>(topic(OBSERVATIONS.name())?)?;
-    }
-    let log_t = topic("log")?;
-    let mut logs = config.logs.then(|| logs::LogTail::new(&limits.out_dir.join("logs")));
-    if logs.is_some() {
-        rec.channel::<Log<'_>>(log_t.clone())?;
-    }
-    let mut lines: Vec<(String, String)> = Vec::new();
-    let mut record_logs = |rec: &mut Recorder, logs: &mut Option<logs::LogTail>, stats: &mut Stats| {
-        let Some(tail) = logs else { return };
-        tail.poll(&mut lines);
-        let now = clock.now_ns();
-        for (stage, line) in lines.drain(..) {
-            let log = Log {
-                timestamp_ns: rec.unix(now),
-                level: logs::level(&line),
-                message: &line,
-                name: &stage,
-                file: "",
-                line: 0,
-            };
-            rec.write(&log_t, now, now, &log, stats);
+        let instance = ports.instance().to_string();
+        let topic =
+            |b: &str| -> Result<String, StageError> { Ok(service_name_raw(&instance, b)?.as_str().to_string()) };
+        // A restarted recorder starts a file of its own (`recording.1.mcap`, ...): the one its
+        // predecessor left is readable up to its last whole chunk and must not be written over.
+        let file = match limits.incarnation {
+            0 => config.file.clone(),
+            n => config.file.with_extension(format!("{n}.mcap")),
+        };
+        let path = limits.out_dir.join(&file);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .map_err(|source| StageError::Io { what: format!("create {}", dir.display()), source })?;
         }
-    };
-    let mut stats = Stats::default();
-    stats.extra.insert("file".into(), serde_json::Value::String(path.display().to_string()));
-    ready();
+        let options = WriterOptions {
+            compression: config.compression,
+            max_chunk_duration: config.chunk,
+            ..WriterOptions::default()
+        };
+        let writer = RecordWriter::create(&path, options)?;
+        let unix_now = reachline_wire::unix_ns();
+        let mut rec = Recorder {
+            writer,
+            channels: BTreeMap::new(),
+            offset_ns: unix_now - clock.now_ns(),
+            failed: None,
+            scratch: Vec::new(),
+        };
+        rec.writer.write_run(&run_metadata(&limits.pipeline)?)?;
+        let mut recording = BTreeMap::new();
+        recording.insert(
+            "clock".to_string(),
+            "log and publish times: Unix ns; JSON *_ns fields: CLOCK_MONOTONIC ns".to_string(),
+        );
+        recording.insert("monotonic_to_unix_ns".to_string(), rec.offset_ns.to_string());
+        recording.insert("frames.subsample".to_string(), config.frames_every.to_string());
+        recording.insert("frames.downscale".to_string(), config.downscale.to_string());
+        recording.insert("boundaries".to_string(), spec.inputs.iter().map(|b| b.name()).collect::<Vec<_>>().join(","));
+        rec.writer.write_recording_metadata(&recording)?;
+        let topics = Topics {
+            frames: topic(FRAMES.name())?,
+            depth: topic(DEPTH.name())?,
+            info: topic("camera_info")?,
+            state: topic(STATE.name())?,
+            extrinsic: topic(EXTRINSIC.name())?,
+            extrinsic_tf: format!("{}/tf", topic(EXTRINSIC.name())?),
+            detections: topic(DETECTIONS.name())?,
+            points: topic(POINTS.name())?,
+            verdicts: topic(VERDICTS.name())?,
+            truth: topic(TRUTH.name())?,
+            observations: topic(OBSERVATIONS.name())?,
+            targets: topic(TARGETS.name())?,
+            latency: format!("{}/latency", topic(TARGETS.name())?),
+            scene: format!("{}/scene", topic(TARGETS.name())?),
+            log: topic("log")?,
+        };
+        let t = &topics;
+        if io.frames_in.is_some() {
+            rec.channel::<RawImage<'_>>(t.frames.clone())?;
+            if config.camera.is_some() {
+                rec.channel::<CameraCalibration<'_>>(t.info.clone())?;
+            }
+        }
+        if io.depth_in.is_some() {
+            rec.channel::<RawImage<'_>>(t.depth.clone())?;
+        }
+        if io.state_in.is_some() {
+            rec.channel::<FrameTransforms<'_>>(t.state.clone())?;
+        }
+        if io.extrinsic_in.is_some() {
+            rec.channel::<ExtrinsicUpdate>(t.extrinsic.clone())?;
+            rec.channel::<FrameTransforms<'_>>(t.extrinsic_tf.clone())?;
+        }
+        if io.detections_in.is_some() {
+            rec.channel::<DetectionsRecord>(t.detections.clone())?;
+        }
+        if io.points_in.is_some() {
+            rec.channel::<PointsRecord>(t.points.clone())?;
+        }
+        if io.verdicts_in.is_some() {
+            rec.channel::<VerdictRecord>(t.verdicts.clone())?;
+        }
+        if io.targets_in.is_some() {
+            rec.channel::<VerdictRecord>(t.targets.clone())?;
+            rec.channel::<LatencyRecord>(t.latency.clone())?;
+            rec.channel::<SceneUpdate<'_>>(t.scene.clone())?;
+        }
+        if io.truth_in.is_some() {
+            rec.channel::<TruthRecord>(t.truth.clone())?;
+        }
+        if io.observations_in.is_some() {
+            rec.channel::<ObservationRecord>(t.observations.clone())?;
+        }
+        let logs = config.logs.then(|| logs::LogTail::new(&limits.out_dir.join("logs")));
+        if logs.is_some() {
+            rec.channel::<Log<'_>>(t.log.clone())?;
+        }
+        stats.extra.insert("file".into(), serde_json::Value::String(path.display().to_string()));
+        let record = Record {
+            config,
+            rec,
+            topics,
+            logs,
+            lines: Vec::new(),
+            images_seen: 0,
+            decided: VecDeque::new(),
+            small: Vec::new(),
+            wrote_frames_metadata: false,
+            pace: pace::Pace::default(),
+            received_before: Vec::new(),
+        };
+        Ok((record, io))
+    }
 
-    let mut inputs: Vec<&dyn Wake> = Vec::new();
-    for i in [&frames_in, &depth_in].into_iter().flatten() {
-        inputs.push(i);
-    }
-    macro_rules! wake {
-        ($($i:ident),*) => { $( if let Some(i) = &$i { inputs.push(i); } )* };
-    }
-    wake!(state_in, extrinsic_in, detections_in, points_in, verdicts_in, targets_in, truth_in, observations_in);
-    if inputs.is_empty() {
-        return Err(StageError::NoInputs { stage: spec.name.clone() });
+    fn inputs(io: &Io) -> Vec<&dyn Wake> {
+        let mut inputs: Vec<&dyn Wake> = Vec::new();
+        for i in [&io.frames_in, &io.depth_in].into_iter().flatten() {
+            inputs.push(i);
+        }
+        macro_rules! wake {
+            ($($i:ident),*) => { $( if let Some(i) = &io.$i { inputs.push(i); } )* };
+        }
+        wake!(state_in, extrinsic_in, detections_in, points_in, verdicts_in, targets_in, truth_in, observations_in);
+        inputs
     }
 
-    let t = |b: &str| topic(b).unwrap_or_default();
-    let (frames_t, depth_t, info_t) = (t(FRAMES.name()), t(DEPTH.name()), t("camera_info"));
-    let (state_t, extrinsic_t, extrinsic_tf_t) =
-        (t(STATE.name()), t(EXTRINSIC.name()), format!("{}/tf", t(EXTRINSIC.name())));
-    let (detections_t, points_t, verdicts_t, truth_t, observations_t) =
-        (t(DETECTIONS.name()), t(POINTS.name()), t(VERDICTS.name()), t(TRUTH.name()), t(OBSERVATIONS.name()));
-    let (targets_t, latency_t, scene_t) =
-        (t(TARGETS.name()), format!("{}/latency", t(TARGETS.name())), format!("{}/scene", t(TARGETS.name())));
-    // Which frames are recorded: decided by whichever of a frame's RGB and depth images comes
-    // first, and looked up by its seq for the other, so both halves of a frame are kept or
-    // neither, whichever queue the recorder drains first.
-    let (mut images_seen, mut decided) = (0u64, std::collections::VecDeque::<(u64, bool)>::new());
-    let mut small: Vec<u8> = Vec::new(); // a downscaled frame, reused
-    let mut wrote_frames_metadata = false;
-    let mut pace = pace::Pace::default();
-    run_until_end::<StageError>(clock, ports, &inputs, &mut stats, |_, stats| {
-        let received_before: Vec<u64> = inputs.iter().map(|i| i.received()).collect();
+    fn outputs(_: &Io) -> Vec<&dyn Ending> {
+        Vec::new()
+    }
+
+    fn process(&mut self, io: &Io, cx: &Context<'_>, _: i64, stats: &mut Stats) -> Result<Progress, StageError> {
+        let clock = cx.clock;
+        self.received_before = Record::inputs(io).iter().map(|i| i.received()).collect();
+        let Record { config, rec, topics, images_seen, decided, small, wrote_frames_metadata, pace, .. } = self;
+        let Topics {
+            frames: frames_t,
+            depth: depth_t,
+            info: info_t,
+            state: state_t,
+            extrinsic: extrinsic_t,
+            extrinsic_tf: extrinsic_tf_t,
+            detections: detections_t,
+            points: points_t,
+            verdicts: verdicts_t,
+            truth: truth_t,
+            observations: observations_t,
+            targets: targets_t,
+            latency: latency_t,
+            scene: scene_t,
+            log: _,
+        } = &*topics;
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
         // frames to keep is made on depth and the RGB frame of the same `seq` follows it.
         for (input, topic, encoding) in
-            [(&depth_in, &depth_t, ImageEncoding::Depth16), (&frames_in, &frames_t, ImageEncoding::Rgb8)]
+            [(&io.depth_in, &depth_t, ImageEncoding::Depth16), (&io.frames_in, &frames_t, ImageEncoding::Rgb8)]
         {
             let Some(input) = input else { continue };
             // At most a queue's worth per wake-up: behind a fast camera, draining until the
@@ -407,7 +503,7 @@ pub fn run(
                     Some(&(_, keep)) => keep,
                     None => {
                         let keep = images_seen.is_multiple_of(config.frames_every);
-                        images_seen += 1;
+                        *images_seen += 1;
                         decided.push_back((seq, keep));
                         while decided.len() > 32 {
                             decided.pop_front();
@@ -420,20 +516,20 @@ pub fn run(
                     continue;
                 }
                 let capture = h.header.capture_ns;
-                if encoding == ImageEncoding::Depth16 && !wrote_frames_metadata {
+                if encoding == ImageEncoding::Depth16 && !*wrote_frames_metadata {
                     // What a replay needs that RawImage does not carry, written before the first frame.
                     let mut m = BTreeMap::new();
                     m.insert("depth_units_per_metre".to_string(), h.depth_units_per_metre.to_string());
                     if let Err(e) = rec.writer.write_metadata(FRAMES_METADATA, &m) {
                         eprintln!("record: {e}");
                     }
-                    wrote_frames_metadata = true;
+                    *wrote_frames_metadata = true;
                 }
                 let data = &sample.payload()[..h.payload_len()];
                 let (width, height, step, data) = if config.downscale > 1 {
                     let bpp = encoding.bytes_per_pixel() as usize;
                     let geometry = (h.width, h.height, h.stride_bytes);
-                    let (dw, dh) = downscale::downscale(data, geometry, bpp, config.downscale, &mut small);
+                    let (dw, dh) = downscale::downscale(data, geometry, bpp, config.downscale, small);
                     (dw, dh, dw * bpp as u32, &small[..])
                 } else {
                     (h.width, h.height, h.stride_bytes, data)
@@ -460,11 +556,11 @@ pub fn run(
                         c.height() / f,
                         downscale::scale_intrinsics([k.fx, k.fy, k.cx, k.cy], f),
                     );
-                    rec.write(&info_t, recv, capture, &info, stats);
+                    rec.write(info_t, recv, capture, &info, stats);
                 }
             }
         }
-        if let Some(input) = &state_in {
+        if let Some(input) = &io.state_in {
             while let Some(sample) = input.receive()? {
                 let s = sample.payload();
                 if let Err(e) = s.validate() {
@@ -478,10 +574,10 @@ pub fn run(
                     translation: s.X_PC.p,
                     rotation: s.X_PC.q,
                 }];
-                rec.write(&state_t, clock.now_ns(), s.header.capture_ns, &FrameTransforms { transforms: &tf }, stats);
+                rec.write(state_t, clock.now_ns(), s.header.capture_ns, &FrameTransforms { transforms: &tf }, stats);
             }
         }
-        if let Some(input) = &extrinsic_in {
+        if let Some(input) = &io.extrinsic_in {
             while let Some(sample) = input.receive()? {
                 let e = sample.payload();
                 if let Err(err) = e.validate() {
@@ -489,7 +585,7 @@ pub fn run(
                     continue;
                 }
                 let recv = clock.now_ns();
-                rec.write(&extrinsic_t, recv, e.header.capture_ns, &convert::extrinsic(e), stats);
+                rec.write(extrinsic_t, recv, e.header.capture_ns, &convert::extrinsic(e), stats);
                 let tf = [FrameTransform {
                     timestamp_ns: rec.unix(e.header.capture_ns),
                     parent_frame_id: e.header.frame.as_str().unwrap_or("base_link"),
@@ -497,25 +593,25 @@ pub fn run(
                     translation: e.X_BC.p,
                     rotation: e.X_BC.q,
                 }];
-                rec.write(&extrinsic_tf_t, recv, e.header.capture_ns, &FrameTransforms { transforms: &tf }, stats);
+                rec.write(extrinsic_tf_t, recv, e.header.capture_ns, &FrameTransforms { transforms: &tf }, stats);
             }
         }
-        drain(&detections_in, &detections_t, clock, &mut rec, stats, |d| {
+        drain(&io.detections_in, detections_t, clock, rec, stats, |d| {
             d.validate().map(|()| (d.header.capture_ns, convert::detections(d)))
         })?;
-        drain(&points_in, &points_t, clock, &mut rec, stats, |p| {
+        drain(&io.points_in, points_t, clock, rec, stats, |p| {
             p.validate().map(|()| (p.header.capture_ns, convert::points(p)))
         })?;
-        drain(&verdicts_in, &verdicts_t, clock, &mut rec, stats, |v| {
+        drain(&io.verdicts_in, verdicts_t, clock, rec, stats, |v| {
             v.validate().map(|()| (v.header.capture_ns, convert::verdict(v)))
         })?;
-        drain(&truth_in, &truth_t, clock, &mut rec, stats, |g| {
+        drain(&io.truth_in, truth_t, clock, rec, stats, |g| {
             g.validate().map(|()| (g.header.capture_ns, convert::truth(g)))
         })?;
-        drain(&observations_in, &observations_t, clock, &mut rec, stats, |o| {
+        drain(&io.observations_in, observations_t, clock, rec, stats, |o| {
             o.validate().map(|()| (o.header.capture_ns, convert::observation(o)))
         })?;
-        if let Some(input) = &targets_in {
+        if let Some(input) = &io.targets_in {
             while let Some(sample) = input.receive()? {
                 let target = sample.payload();
                 if let Err(e) = target.validate() {
@@ -523,8 +619,8 @@ pub fn run(
                     continue;
                 }
                 let (recv, capture) = (clock.now_ns(), target.header.capture_ns);
-                rec.write(&targets_t, recv, capture, &convert::verdict(target), stats);
-                rec.write(&latency_t, recv, capture, &convert::latency(TARGETS.name(), &target.header), stats);
+                rec.write(targets_t, recv, capture, &convert::verdict(target), stats);
+                rec.write(latency_t, recv, capture, &convert::latency(TARGETS.name(), &target.header), stats);
                 let id = format!("{}-{}", target.header.seq, target.detection_index);
                 let spheres = [Primitive::at(target.p_WT, [0.05; 3], [0.1, 0.9, 0.2, 0.9])];
                 let entity = SceneEntity {
@@ -537,10 +633,17 @@ pub fn run(
                     spheres: &spheres,
                     cubes: &[],
                 };
-                rec.write(&scene_t, recv, capture, &SceneUpdate { deletions: &[], entities: &[entity] }, stats);
+                rec.write(scene_t, recv, capture, &SceneUpdate { deletions: &[], entities: &[entity] }, stats);
             }
         }
-        record_logs(&mut rec, &mut logs, stats);
+        Ok(Progress::Continue)
+    }
+
+    /// The logs, the file's chunks, and when to wake next: all after the wake-up's records.
+    fn postprocess(&mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        let clock = cx.clock;
+        self.record_logs(clock, stats);
+        let rec = &mut self.rec;
         if rec.failed.is_none()
             && let Err(e) = rec.writer.flush_if_due()
         {
@@ -551,7 +654,7 @@ pub fn run(
         // overflow during another batch: wake again at once (on the next notification) rather
         // than lose them. Frames are left out: their queues are short on purpose, a recorder
         // behind the camera loses frames, and chasing them would take a core from the pipeline.
-        let behind = inputs.iter().zip(&received_before).any(|(input, before)| {
+        let behind = Record::inputs(io).iter().zip(&self.received_before).any(|(input, before)| {
             let boundary = input.boundary_id();
             let depth = boundary.qos().buffer as u64;
             boundary != FRAMES.id() && boundary != DEPTH.id() && (input.received() - before) * 2 >= depth
@@ -559,18 +662,41 @@ pub fn run(
         if behind {
             stats.count(Counter::BatchesSkippedBehind, 1);
         } else {
-            let earliest = clock.now_ns() + config.batch.as_nanos() as i64;
-            clock.sleep_until(pace.wake_at(earliest, config.after_frame.as_nanos() as i64));
+            let earliest = clock.now_ns() + self.config.batch.as_nanos() as i64;
+            clock.sleep_until(self.pace.wake_at(earliest, self.config.after_frame.as_nanos() as i64));
         }
         Ok(())
-    })?;
-    record_logs(&mut rec, &mut logs, &mut stats);
-    stats.count(Counter::Chunks, rec.writer.chunks_written());
-    if let Some(e) = rec.failed {
-        return Err(StageError::Record(e));
     }
-    rec.writer.finish()?;
-    Ok(stats)
+
+    fn finish(mut self, _: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        self.record_logs(cx.clock, stats);
+        stats.count(Counter::Chunks, self.rec.writer.chunks_written());
+        if let Some(e) = self.rec.failed {
+            return Err(StageError::Record(e));
+        }
+        self.rec.writer.finish()?;
+        Ok(())
+    }
+}
+
+impl Record {
+    /// The stages' new log lines, as `foxglove.Log` messages.
+    fn record_logs(&mut self, clock: &dyn Clock, stats: &mut Stats) {
+        let Some(tail) = &mut self.logs else { return };
+        tail.poll(&mut self.lines);
+        let now = clock.now_ns();
+        for (stage, line) in self.lines.drain(..) {
+            let log = Log {
+                timestamp_ns: self.rec.unix(now),
+                level: logs::level(&line),
+                message: &line,
+                name: &stage,
+                file: "",
+                line: 0,
+            };
+            self.rec.write(&self.topics.log, now, now, &log, stats);
+        }
+    }
 }
 
 /// Records every queued message of a fixed-size boundary, validated and converted by `record`.
