@@ -192,13 +192,15 @@ pub fn run<S: Stage>(
     ready();
     let inputs = S::inputs(&io);
     if inputs.is_empty() {
+        // Nothing here between one process and the next, which falls right after a frame's
+        // send, while the first stage is being woken for it: no heartbeat (a write that wakes
+        // the launcher; a source beats while it sleeps until its next message, in
+        // MonotonicClock's sleep_until) and no report snapshot (milliseconds of CPU and a file
+        // write; a source is not restarted, its clock and frame numbers would start over, so its
+        // final report is the one that counts).
         while !iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
-            crate::heartbeat::beat();
             let progress = stage.process(&io, &cx, clock.now_ns(), &mut stats)?;
             stage.postprocess(&io, &cx, &mut stats)?;
-            if ports.snapshot_due(clock.now_ns()) != crate::ports::Due::No {
-                ports.snapshot(clock.now_ns(), &stats);
-            }
             if progress == Progress::Done {
                 break;
             }
