@@ -3,7 +3,8 @@
 //! boundary a stage validates (points into reach, verdicts into publish, detections into
 //! backproject and ingest, robot state into backproject and refine, an extrinsic into
 //! backproject): NaN and infinite values, non-unit rotations, counts beyond capacity, unknown
-//! codes, frame names without a terminator, timestamps going backwards. No stage may panic,
+//! codes, frame names without a terminator, timestamps going backwards, and a well-formed verdict
+//! captured 5 s in the future (`clock_error`), and copies of reach's real verdicts (`duplicate`). No stage may panic,
 //! stop or be restarted; each must count what it refused under a failure label; and no target
 //! built from a rogue message may reach a controller.
 #![allow(non_snake_case)] // monogram names (X_PC)
@@ -52,15 +53,31 @@ fn target(h: Header) -> Target {
     }
 }
 
+/// The default pipeline with every boundary the rogue publishes on opened to outside producers
+/// (a closed boundary refuses a second publisher: `a_closed_boundary_refuses_an_outside_publisher`).
+fn open_pipeline(dir: &std::path::Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("pipelines/default.toml"))
+        .unwrap()
+        .replace("\"../config", &format!("\"{}", root().join("config").display()))
+        .replace(
+            "frames = 300",
+            "frames = 300\nexternal_inputs = [\"verdicts\", \"points\", \"detections\", \"state\", \"extrinsic\"]",
+        );
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("open.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("adversarial-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let instance = format!("t-rogue-{}", std::process::id());
     let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
-        .args(["run", "--duration", "5", "--instance", &instance, "--out"])
+        .args(["run", "--duration", "5s", "--instance", &instance, "--out"])
         .arg(&out)
-        .arg(root().join("pipelines/default.toml"))
+        .arg(open_pipeline(&out))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -74,13 +91,26 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
 
     let ports = Ports::new(&instance, "rogue").expect("a rogue node joins the instance");
     let verdicts = ports.output(&VERDICTS).unwrap();
+    // Reach's real verdicts, to send again: well formed, fresh, and each a copy.
+    let real_verdicts = ports.input(&VERDICTS).unwrap();
     let points = ports.output(&POINTS).unwrap();
     let detections = ports.output(&DETECTIONS).unwrap();
     let state = ports.output(&STATE).unwrap();
     let extrinsic = ports.output(&EXTRINSIC).unwrap();
     let now = || reachline_wire::monotonic_ns();
     let mut sent = 0u64;
+    let mut copies = 0u64;
+    let mut copied = std::collections::BTreeSet::new();
     for k in 0..40u64 {
+        // The rogue's own subscriber gets its copies back too: each real verdict is sent once.
+        while let Some(real) = real_verdicts.receive().unwrap() {
+            let v = *real.payload();
+            drop(real);
+            if v.header.seq < ROGUE && copied.insert((v.header.seq, v.detection_index)) {
+                verdicts.send(v).unwrap();
+                copies += 1;
+            }
+        }
         let t = now();
         // Verdicts that claim "reachable" but cannot be right.
         let mut nan = target(header(k, t, "base_link"));
@@ -93,7 +123,9 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         unnamed.header.frame = FrameName::default();
         let mut future = target(header(k, t + 3_600_000_000_000, "base_link"));
         future.score = f32::INFINITY;
-        for m in [nan, code, rotation, unnamed, future] {
+        // Well formed in every field, but captured 5 s from now: a clock publish does not share.
+        let ahead = target(header(k, t + 5_000_000_000, "base_link"));
+        for m in [nan, code, rotation, unnamed, future, ahead] {
             verdicts.send(m).unwrap();
             sent += 1;
         }
@@ -144,13 +176,13 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         sent += 2;
         std::thread::sleep(Duration::from_millis(25));
     }
-    drop((verdicts, points, detections, state, extrinsic, ports));
+    drop((verdicts, real_verdicts, points, detections, state, extrinsic, ports));
     let rest: Vec<String> = lines.map_while(Result::ok).collect();
     let status = child.wait().unwrap();
     let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
     let s: Value = serde_json::from_str(&text).unwrap();
     assert!(status.success(), "{status}\n{}\n{text}", rest.join("\n"));
-    assert_eq!(sent, 40 * 14);
+    assert_eq!(sent, 40 * 15);
 
     // No stage panicked, stopped or was restarted.
     for (name, e) in s["stage_exits"].as_object().unwrap() {
@@ -169,6 +201,15 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         .filter_map(|(_, v)| v.as_u64())
         .sum();
     assert!(malformed >= 40 * 5, "publish refused every rogue verdict: {:#}", s["rejected"]);
+    assert_eq!(s["rejected"]["clock_error"], 40, "each verdict from the future: {:#}", s["rejected"]);
+    // A copy of a published target is refused; of a stale or unreachable one, rejected as it was.
+    assert!(copies > 0, "the rogue saw reach's verdicts");
+    assert!(s["rejected"]["duplicate"].as_u64().is_some_and(|d| d > 0), "copies: {copies}: {:#}", s["rejected"]);
+    // A refused message never enters the latency histograms: every hop stays under a second
+    // (a verdict from 5 s ahead would have put a transit of minus 5 s, or a wrapped one, there).
+    for (hop, p) in s["latency_us"]["hops"].as_object().unwrap() {
+        assert!(p["max"].as_f64().is_some_and(|us| us < 1e6), "{hop}: {p}");
+    }
     assert!(labelled("reach", "rejected_points") >= 40 * 2, "{:#}", s["stages"]["reach"]);
     assert!(labelled("backproject", "rejected_detections") >= 40 * 2, "{:#}", s["stages"]["backproject"]);
     assert!(labelled("backproject", "rejected_state") >= 40 * 2, "{:#}", s["stages"]["backproject"]);
@@ -191,9 +232,12 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     let rec = reachline_record::read(out.join("recording.mcap")).unwrap();
     let topic = format!("reachline/{instance}/targets");
     let mut n = 0;
+    let mut detections = std::collections::BTreeSet::new();
     for m in rec.messages_on(&topic) {
         let v: Value = serde_json::from_slice(&m.data).unwrap();
         assert!(v["seq"].as_u64().unwrap() < ROGUE, "a rogue target was published: {v}");
+        let detection = (v["seq"].as_u64(), v["detection_index"].as_u64());
+        assert!(detections.insert(detection), "a detection was published twice: {v}");
         assert_eq!(v["verdict"], "reachable");
         assert!(v["p_WT"].as_array().unwrap().iter().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{v}");
         n += 1;

@@ -251,3 +251,11 @@ fn usage_errors_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("accepted: plumb_bob"), "{}", stderr(&out));
 }
+
+#[test]
+fn run_refuses_a_duration_it_cannot_read_and_names_the_forms_it_takes() {
+    let out = reachline(&["run", "pipelines/default.toml", "--duration", "12x"]);
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    assert!(e.contains("\"12x\"") && e.contains("500ms, 12s, 2m"), "{e}");
+}

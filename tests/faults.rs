@@ -19,15 +19,15 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The default pipeline with every stage but ingest restarted on failure.
+/// The shipped default pipeline (every stage but ingest restarted on failure), with a hang
+/// found within a second rather than three.
 fn restarting_pipeline(dir: &Path) -> PathBuf {
     let mut text = std::fs::read_to_string(root().join("pipelines/default.toml"))
         .unwrap()
         .replace("\"../config", &format!("\"{}", root().join("config").display()));
     for stage in ["detect", "backproject", "refine", "reach", "publish", "record"] {
-        let at = format!("name = \"{stage}\"\nkind = \"{stage}\"\n");
-        assert!(text.contains(&at), "{stage}");
-        text = text.replace(&at, &format!("{at}restart = \"on-failure\"\nmax_restarts = 2\n"));
+        let at = format!("name = \"{stage}\"\nkind = \"{stage}\"\nrestart = \"on-failure\"\n");
+        assert!(text.contains(&at), "the shipped pipeline restarts {stage}");
     }
     text = text.replace("frames = 300", "frames = 300\nheartbeat_timeout_ms = 1000");
     std::fs::create_dir_all(dir).unwrap();
@@ -88,7 +88,7 @@ fn every_stage_killed_in_turn_is_restarted_and_targets_flow_again() {
         let out = dir.join(format!("{victim}-{signal}"));
         let instance = format!("t-fault-{}-{victim}-{}", std::process::id() % 10_000, signal.to_lowercase());
         let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
-            .args(["run", "--duration", "6", "--instance", &instance, "--out"])
+            .args(["run", "--duration", "6s", "--instance", &instance, "--out"])
             .arg(&out)
             .arg(&pipeline)
             .stdout(Stdio::null())

@@ -109,3 +109,47 @@ fn a_python_subscriber_receives_reachable_targets_with_their_latency_trail() {
         assert!(stages.contains(&6), "the trail holds the publish hop: {t}");
     }
 }
+
+/// A second process tries to publish verdicts into a running pipeline, as an outside user would
+/// with the PyPI `iceoryx2` package and only the documented layouts: the default pipeline does
+/// not open `verdicts` to outside producers, so its one publisher (reach) is all it allows.
+#[test]
+fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
+    use std::io::{BufRead, BufReader};
+
+    let python = venv_python();
+    let instance = format!("t-pyforge-{}", std::process::id());
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-forger").join(&instance);
+    let _ = std::fs::remove_dir_all(&out);
+    let mut pipeline = Pipeline(
+        Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .args(["run", "pipelines/default.toml", "--duration", "4s", "--instance", &instance, "--out"])
+            .arg(&out)
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start reachline run"),
+    );
+    // Once every stage is ready, reach's publisher exists: the one slot is taken.
+    let mut lines = BufReader::new(pipeline.0.stderr.take().unwrap()).lines();
+    assert!(lines.any(|l| l.is_ok_and(|l| l.contains("stages ready"))), "the pipeline never got ready");
+    let attempt = |boundary: &str| {
+        let o = Command::new(&python)
+            .arg(root().join("tools/python/try_publish.py"))
+            .args(["--instance", &instance, "--boundary", boundary])
+            .output()
+            .expect("run try_publish.py");
+        assert!(o.status.success(), "try_publish.py on {boundary}: {}", show(&o));
+        String::from_utf8_lossy(&o.stdout).trim().to_string()
+    };
+    for boundary in ["verdicts", "targets"] {
+        let said = attempt(boundary);
+        assert!(said.starts_with("refused:") && said.contains("ExceedsMaxSupportedPublishers"), "{boundary}: {said}");
+    }
+    lines.for_each(drop); // the rest of its stderr, so the launcher never blocks on the pipe
+    let status = pipeline.0.wait().unwrap();
+    assert!(status.success(), "the pipeline ran on undisturbed: {status}");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["boundaries"]["verdicts"]["open_to_outside"], false, "{:#}", s["boundaries"]["verdicts"]);
+}

@@ -225,8 +225,13 @@ fn a_recorder_killed_with_sigkill_leaves_its_whole_chunks_readable() {
     let status = child.wait().unwrap();
     assert!(killed_at.elapsed() < Duration::from_secs(30));
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert!(!status.success(), "a killed stage fails the run: {}", rest.join("\n"));
-    assert_eq!(summary["stage_exits"]["record"]["signal"], 9, "{:#}", summary["stage_exits"]);
+    // The shipped pipeline restarts the recorder: the run ends well, and the new process
+    // writes a file of its own beside the cut-off one.
+    assert!(status.success(), "the recorder is restarted and the run ends well: {}", rest.join("\n"));
+    let restarts = &summary["stage_exits"]["record"]["restarts"];
+    assert_eq!(restarts, &serde_json::json!(["signal: 9 (SIGKILL)"]), "{:#}", summary["stage_exits"]);
+    let second = reachline_record::read(out.join("recording.1.mcap")).expect("the restarted recorder's file");
+    assert!(!second.truncated, "the restarted recorder finished its file");
     assert_eq!(summary["shm_leftovers"], Value::Array(vec![]), "the dead recorder's files are cleaned");
 
     let rec = reachline_record::read(out.join("recording.mcap")).expect("a cut-off recording still reads");

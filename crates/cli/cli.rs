@@ -12,6 +12,7 @@ use reachline_camera::{DepthRange, ModelName};
 use reachline_frames::tree::file as frame_file;
 
 use crate::commands::{self, Summary};
+use crate::run_duration::RunDuration;
 
 /// Pixels to reachable robot targets. Exit codes: 0 success, 1 error (or
 /// some input rows skipped), 2 bad command line.
@@ -88,9 +89,9 @@ enum Command {
         /// Frames to capture.
         #[arg(long, conflicts_with = "duration")]
         frames: Option<u64>,
-        /// Seconds to run instead.
+        /// How long to run instead: 500ms, 12s, 2m, 1h, or plain seconds.
         #[arg(long)]
-        duration: Option<f64>,
+        duration: Option<RunDuration>,
         /// Run directory (default: runs/<instance>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -347,7 +348,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Command::Reach(args) => reach(args, &mut diag),
         Command::Run { pipeline, frames, duration, out, instance, quiet, trace } => {
-            commands::pipeline::run(&pipeline, frames, duration, out, instance, quiet, trace)
+            commands::pipeline::run(&pipeline, frames, duration.map(|d| d.0), out, instance, quiet, trace)
         }
         Command::Replay { run, pipeline, out, speed, frames, quiet } => {
             let args = commands::replay::ReplayArgs { run, pipeline, out, speed, frames, quiet };

@@ -8,4 +8,5 @@
 pub mod cli;
 pub mod commands;
 mod csv_rows;
+pub mod run_duration;
 pub mod worked_examples;

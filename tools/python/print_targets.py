@@ -34,9 +34,9 @@ import iceoryx2 as iox2
 LAYOUT_VERSION = 2
 DATA_EVENT = 1  # reachline_wire::service::DATA_EVENT
 END_OF_STREAM = 2  # reachline_wire::service::END_OF_STREAM
-# The QoS the pipeline creates `targets` with (reachline_wire::service::qos); an opener may ask
-# for no more than this.
-BUFFER, BORROWED, PUBLISHERS, SUBSCRIBERS, HISTORY = 64, 4, 4, 8, 0
+# The QoS the pipeline creates `targets` with (reachline_wire::service::qos; one publisher, as
+# the pipeline does not open it to outside producers); an opener may ask for no more than this.
+BUFFER, BORROWED, PUBLISHERS, SUBSCRIBERS, HISTORY = 64, 4, 1, 8, 0
 STAGES = {1: "ingest", 2: "detect", 3: "backproject", 4: "refine", 5: "reach", 6: "publish", 7: "record",
           100: "external"}
 VERDICTS = {1: "reachable", 2: "invalid_input", 3: "keep_out", 4: "in_collision", 5: "outside_envelope",

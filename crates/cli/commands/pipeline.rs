@@ -37,18 +37,13 @@ pub fn validate(files: &[PathBuf], out: &mut impl Write) -> Result<ExitCode> {
 pub fn run(
     pipeline: &Path,
     frames: Option<u64>,
-    duration: Option<f64>,
+    duration: Option<Duration>,
     out: Option<PathBuf>,
     instance: Option<String>,
     quiet: bool,
     trace: bool,
 ) -> Result<ExitCode> {
     let p = reachline_stages::validate(pipeline)?;
-    let duration = match duration {
-        Some(d) if d.is_finite() && d > 0.0 && d < 1e7 => Some(Duration::from_secs_f64(d)),
-        Some(d) => bail!("--duration {d}: expected a positive number of seconds"),
-        None => None,
-    };
     if frames == Some(0) {
         bail!("--frames 0: expected at least 1 frame");
     }

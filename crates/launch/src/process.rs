@@ -227,6 +227,20 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
 
     let (tx, rx) = mpsc::channel::<Line>();
     let node = service::create_node(&instance, "launcher")?;
+    // Every boundary's service before any stage opens it, so the pipeline file decides who may
+    // publish: one publisher (its stage) where the file does not open it to outside producers.
+    let mut boundaries: Vec<service::BoundaryId> =
+        pipeline.stages.iter().flat_map(|s| s.inputs.iter().chain(&s.outputs)).copied().collect();
+    boundaries.extend(&pipeline.external_inputs);
+    boundaries.sort();
+    boundaries.dedup();
+    let held = boundaries
+        .iter()
+        .map(|b| {
+            let open = pipeline.external_inputs.contains(b);
+            b.hold_service(&node, &instance, if open { b.qos().publishers } else { service::CLOSED_PUBLISHERS })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let launch = Launch { pipeline, options, instance: &instance, frames, tx, node };
     let mut running: Vec<Running> = Vec::new();
     let order: Vec<&StageSpec> = pipeline
@@ -339,6 +353,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     for r in &mut running {
         r.boards.clear();
     }
+    drop(held);
     drop(launch);
     service::remove_instance_leftovers(&instance)?;
     let left = service::instance_files(&instance)?;

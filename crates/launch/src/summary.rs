@@ -201,7 +201,9 @@ fn boundaries(
             .collect();
         let exact = producers.iter().chain(&consumers).all(|s| exact_for(s));
         let producers = producers.into_iter().map(str::to_string).collect();
-        out.insert(boundary.to_string(), BoundaryTraffic { producers, sent, consumers: by_consumer, exact });
+        let open_to_outside = BoundaryId::parse(boundary).is_some_and(|b| pipeline.external_inputs.contains(&b));
+        let traffic = BoundaryTraffic { producers, sent, consumers: by_consumer, exact, open_to_outside };
+        out.insert(boundary.to_string(), traffic);
     }
     out
 }

@@ -6,6 +6,8 @@
 //! latency_budget_ms = 20.0      # capture to publish; older targets are rejected as stale
 //! frames = 300                  # run length when `reachline run` is given neither --frames nor --duration
 //! heartbeat_timeout_ms = 3000   # a ready stage silent this long is hung: killed, then restarted per its policy (0: off)
+//! external_inputs = ["detections"]   # optional: boundaries processes outside the pipeline may publish on
+//!                               # (an external detector); every other boundary refuses a second publisher
 //!
 //! [[stage]]
 //! name = "detect"               # the process's name, [a-z0-9_-]{1,32}, unique
@@ -204,7 +206,9 @@ pub struct Pipeline {
     pub latency_budget_ns: i64,
     /// The default run length in frames.
     pub frames: Option<u64>,
-    /// Boundaries produced outside the pipeline (an external detector).
+    /// Boundaries processes outside the pipeline may publish on (an external detector, beside
+    /// or instead of a stage); every other boundary allows one publisher, the stage that
+    /// produces it (the launcher creates each service so).
     pub external_inputs: Vec<BoundaryId>,
     /// The stages, in file order.
     pub stages: Vec<StageSpec>,

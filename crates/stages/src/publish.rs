@@ -55,6 +55,33 @@ struct Placed {
     extrinsic_version: u32,
 }
 
+/// How far in the future of publish's clock a capture time or a hop may lie before the verdict
+/// is refused as `clock_error`. Every stage of a pipeline stamps with the host's
+/// `CLOCK_MONOTONIC`, so a later stamp is a producer on another clock (or a forgery); the
+/// tolerance covers nothing but the rounding of an outside producer's clock reads.
+pub const CLOCK_TOLERANCE_NS: i64 = 1_000_000;
+
+/// Why the gate refused a well-formed verdict before its verdict was weighed (`rejected.<label>`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Refused {
+    /// Captured, or passed through a stage, later than publish's clock allows.
+    ClockError,
+    /// Its latency trail goes backwards once publish's hop is on it.
+    BadTrail,
+    /// A reachable verdict for a detection already published (a replayed or copied message).
+    Duplicate,
+}
+
+impl Refused {
+    fn as_str(self) -> &'static str {
+        match self {
+            Refused::ClockError => "clock_error",
+            Refused::BadTrail => "bad_trail",
+            Refused::Duplicate => "duplicate",
+        }
+    }
+}
+
 /// The publish stage.
 pub struct Publish {
     latency_budget_ns: i64,
@@ -62,6 +89,27 @@ pub struct Publish {
     truths: BTreeMap<u64, GroundTruth>,
     /// The wake-up's targets with their verdicts, for [`Stage::postprocess`].
     done: Vec<(Target, Verdict)>,
+    /// The detections published, per frame `seq`: bit `i` for detection index `i` (the
+    /// capacity is 128), the last [`PUBLISHED_FRAMES`] frames.
+    published: BTreeMap<u64, u128>,
+}
+
+/// How many frames back publish remembers what it published, to refuse a second target of one
+/// detection: a few seconds at camera rates, far beyond any queue.
+const PUBLISHED_FRAMES: usize = 1024;
+
+impl Publish {
+    /// Records that detection `index` of frame `seq` is published; false if it already was.
+    fn first_publication(&mut self, seq: u64, index: u32) -> bool {
+        let bit = 1u128 << (index % 128);
+        let seen = self.published.entry(seq).or_default();
+        let first = *seen & bit == 0;
+        *seen |= bit;
+        while self.published.len() > PUBLISHED_FRAMES {
+            self.published.pop_first();
+        }
+        first
+    }
 }
 
 /// Publish's ports.
@@ -94,6 +142,7 @@ impl Stage for Publish {
             placed: BTreeMap::new(),
             truths: BTreeMap::new(),
             done: Vec::new(),
+            published: BTreeMap::new(),
         };
         Ok((publish, io))
     }
@@ -124,6 +173,13 @@ impl Stage for Publish {
                 continue;
             }
             let mut verdict = target.verdict()?;
+            // A capture (or a hop) later than now is a clock this host does not share, or a
+            // forgery: refused, and its trail kept out of the latency histograms.
+            let latest = target.header.trail.last_send_ns().unwrap_or(target.header.capture_ns);
+            if target.header.capture_ns.max(latest) > recv + CLOCK_TOLERANCE_NS {
+                stats.label(Group::Rejected, Refused::ClockError.as_str());
+                continue;
+            }
             if io.truth_in.is_some()
                 && !matches!(verdict, Verdict::InvalidDepth | Verdict::UnresolvedTransform | Verdict::InvalidInput)
             {
@@ -138,8 +194,18 @@ impl Stage for Publish {
                 verdict = Verdict::Stale;
             }
             let mut out = *target;
+            out.header.trail.push_woken_hop(StageId::PUBLISH, woke, recv, clock.now_ns())?;
+            // What a controller checks of the trail, publish's own hop included.
+            if out.header.trail.validate(out.header.capture_ns).is_err() {
+                stats.label(Group::Rejected, Refused::BadTrail.as_str());
+                continue;
+            }
             if verdict == Verdict::Reachable {
-                out.header.trail.push_woken_hop(StageId::PUBLISH, woke, recv, clock.now_ns())?;
+                // A detection is a target once: a second one is a copy (a rogue, a replay).
+                if !self.first_publication(out.header.seq, out.detection_index) {
+                    stats.label(Group::Rejected, Refused::Duplicate.as_str());
+                    continue;
+                }
                 io.targets_out.send(out)?;
             }
             self.done.push((out, verdict));

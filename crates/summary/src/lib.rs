@@ -202,6 +202,9 @@ pub struct BoundaryTraffic {
     /// memory the launcher reads after each process ends, however it ended. False only when a
     /// restarted stage's counts could not be read there (then they are its last process's).
     pub exact: bool,
+    /// Open to producers outside the pipeline (its `external_inputs`): `sent` counts only the
+    /// pipeline's own. Every other boundary refuses a second publisher.
+    pub open_to_outside: bool,
 }
 
 /// What one consumer of a boundary received.
@@ -388,6 +391,7 @@ mod tests {
                         .into_iter()
                         .collect(),
                     exact: true,
+                    open_to_outside: false,
                 },
             )]
             .into_iter()

@@ -20,13 +20,18 @@ pub struct Qos {
     pub buffer: usize,
     /// Samples a subscriber may hold at once (backproject holds a few depth frames).
     pub borrowed: usize,
-    /// Publishers on the service (an external detector may publish beside the built-in one).
+    /// Publishers on the service when the pipeline opens it to outside producers (an external
+    /// detector beside the built-in one); a closed boundary allows one ([`CLOSED_PUBLISHERS`]).
     pub publishers: usize,
     /// Subscribers on the service (controllers, a recorder, a Python script).
     pub subscribers: usize,
     /// Samples a late subscriber receives on connecting (the current extrinsic).
     pub history: usize,
 }
+
+/// The publishers a boundary allows that the pipeline does not open to outside producers: the
+/// stage that produces it.
+pub const CLOSED_PUBLISHERS: usize = 1;
 
 impl Qos {
     /// A late frame is worth less than the next: a short queue, a few frames held at once.
@@ -92,9 +97,21 @@ impl fmt::Display for BoundaryId {
     }
 }
 
+/// Opens a boundary's service by the shape of its payload: images (an [`ImageHeader`] user
+/// header) or fixed-size messages (`()`).
+macro_rules! held {
+    (ImageHeader, $payload:ty, $node:expr, $instance:expr, $name:expr, $qos:expr) => {
+        crate::service::open_image_service_raw($node, $instance, $name, $qos).map(crate::service::HeldService::new)
+    };
+    ((), $payload:ty, $node:expr, $instance:expr, $name:expr, $qos:expr) => {
+        crate::service::open_message_service_raw::<$payload>($node, $instance, $name, $qos)
+            .map(crate::service::HeldService::new)
+    };
+}
+
 /// Defines every boundary from one table: `CONST, Variant, "name", payload, header, qos;`.
 macro_rules! boundaries {
-    ($( $(#[$doc:meta])* $konst:ident, $variant:ident, $name:literal, $payload:ty, $header:ty, $qos:expr; )*) => {
+    ($( $(#[$doc:meta])* $konst:ident, $variant:ident, $name:literal, $payload:ty, $header:tt, $qos:expr; )*) => {
         /// A boundary without its types: what pipeline files name and counts are keyed by.
         /// Ordered as the data flows.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -124,6 +141,26 @@ macro_rules! boundaries {
             /// The boundary named `name`, if there is one.
             pub fn parse(name: &str) -> Option<BoundaryId> {
                 BoundaryId::ALL.iter().copied().find(|b| b.name() == name)
+            }
+
+            /// Creates the boundary's service of pipeline `instance` allowing at most `publishers`
+            /// publishers (or opens it, when it exists and allows as many), and holds it open.
+            ///
+            /// The launcher does this for every boundary of a pipeline before any stage starts,
+            /// so the pipeline file decides who may publish: one publisher (the stage that
+            /// produces it) on a closed boundary, more on one it opens to outside producers.
+            pub fn hold_service(
+                self,
+                node: &iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+                instance: &str,
+                publishers: usize,
+            ) -> Result<crate::service::HeldService, crate::TransportError> {
+                match self {
+                    $(BoundaryId::$variant => {
+                        let qos = Qos { publishers, ..$qos };
+                        held!($header, $payload, node, instance, $name, qos)
+                    })*
+                }
             }
         }
 

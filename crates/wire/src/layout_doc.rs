@@ -17,7 +17,7 @@ use core::mem::{offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVariant};
 
-use crate::service::{self, Boundary, BoundaryId, Qos};
+use crate::service::{self, Boundary, BoundaryId, CLOSED_PUBLISHERS, Qos};
 use crate::{
     CameraPoint, Detection, Detections, Encoding, Extrinsic, ExtrinsicSource, FrameName, GroundTruth, Header, Hop,
     ImageHeader, LAYOUT_VERSION, LatencyTrail, Observation, PointStatus, Points, Pose, RobotState, StageId, Target,
@@ -611,13 +611,19 @@ fn render_services(out: &mut String) -> core::fmt::Result {
          iceoryx2 refuses an opener that asks for more than the creator set up. A full subscriber queue \
          overwrites its oldest sample."
             .to_string(),
+        "**Publishers.** The launcher creates every boundary's service before any stage starts. One the pipeline \
+         file lists in `external_inputs` allows the publishers below (the pipeline's stage and outside producers, \
+         an external detector); every other allows one (`CLOSED_PUBLISHERS`), the stage that produces it, and \
+         refuses an outside publisher (iceoryx2's `ExceedsMaxSupportedPublishers`). An outside process that \
+         opens a boundary asks for one publisher at most."
+            .to_string(),
     ] {
         writeln!(out, "- {line}")?;
     }
     writeln!(out)?;
     writeln!(
         out,
-        "| boundary | payload | user header | buffer | borrowed | publishers | subscribers | history | carries |"
+        "| boundary | payload | user header | buffer | borrowed | publishers (open / closed) | subscribers | history | carries |"
     )?;
     writeln!(out, "|---|---|---|---:|---:|---:|---:|---:|---|")?;
     for &id in BoundaryId::ALL {
@@ -626,7 +632,7 @@ fn render_services(out: &mut String) -> core::fmt::Result {
         let Qos { buffer, borrowed, publishers, subscribers, history } = id.qos();
         writeln!(
             out,
-            "| `{boundary}` | {} | {} | {buffer} | {borrowed} | {publishers} | {subscribers} | {history} | {} |",
+            "| `{boundary}` | {} | {} | {buffer} | {borrowed} | {publishers} / {CLOSED_PUBLISHERS} | {subscribers} | {history} | {} |",
             describe(types.payload_rust, &types.payload),
             describe(types.user_header_rust, &types.user_header),
             boundary_meaning(id)
@@ -757,6 +763,7 @@ mod tests {
                 }
             };
             let root = service::root_dir().unwrap();
+            // Created by a stage, outside a launched pipeline: closed (one publisher).
             let _held = service::open_message_service(&node, &instance, &service::TARGETS).unwrap();
             let files = service::instance_files(&instance).unwrap();
             for dir in [format!("{root}services/"), format!("{root}nodes/"), "/dev/shm/".to_string()] {
@@ -764,10 +771,17 @@ mod tests {
             }
             for &id in BoundaryId::ALL {
                 let expected = boundary_types(id);
+                // Created as the launcher does for a boundary open to outside producers, then
+                // opened as a stage does.
+                let held = (id != BoundaryId::Targets)
+                    .then(|| id.hold_service(&node, &instance, id.qos().publishers).unwrap());
                 let (details, qos) = open(id);
+                drop(held);
                 assert_eq!(Detail::of(&details.payload), expected.payload, "{id}: payload");
                 assert_eq!(Detail::of(&details.user_header), expected.user_header, "{id}: user header");
-                assert_eq!(qos, id.qos(), "{id}: queue sizes");
+                let publishers =
+                    if id == BoundaryId::Targets { service::CLOSED_PUBLISHERS } else { id.qos().publishers };
+                assert_eq!(qos, Qos { publishers, ..id.qos() }, "{id}: queue sizes");
             }
         }
         service::remove_instance_leftovers(&instance).unwrap();

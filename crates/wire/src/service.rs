@@ -49,9 +49,25 @@ pub type MessageService<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>
 pub type EventService = event::PortFactory<ipc::Service>;
 
 pub use crate::boundary::{
-    Boundary, BoundaryId, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, Qos, STATE, TARGETS, TRUTH,
-    VERDICTS,
+    Boundary, BoundaryId, CLOSED_PUBLISHERS, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, Qos, STATE,
+    TARGETS, TRUTH, VERDICTS,
 };
+
+/// A boundary's service held open ([`BoundaryId::hold_service`]); dropping it lets the service
+/// go once no port uses it.
+pub struct HeldService(#[allow(dead_code)] Box<dyn core::any::Any>);
+
+impl HeldService {
+    pub(crate) fn new<S: 'static>(service: S) -> HeldService {
+        HeldService(Box::new(service))
+    }
+}
+
+impl core::fmt::Debug for HeldService {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("HeldService")
+    }
+}
 
 /// The event id a publisher notifies after each send.
 pub const DATA_EVENT: usize = 1;
@@ -137,6 +153,10 @@ pub fn create_node(instance: &str, stage: &str) -> Result<Node<ipc::Service>, Tr
 
 /// Opens (or creates) the image service at `boundary`: `[u8]` payload, [`ImageHeader`] user header.
 ///
+/// Opened, it takes the publisher limit its creator gave it (the launcher's,
+/// [`BoundaryId::hold_service`]); created here (a process outside a launched pipeline), the
+/// boundary is closed: one publisher ([`CLOSED_PUBLISHERS`]).
+///
 /// Fails with iceoryx2's `PublishSubscribeOpenError::IncompatibleTypes` as the cause
 /// ([`TransportError::is_incompatible_types`]) when the service exists with another payload or
 /// header type, e.g. a build of another [`crate::LAYOUT_VERSION`].
@@ -145,7 +165,7 @@ pub fn open_image_service(
     instance: &str,
     boundary: &Boundary<[u8], ImageHeader>,
 ) -> Result<ImageService, TransportError> {
-    open_image_service_raw(node, instance, boundary.name(), boundary.qos())
+    open_image_service_raw(node, instance, boundary.name(), Qos { publishers: CLOSED_PUBLISHERS, ..boundary.qos() })
 }
 
 /// [`open_image_service`] for a service that is not a pipeline boundary (a benchmark's own).
@@ -168,13 +188,14 @@ pub fn open_image_service_raw(
         .map_err(|e| TransportError::new(format!("open image service {name}"), e))
 }
 
-/// Opens (or creates) the publish-subscribe service of `T` at `boundary`.
+/// Opens (or creates) the publish-subscribe service of `T` at `boundary`; the publisher limit
+/// as in [`open_image_service`].
 pub fn open_message_service<T: Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
     instance: &str,
     boundary: &Boundary<T>,
 ) -> Result<MessageService<T>, TransportError> {
-    open_message_service_raw(node, instance, boundary.name(), boundary.qos())
+    open_message_service_raw(node, instance, boundary.name(), Qos { publishers: CLOSED_PUBLISHERS, ..boundary.qos() })
 }
 
 /// [`open_message_service`] for a service that is not a pipeline boundary (a test's own).
