@@ -40,7 +40,8 @@ BUFFER, BORROWED, PUBLISHERS, SUBSCRIBERS, HISTORY = 64, 4, 1, 8, 0
 STAGES = {1: "ingest", 2: "detect", 3: "backproject", 4: "refine", 5: "reach", 6: "publish", 7: "record",
           100: "external"}
 VERDICTS = {1: "reachable", 2: "invalid_input", 3: "keep_out", 4: "in_collision", 5: "outside_envelope",
-            6: "approach_blocked", 7: "invalid_depth", 8: "unresolved_transform", 9: "stale"}
+            6: "approach_blocked", 7: "invalid_depth", 8: "unresolved_transform", 9: "stale",
+            10: "uncertain"}
 DETECTIONS_CAPACITY = 128
 TRAIL_CAPACITY = 8
 WAIT_SLICE_S = 0.5  # longest single blocking wait, so Ctrl-C is handled promptly

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use reachline_record::RunMetadata;
-use reachline_wire::Verdict;
+use reachline_wire::{Refusal, Verdict};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -230,9 +230,11 @@ impl Evidence {
             .collect();
         for (label, n) in summary["rejected"].as_object().into_iter().flatten() {
             if !failure_labels.contains_key(label) {
-                let meaning = match label.strip_prefix("malformed_") {
-                    Some(why) => format!("the verdict message failed validation: {why}"),
-                    None => "a label this version does not describe".to_string(),
+                let refusal = Refusal::ALL.into_iter().find(|r| r.as_str() == label);
+                let meaning = match (label.strip_prefix("malformed_"), refusal) {
+                    (Some(why), _) => format!("the verdict message failed validation: {why}"),
+                    (None, Some(r)) => r.meaning().to_string(),
+                    (None, None) => "a label this version does not describe".to_string(),
                 };
                 failure_labels.insert(label.clone(), FailureLabel { meaning, count: count(n) });
             }

@@ -574,6 +574,22 @@ pub fn run_until_end<E: From<RuntimeError>>(
     ports: &Ports,
     inputs: &[&dyn Wake],
     stats: &mut Stats,
+    step: impl FnMut(i64, &mut Stats) -> Result<(), E>,
+) -> Result<Stop, E> {
+    run_until_end_waking(clock, ports, inputs, stats, IDLE_WAKE, step)
+}
+
+/// How long an idle stage sleeps at most: a safety net against a lost wake-up.
+pub const IDLE_WAKE: Duration = Duration::from_millis(500);
+
+/// [`run_until_end`] for a stage with a periodic duty (publish's liveness): without input it
+/// sleeps at most `max_sleep` before `step` is called again.
+pub fn run_until_end_waking<E: From<RuntimeError>>(
+    clock: &dyn crate::Clock,
+    ports: &Ports,
+    inputs: &[&dyn Wake],
+    stats: &mut Stats,
+    max_sleep: Duration,
     mut step: impl FnMut(i64, &mut Stats) -> Result<(), E>,
 ) -> Result<Stop, E> {
     let waitset = WaitSetBuilder::new()
@@ -590,8 +606,8 @@ pub fn run_until_end<E: From<RuntimeError>>(
         // A timeout only as a safety net against a lost wake-up (an idle stage sleeps), or to
         // find an idle moment for a due snapshot.
         let timeout = match ports.snapshot_due(clock.now_ns()) {
-            Due::No => Duration::from_millis(500),
-            Due::Yes | Due::Overdue => SNAPSHOT_IDLE,
+            Due::No => max_sleep,
+            Due::Yes | Due::Overdue => SNAPSHOT_IDLE.min(max_sleep),
         };
         fired.fill(false);
         let result = waitset

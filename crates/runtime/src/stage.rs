@@ -61,7 +61,7 @@ use std::path::{Path, PathBuf};
 
 use reachline_pipeline::{Kind, StageSpec};
 
-use crate::ports::{Output, Payload, Wake, run_until_end};
+use crate::ports::{IDLE_WAKE, Output, Payload, Wake, run_until_end_waking};
 use crate::{Clock, Ports, RuntimeError, Stats};
 
 /// How long a stage runs and what it was started with, beyond its config file.
@@ -117,7 +117,8 @@ impl<P: Payload + ?Sized> Ending for Output<P> {
 
 /// One kind of stage.
 ///
-/// A stage with inputs is woken by them ([`run_until_end`]: no polling) and `process` drains
+/// A stage with inputs is woken by them ([`run_until_end`](crate::ports::run_until_end): no
+/// polling) and `process` drains
 /// what is queued. A source (no inputs) is called again and again and paces itself, sleeping
 /// until its next message is due, until it says [`Progress::Done`] or a signal arrives.
 pub trait Stage: Sized {
@@ -158,6 +159,12 @@ pub trait Stage: Sized {
         woke_ns: i64,
         stats: &mut Stats,
     ) -> Result<Progress, Self::Error>;
+
+    /// The longest the stage may sleep without input before `process` and `postprocess` are
+    /// called anyway (a periodic duty: publish's liveness); `None`: only a safety net's 500 ms.
+    fn wake_within(&self) -> Option<core::time::Duration> {
+        None
+    }
 
     /// The wake-up's bookkeeping, once its messages are sent.
     fn postprocess(&mut self, _io: &Self::Io, _cx: &Context<'_>, _stats: &mut Stats) -> Result<(), Self::Error> {
@@ -206,7 +213,8 @@ pub fn run<S: Stage>(
             }
         }
     } else {
-        run_until_end::<S::Error>(clock, &ports, &inputs, &mut stats, |woke_ns, stats| {
+        let max_sleep = stage.wake_within().map_or(IDLE_WAKE, |d| d.min(IDLE_WAKE));
+        run_until_end_waking::<S::Error>(clock, &ports, &inputs, &mut stats, max_sleep, |woke_ns, stats| {
             stage.process(&io, &cx, woke_ns, stats)?;
             stage.postprocess(&io, &cx, stats)
         })?;

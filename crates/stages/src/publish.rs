@@ -15,9 +15,10 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::time::Duration;
 
-use reachline_wire::service::{TARGETS, TRUTH, VERDICTS};
-use reachline_wire::{GroundTruth, StageId, Target, Verdict};
+use reachline_wire::service::{ALIVE, TARGETS, TRUTH, VERDICTS};
+use reachline_wire::{FrameName, GroundTruth, Header, Liveness, Refusal, StageId, Target, Verdict};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure, SeriesId};
@@ -61,27 +62,6 @@ struct Placed {
 /// tolerance covers nothing but the rounding of an outside producer's clock reads.
 pub const CLOCK_TOLERANCE_NS: i64 = 1_000_000;
 
-/// Why the gate refused a well-formed verdict before its verdict was weighed (`rejected.<label>`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Refused {
-    /// Captured, or passed through a stage, later than publish's clock allows.
-    ClockError,
-    /// Its latency trail goes backwards once publish's hop is on it.
-    BadTrail,
-    /// A reachable verdict for a detection already published (a replayed or copied message).
-    Duplicate,
-}
-
-impl Refused {
-    fn as_str(self) -> &'static str {
-        match self {
-            Refused::ClockError => "clock_error",
-            Refused::BadTrail => "bad_trail",
-            Refused::Duplicate => "duplicate",
-        }
-    }
-}
-
 /// The publish stage.
 pub struct Publish {
     latency_budget_ns: i64,
@@ -92,13 +72,31 @@ pub struct Publish {
     /// The detections published, per frame `seq`: bit `i` for detection index `i` (the
     /// capacity is 128), the last [`PUBLISHED_FRAMES`] frames.
     published: BTreeMap<u64, u128>,
+    /// What the next liveness announcement says, and when the last went out.
+    alive: Liveness,
+    last_alive_ns: i64,
 }
+
+/// How often publish announces that the pipeline is alive (on `alive`, when its entry lists it).
+pub const ALIVE_PERIOD: Duration = Duration::from_millis(100);
 
 /// How many frames back publish remembers what it published, to refuse a second target of one
 /// detection: a few seconds at camera rates, far beyond any queue.
 const PUBLISHED_FRAMES: usize = 1024;
 
 impl Publish {
+    /// Announces on `alive` (when the entry lists it) how far the pipeline has got.
+    fn announce(&mut self, io: &Io, now: i64) -> Result<(), StageError> {
+        let Some(out) = &io.alive_out else { return Ok(()) };
+        let mut alive = self.alive;
+        alive.header.capture_ns = now;
+        alive.header.trail.push_hop(StageId::PUBLISH, now, now)?;
+        out.send(alive)?;
+        self.alive.header.seq += 1;
+        self.last_alive_ns = now;
+        Ok(())
+    }
+
     /// Records that detection `index` of frame `seq` is published; false if it already was.
     fn first_publication(&mut self, seq: u64, index: u32) -> bool {
         let bit = 1u128 << (index % 128);
@@ -117,6 +115,7 @@ pub struct Io {
     verdicts_in: Input<Target>,
     truth_in: Option<Input<GroundTruth>>,
     targets_out: Output<Target>,
+    alive_out: Option<Output<Liveness>>,
 }
 
 impl Checks for Publish {}
@@ -136,6 +135,7 @@ impl Stage for Publish {
             verdicts_in: ports.input(&VERDICTS)?,
             truth_in: if config.score { ports.optional_input(&TRUTH)? } else { None },
             targets_out: ports.output(&TARGETS)?,
+            alive_out: ports.optional_output(&ALIVE)?,
         };
         let publish = Publish {
             latency_budget_ns: cx.limits.latency_budget_ns,
@@ -143,6 +143,12 @@ impl Stage for Publish {
             truths: BTreeMap::new(),
             done: Vec::new(),
             published: BTreeMap::new(),
+            alive: Liveness {
+                header: Header::new(0, 0, FrameName::new("world")?),
+                period_ns: ALIVE_PERIOD.as_nanos() as i64,
+                ..Liveness::default()
+            },
+            last_alive_ns: i64::MIN,
         };
         Ok((publish, io))
     }
@@ -156,7 +162,15 @@ impl Stage for Publish {
     }
 
     fn outputs(io: &Io) -> Vec<&dyn Ending> {
-        vec![&io.targets_out]
+        let mut outputs: Vec<&dyn Ending> = vec![&io.targets_out];
+        if let Some(out) = &io.alive_out {
+            outputs.push(out);
+        }
+        outputs
+    }
+
+    fn wake_within(&self) -> Option<Duration> {
+        Some(ALIVE_PERIOD)
     }
 
     /// Targets go out here; their statistics wait for [`Stage::postprocess`], so no target
@@ -177,7 +191,7 @@ impl Stage for Publish {
             // forgery: refused, and its trail kept out of the latency histograms.
             let latest = target.header.trail.last_send_ns().unwrap_or(target.header.capture_ns);
             if target.header.capture_ns.max(latest) > recv + CLOCK_TOLERANCE_NS {
-                stats.label(Group::Rejected, Refused::ClockError.as_str());
+                stats.label(Group::Rejected, Refusal::ClockError.as_str());
                 continue;
             }
             if io.truth_in.is_some()
@@ -197,13 +211,13 @@ impl Stage for Publish {
             out.header.trail.push_woken_hop(StageId::PUBLISH, woke, recv, clock.now_ns())?;
             // What a controller checks of the trail, publish's own hop included.
             if out.header.trail.validate(out.header.capture_ns).is_err() {
-                stats.label(Group::Rejected, Refused::BadTrail.as_str());
+                stats.label(Group::Rejected, Refusal::BadTrail.as_str());
                 continue;
             }
             if verdict == Verdict::Reachable {
                 // A detection is a target once: a second one is a copy (a rogue, a replay).
                 if !self.first_publication(out.header.seq, out.detection_index) {
-                    stats.label(Group::Rejected, Refused::Duplicate.as_str());
+                    stats.label(Group::Rejected, Refusal::Duplicate.as_str());
                     continue;
                 }
                 io.targets_out.send(out)?;
@@ -213,7 +227,19 @@ impl Stage for Publish {
         Ok(Progress::Continue)
     }
 
-    fn postprocess(&mut self, io: &Io, _: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+    fn postprocess(&mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        for (target, verdict) in &self.done {
+            let alive = &mut self.alive;
+            alive.verdicts += 1;
+            alive.targets_published += u64::from(*verdict == Verdict::Reachable);
+            if target.header.capture_ns >= alive.last_frame_capture_ns {
+                (alive.last_frame_seq, alive.last_frame_capture_ns) = (target.header.seq, target.header.capture_ns);
+            }
+        }
+        let now = cx.clock.now_ns();
+        if now.saturating_sub(self.last_alive_ns) >= ALIVE_PERIOD.as_nanos() as i64 {
+            self.announce(io, now)?;
+        }
         for (target, verdict) in self.done.drain(..) {
             for hop in target.header.trail.per_hop(target.header.capture_ns) {
                 sample_hop(stats, hop);
@@ -243,7 +269,9 @@ impl Stage for Publish {
         Ok(())
     }
 
-    fn finish(mut self, _: &Io, _: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+    /// The last announcement has the final counts; then the outputs end.
+    fn finish(mut self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+        self.announce(io, cx.clock.now_ns())?;
         score(&mut self.placed, &mut self.truths, stats);
         stats.count(Counter::UnscoredFrames, self.placed.len() as u64);
         Ok(())

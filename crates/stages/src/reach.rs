@@ -9,11 +9,19 @@
 //! ```toml
 //! workspace = "../workspaces/mobile_manipulator.toml"
 //! frames = "../workspaces/mobile_manipulator_frames.toml"   # must hold base_link -> arm_base
+//! uncertainty_k = 3.0   # reachable only with k sigma to spare (default 3; 0: off)
 //! ```
+//!
+//! **Uncertainty.** A point's position is known to its covariance (pixel and depth noise,
+//! from backproject). With `uncertainty_k = k`, a point the workspace calls reachable is
+//! `uncertain` instead unless, with `sigma` the standard deviation along its worst direction
+//! (the covariance's largest eigenvalue, in the arm's frame), its envelope margin, its
+//! clearance beyond the workspace's minimum and its distance to every keep-out zone all exceed
+//! `k sigma`. The extrinsic's and the pose lookup's uncertainty are not added yet.
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Matrix3, Point3, SymmetricEigen};
 use reachline_frames::tree::FrameTree;
 use reachline_frames::{Base, Point, Stamp};
 use reachline_wire::service::{POINTS, VERDICTS};
@@ -37,6 +45,8 @@ pub struct Config {
     pub workspace: Workspace<Base>,
     /// `X_AB`: maps body (`base_link`) coordinates into `arm_base`.
     pub X_AB: Isometry3<f64>,
+    /// A reachable point needs this many standard deviations to spare (0: the check is off).
+    pub uncertainty_k: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -44,6 +54,7 @@ pub struct Config {
 struct Doc {
     workspace: PathBuf,
     frames: PathBuf,
+    uncertainty_k: Option<f64>,
 }
 
 impl Config {
@@ -72,8 +83,50 @@ impl Config {
             )
             .into());
         }
-        Ok(Config { workspace_file, workspace, X_AB: lookup.pose })
+        let uncertainty_k = doc.uncertainty_k.unwrap_or(DEFAULT_UNCERTAINTY_K);
+        if !(uncertainty_k.is_finite() && (0.0..=10.0).contains(&uncertainty_k)) {
+            let m = format!("{uncertainty_k}: expected 0 (off) to 10 standard deviations");
+            return Err(reachline_config::ConfigError::value(path, "reach", "uncertainty_k", m).into());
+        }
+        Ok(Config { workspace_file, workspace, X_AB: lookup.pose, uncertainty_k })
     }
+}
+
+/// The default `uncertainty_k`: three standard deviations, so about one reachable verdict in
+/// 700 of a Gaussian position error would lie beyond a limit along the worst direction.
+pub const DEFAULT_UNCERTAINTY_K: f64 = 3.0;
+
+/// What reach says about one point in the body frame with its covariance: the verdict, the
+/// envelope margin and the obstacle clearance (m).
+pub fn decide(config: &Config, p_B: [f64; 3], cov_B: &[f64; 9]) -> (Verdict, f64, f64) {
+    let p_A = config.X_AB * Point3::from(p_B);
+    let verdict = config.workspace.query(&Point::new(p_A.x, p_A.y, p_A.z));
+    let margin = verdict.margin_m.unwrap_or(0.0);
+    let clearance = verdict.clearance_m().unwrap_or(1e9);
+    let mut v = match verdict.code() {
+        None => Verdict::Reachable,
+        Some(ReasonCode::InvalidInput) => Verdict::InvalidInput,
+        Some(ReasonCode::KeepOut) => Verdict::KeepOut,
+        Some(ReasonCode::InCollision) => Verdict::InCollision,
+        Some(ReasonCode::OutsideEnvelope) => Verdict::OutsideEnvelope,
+        Some(ReasonCode::ApproachBlocked) => Verdict::ApproachBlocked,
+    };
+    if v == Verdict::Reachable && clearance < 0.0 {
+        v = Verdict::InCollision;
+    }
+    let k = config.uncertainty_k;
+    if v == Verdict::Reachable && k > 0.0 {
+        // The covariance in the arm's frame, and its principal axes.
+        let R = config.X_AB.rotation.to_rotation_matrix();
+        let cov_A = R.matrix() * Matrix3::from_row_slice(cov_B) * R.matrix().transpose();
+        let worst = SymmetricEigen::new(cov_A).eigenvalues.max().max(0.0).sqrt();
+        let spare = clearance - config.workspace.min_clearance_m();
+        let zone = config.workspace.keep_out_distance_m(&Point::new(p_A.x, p_A.y, p_A.z)).unwrap_or(f64::INFINITY);
+        if margin <= k * worst || spare <= k * worst || zone <= k * worst {
+            v = Verdict::Uncertain;
+        }
+    }
+    (v, margin, clearance)
 }
 
 /// The reach stage.
@@ -150,34 +203,22 @@ impl Stage for Reach {
                 };
                 target.verdict = match point.status() {
                     Ok(PointStatus::Ok) => {
-                        let p_B = Point3::from(point.p);
-                        let p_W = X_WB * p_B;
-                        let p_A = config.X_AB * p_B;
+                        let p_W = X_WB * Point3::from(point.p);
                         target.p_BT = point.p;
                         target.p_WT = [p_W.x, p_W.y, p_W.z];
                         let q = X_WB.rotation.coords;
                         target.q_WT = [q.x, q.y, q.z, q.w];
                         target.cov_p_BT = point.covariance;
-                        let verdict = config.workspace.query(&Point::new(p_A.x, p_A.y, p_A.z));
-                        target.margin_m = verdict.margin_m.unwrap_or(0.0);
-                        target.clearance_m = verdict.clearance_m().unwrap_or(1e9);
-                        match verdict.code() {
-                            None => Verdict::Reachable,
-                            Some(ReasonCode::InvalidInput) => Verdict::InvalidInput,
-                            Some(ReasonCode::KeepOut) => Verdict::KeepOut,
-                            Some(ReasonCode::InCollision) => Verdict::InCollision,
-                            Some(ReasonCode::OutsideEnvelope) => Verdict::OutsideEnvelope,
-                            Some(ReasonCode::ApproachBlocked) => Verdict::ApproachBlocked,
-                        }
+                        let (verdict, margin, clearance) = decide(config, point.p, &point.covariance);
+                        target.margin_m = margin;
+                        target.clearance_m = clearance;
+                        verdict
                     }
                     Ok(PointStatus::UnresolvedTransform) => Verdict::UnresolvedTransform,
                     Ok(PointStatus::InvalidDepth) => Verdict::InvalidDepth,
                     _ => Verdict::InvalidInput,
                 }
                 .code();
-                if target.verdict == Verdict::Reachable.code() && target.clearance_m < 0.0 {
-                    target.verdict = Verdict::InCollision.code();
-                }
                 target.header.trail.push_woken_hop(StageId::REACH, woke, recv, clock.now_ns())?;
                 verdicts_out.send_unnotified(target)?;
                 stats.count(Counter::Verdicts, 1);
@@ -189,5 +230,71 @@ impl Stage for Reach {
             }
         }
         Ok(Progress::Continue)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Rotation3, Vector3};
+    use proptest::prelude::*;
+
+    use super::*;
+
+    fn shipped() -> Config {
+        Config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/stages/reach.toml")).unwrap()
+    }
+
+    /// A covariance with standard deviations `s` along the axes of `R`, row-major.
+    fn covariance(R: &Rotation3<f64>, s: [f64; 3]) -> [f64; 9] {
+        let c = R.matrix() * Matrix3::from_diagonal(&Vector3::from(s.map(|s| s * s))) * R.matrix().transpose();
+        let mut out = [0.0; 9];
+        for (i, v) in out.iter_mut().enumerate() {
+            *v = c[(i / 3, i % 3)];
+        }
+        out
+    }
+
+    #[test]
+    fn a_point_deep_inside_is_reachable_and_uncertain_once_its_sigma_is_large() {
+        let config = shipped();
+        let p = [0.92, -0.36, 0.15]; // a reachable target of the default run
+        let tight = covariance(&Rotation3::identity(), [0.002; 3]);
+        assert_eq!(decide(&config, p, &tight).0, Verdict::Reachable);
+        let loose = covariance(&Rotation3::identity(), [0.002, 0.002, 0.05]);
+        assert_eq!(decide(&config, p, &loose).0, Verdict::Uncertain, "3 x 5 cm is more than its margin");
+        let off = Config { uncertainty_k: 0.0, ..shipped() };
+        assert_eq!(decide(&off, p, &loose).0, Verdict::Reachable, "k = 0 turns the check off");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// No reachable verdict lies within k sigma of a limit along its worst direction: every
+        /// point up to k sigma from it that way (in the arm's frame) is inside the envelope, clear
+        /// of every obstacle by the minimum clearance and outside every keep-out zone.
+        #[test]
+        fn a_reachable_point_clears_every_limit_by_k_sigma_along_its_worst_direction(
+            x in 0.0..1.4f64, y in -1.0..1.0f64, z in 0.0..1.4f64,
+            s in [0.0005..0.06f64, 0.0005..0.06f64, 0.0005..0.06f64],
+            (roll, pitch, yaw) in (-3.2..3.2f64, -1.6..1.6f64, -3.2..3.2f64),
+        ) {
+            let config = shipped();
+            let cov = covariance(&Rotation3::from_euler_angles(roll, pitch, yaw), s);
+            let (verdict, _, _) = decide(&config, [x, y, z], &cov);
+            // 400 reachable cases, whatever share of the box is out of reach (proptest fails if
+            // it cannot find them within its limit of rejected cases).
+            prop_assume!(verdict == Verdict::Reachable);
+            let R = config.X_AB.rotation.to_rotation_matrix();
+            let eigen = SymmetricEigen::new(R.matrix() * Matrix3::from_row_slice(&cov) * R.matrix().transpose());
+            let worst = eigen.eigenvalues.imax();
+            let (sigma, axis) = (eigen.eigenvalues[worst].sqrt(), eigen.eigenvectors.column(worst).into_owned());
+            let p_A = config.X_AB * Point3::new(x, y, z);
+            for t in [-1.0, -0.5, 0.5, 1.0] {
+                let q = p_A + axis * (t * config.uncertainty_k * sigma);
+                let v = config.workspace.query(&Point::new(q.x, q.y, q.z));
+                let limit = matches!(v.code(), Some(ReasonCode::KeepOut | ReasonCode::InCollision | ReasonCode::OutsideEnvelope));
+                prop_assert!(!limit, "{t} k sigma from a reachable point: {:?}", v.code());
+            }
+        }
     }
 }

@@ -10,7 +10,7 @@
 use core::fmt;
 use core::marker::PhantomData;
 
-use crate::{Detections, Extrinsic, GroundTruth, ImageHeader, Observation, Points, RobotState, Target};
+use crate::{Detections, Extrinsic, GroundTruth, ImageHeader, Liveness, Observation, Points, RobotState, Target};
 
 /// The queue sizes of one boundary, the same for every process that opens it (iceoryx2 refuses
 /// an opener that asks for more than the creator set up).
@@ -189,6 +189,9 @@ boundaries! {
     TARGETS, Targets, "targets", Target, (), Qos::MESSAGES;
     /// A synthetic source's ground truth: the true point behind each detection's pixel.
     TRUTH, Truth, "truth", GroundTruth, (), Qos::MESSAGES;
+    /// Publish's announcement that the pipeline is alive, at a fixed rate; a late subscriber
+    /// gets the newest.
+    ALIVE, Alive, "alive", Liveness, (), Qos::LATEST;
 }
 
 #[cfg(test)]

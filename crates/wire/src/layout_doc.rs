@@ -20,8 +20,8 @@ use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVar
 use crate::service::{self, Boundary, BoundaryId, CLOSED_PUBLISHERS, Qos};
 use crate::{
     CameraPoint, Detection, Detections, Encoding, Extrinsic, ExtrinsicSource, FrameName, GroundTruth, Header, Hop,
-    ImageHeader, LAYOUT_VERSION, LatencyTrail, Observation, PointStatus, Points, Pose, RobotState, StageId, Target,
-    TruthPoint, Verdict,
+    ImageHeader, LAYOUT_VERSION, LatencyTrail, Liveness, Observation, PointStatus, Points, Pose, RobotState, StageId,
+    Target, TruthPoint, Verdict,
 };
 
 /// The command that rewrites `docs/wire_layout.md` from the code.
@@ -332,6 +332,24 @@ pub(crate) fn messages() -> Vec<Message> {
                 field!(Extrinsic, rms_translation_m, "m, RMS residual over the inlier pairs"),
             ],
         ),
+        message::<Liveness>(
+            "Liveness",
+            "Publish's announcement that the pipeline is alive, at a fixed rate: no announcement for a few periods \
+             means the pipeline is dead; announcements whose `last_frame_capture_ns` stops advancing mean a live gate \
+             behind a stalled camera or stage.",
+            vec![
+                field!(
+                    Liveness,
+                    header,
+                    "`seq` the announcement from 0, `capture_ns` when sent, `frame` the world frame"
+                ),
+                field!(Liveness, last_frame_seq, "the newest frame publish weighed a verdict of (0 before the first)"),
+                field!(Liveness, last_frame_capture_ns, "its capture time, ns (0 before the first)"),
+                field!(Liveness, verdicts, "verdicts weighed at the gate so far"),
+                field!(Liveness, targets_published, "targets published so far"),
+                field!(Liveness, period_ns, "the announcement period, ns, > 0"),
+            ],
+        ),
         message::<Observation>(
             "Observation",
             "A calibration target seen by the camera, the input of a hand-eye refinement.",
@@ -449,6 +467,7 @@ pub(crate) fn boundary_types(id: BoundaryId) -> BoundaryTypes {
         BoundaryId::Verdicts => types_of(&service::VERDICTS),
         BoundaryId::Targets => types_of(&service::TARGETS),
         BoundaryId::Truth => types_of(&service::TRUTH),
+        BoundaryId::Alive => types_of(&service::ALIVE),
     }
 }
 
@@ -464,6 +483,9 @@ fn boundary_meaning(id: BoundaryId) -> &'static str {
         BoundaryId::Verdicts => "reach's verdicts: a `Target` of any verdict, one per detection",
         BoundaryId::Targets => "the published, reachable and fresh targets, for controllers",
         BoundaryId::Truth => "a synthetic source's ground truth",
+        BoundaryId::Alive => {
+            "publish's announcement that the pipeline is alive, at a fixed rate; a late subscriber gets the newest"
+        }
     }
 }
 
@@ -760,6 +782,7 @@ mod tests {
                     BoundaryId::Verdicts => open_message(&node, &instance, &service::VERDICTS),
                     BoundaryId::Targets => open_message(&node, &instance, &service::TARGETS),
                     BoundaryId::Truth => open_message(&node, &instance, &service::TRUTH),
+                    BoundaryId::Alive => open_message(&node, &instance, &service::ALIVE),
                 }
             };
             let root = service::root_dir().unwrap();

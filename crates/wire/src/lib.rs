@@ -84,6 +84,7 @@ mod header;
 mod image;
 mod layout;
 mod layout_doc;
+mod liveness;
 mod observation;
 mod point;
 mod pose;
@@ -103,6 +104,7 @@ pub use header::Header;
 pub use image::{Encoding, ImageHeader};
 pub use layout::LAYOUT_VERSION;
 pub use layout_doc::{LAYOUT_DOC_BLESS, layout_markdown};
+pub use liveness::Liveness;
 pub use observation::Observation;
 pub use point::{CameraPoint, PointStatus, Points};
 pub use pose::Pose;
@@ -111,7 +113,7 @@ pub use service::{
     service_name,
 };
 pub use state::RobotState;
-pub use target::{Target, Verdict};
+pub use target::{Refusal, Target, Verdict};
 pub use trail::{Hop, HopLatency, LatencyTrail, StageId};
 pub use transport_error::{TransportCause, TransportError};
 pub use truth::{GroundTruth, TruthPoint};

@@ -9,7 +9,7 @@ use crate::{Detections, FrameName, Header, WireError};
 
 /// What the reachability check and the publish gate said about a target ([`Target::verdict`]).
 ///
-/// Codes 2 to 6 are `reachline-workspace`'s reason codes in its check order; 7 to 9 are the
+/// Codes 2 to 6 are `reachline-workspace`'s reason codes in its check order; 7 to 10 are the
 /// pipeline's own gates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u32)]
@@ -32,11 +32,14 @@ pub enum Verdict {
     UnresolvedTransform = 8,
     /// Older than the latency budget when it reached the publish gate.
     Stale = 9,
+    /// Inside the envelope and clear, but not by `k` standard deviations of its position along
+    /// the worst direction (reach's `uncertainty_k`).
+    Uncertain = 10,
 }
 
 impl Verdict {
     /// Every verdict, in code order.
-    pub const ALL: [Verdict; 9] = [
+    pub const ALL: [Verdict; 10] = [
         Verdict::Reachable,
         Verdict::InvalidInput,
         Verdict::KeepOut,
@@ -46,6 +49,7 @@ impl Verdict {
         Verdict::InvalidDepth,
         Verdict::UnresolvedTransform,
         Verdict::Stale,
+        Verdict::Uncertain,
     ];
 
     /// The code stored in [`Target::verdict`].
@@ -70,6 +74,9 @@ impl Verdict {
             Verdict::InvalidDepth => "the detection's pixel had no valid depth",
             Verdict::UnresolvedTransform => "the transform to base or world was missing or stale at capture time",
             Verdict::Stale => "older than the latency budget when it reached the publish gate",
+            Verdict::Uncertain => {
+                "within k standard deviations of its position of the envelope, an obstacle or a keep-out zone"
+            }
         }
     }
 
@@ -85,6 +92,45 @@ impl Verdict {
             Verdict::InvalidDepth => "invalid_depth",
             Verdict::UnresolvedTransform => "unresolved_transform",
             Verdict::Stale => "stale",
+            Verdict::Uncertain => "uncertain",
+        }
+    }
+}
+
+/// Why the publish gate refused a well-formed verdict before weighing it: a failure label of
+/// its own (`rejected.<label>` in the summary), and its trail never enters the latency
+/// histograms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Refusal {
+    /// Captured, or passed through a stage, later than the gate's clock allows.
+    ClockError,
+    /// Its latency trail goes backwards once the gate's hop is on it.
+    BadTrail,
+    /// A reachable verdict for a detection already published (a copy).
+    Duplicate,
+}
+
+impl Refusal {
+    /// Every refusal.
+    pub const ALL: [Refusal; 3] = [Refusal::ClockError, Refusal::BadTrail, Refusal::Duplicate];
+
+    /// The failure label.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Refusal::ClockError => "clock_error",
+            Refusal::BadTrail => "bad_trail",
+            Refusal::Duplicate => "duplicate",
+        }
+    }
+
+    /// What it means, in a sentence.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Refusal::ClockError => {
+                "captured, or passed through a stage, later than the publish gate's clock allows (another clock, or a forgery)"
+            }
+            Refusal::BadTrail => "its latency trail went backwards once the publish gate's hop was on it",
+            Refusal::Duplicate => "a second reachable verdict for a detection already published (a copy)",
         }
     }
 }

@@ -83,6 +83,13 @@ impl<F: Frame> Workspace<F> {
         obstacle::nearest(&self.obstacles, convert::point(&p.coords()))
     }
 
+    /// The signed distance from `p` to the nearest keep-out zone, metres (negative inside one);
+    /// `None` for a workspace without zones.
+    pub fn keep_out_distance_m(&self, p: &Point<F>) -> Option<f64> {
+        let q = convert::point(&p.coords());
+        self.zones.iter().map(|z| z.solid.signed_distance(q)).reduce(f64::min)
+    }
+
     /// The keep-out zone containing `p`, if any (its boundary counts as inside).
     pub fn keep_out_zone(&self, p: &Point<F>) -> Option<&str> {
         keep_out::zone_containing(&self.zones, convert::point(&p.coords()))
