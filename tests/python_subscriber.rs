@@ -9,6 +9,8 @@
 //! under `CARGO_TARGET_TMPDIR` and is reused; pip needs PyPI (or a pip cache) the first time, and
 //! a failed install fails the test rather than skipping it.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -22,24 +24,6 @@ fn root() -> PathBuf {
 fn show(o: &Output) -> String {
     let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     format!("{}\nstdout:\n{stdout}\nstderr:\n{stderr}", o.status)
-}
-
-/// The venv's python with the pinned iceoryx2 installed (created on first use).
-fn venv_python() -> PathBuf {
-    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("venv-iox2");
-    let python = venv.join("bin/python");
-    if !python.exists() {
-        let o = Command::new("python3").arg("-m").arg("venv").arg(&venv).output().expect("run python3 -m venv");
-        assert!(o.status.success(), "python3 -m venv {} failed: {}", venv.display(), show(&o));
-    }
-    let requirements = root().join("tools/python/requirements.txt");
-    let o = Command::new(&python)
-        .args(["-m", "pip", "install", "--disable-pip-version-check", "-r"])
-        .arg(&requirements)
-        .output()
-        .expect("run pip");
-    assert!(o.status.success(), "pip install -r {} failed: {}", requirements.display(), show(&o));
-    python
 }
 
 /// Stops the pipeline (SIGTERM: the launcher drains and reaps its stages) if a check fails first.
@@ -56,7 +40,7 @@ impl Drop for Pipeline {
 
 #[test]
 fn a_python_subscriber_receives_reachable_targets_with_their_latency_trail() {
-    let python = venv_python();
+    let python = support::venv_python("venv-iox2", "requirements.txt");
     let instance = format!("t-py-{}", std::process::id());
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-subscriber").join(&instance);
     let _ = std::fs::remove_dir_all(&out);
@@ -117,7 +101,7 @@ fn a_python_subscriber_receives_reachable_targets_with_their_latency_trail() {
 fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
     use std::io::{BufRead, BufReader};
 
-    let python = venv_python();
+    let python = support::venv_python("venv-iox2", "requirements.txt");
     let instance = format!("t-pyforge-{}", std::process::id());
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-forger").join(&instance);
     let _ = std::fs::remove_dir_all(&out);

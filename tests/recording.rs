@@ -4,6 +4,8 @@
 //! `mcap` package, with Foxglove's published schemas) decodes every message. The run's report and
 //! evidence record are recomputed from the raw records and validated against their schema.
 
+mod support;
+
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -258,27 +260,9 @@ fn show(o: &Output) -> String {
     )
 }
 
-/// A venv with the pinned PyPI `mcap` reader and Foxglove's schemas (created on first use).
-fn venv_python() -> PathBuf {
-    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("venv-mcap");
-    let python = venv.join("bin/python");
-    if !python.exists() {
-        let o = Command::new("python3").arg("-m").arg("venv").arg(&venv).output().expect("run python3 -m venv");
-        assert!(o.status.success(), "python3 -m venv: {}", show(&o));
-    }
-    let requirements = root().join("tools/python/requirements-mcap.txt");
-    let o = Command::new(&python)
-        .args(["-m", "pip", "install", "--disable-pip-version-check", "-r"])
-        .arg(&requirements)
-        .output()
-        .expect("run pip");
-    assert!(o.status.success(), "pip install -r {}: {}", requirements.display(), show(&o));
-    python
-}
-
 #[test]
 fn the_pypi_mcap_reader_decodes_every_message_with_foxglove_schemas() {
-    let python = venv_python();
+    let python = support::venv_python("venv-mcap", "requirements-mcap.txt");
     let out = scratch("python");
     let instance = format!("t-recpy-{}", std::process::id());
     run(60, &instance, &out);

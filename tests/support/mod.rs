@@ -54,3 +54,36 @@ pub fn stderr(o: &Output) -> String {
 pub fn csv_cells(text: &str) -> Vec<Vec<String>> {
     text.lines().map(|l| l.split(',').map(str::to_owned).collect()).collect()
 }
+
+/// An exit status with both streams, for an assertion message.
+pub fn show(o: &Output) -> String {
+    format!("{}\nstdout:\n{}\nstderr:\n{}", o.status, stdout(o), stderr(o))
+}
+
+/// A venv under `CARGO_TARGET_TMPDIR` named `name`, with `tools/python/<requirements>` installed
+/// (created on first use, reused after). The tests of one binary run in parallel threads, so the
+/// creation is serialised: two `python3 -m venv` on one directory fail with "File exists".
+pub fn venv_python(name: &str, requirements: &str) -> PathBuf {
+    static CREATING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = CREATING.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let python = venv.join("bin/python");
+    if !python.exists() {
+        let o = Command::new("python3")
+            .arg("-m")
+            .arg("venv")
+            .arg("--clear")
+            .arg(&venv)
+            .output()
+            .expect("run python3 -m venv");
+        assert!(o.status.success(), "python3 -m venv {} failed: {}", venv.display(), show(&o));
+    }
+    let requirements = repo().join("tools/python").join(requirements);
+    let o = Command::new(&python)
+        .args(["-m", "pip", "install", "--disable-pip-version-check", "-r"])
+        .arg(&requirements)
+        .output()
+        .expect("run pip");
+    assert!(o.status.success(), "pip install -r {} failed: {}", requirements.display(), show(&o));
+    python
+}
