@@ -3,8 +3,10 @@
 //! boundary a stage validates (points into reach, verdicts into publish, detections into
 //! backproject and ingest, robot state into backproject and refine, an extrinsic into
 //! backproject): NaN and infinite values, non-unit rotations, counts beyond capacity, unknown
-//! codes, frame names without a terminator, timestamps going backwards, and a well-formed verdict
-//! captured 5 s in the future (`clock_error`), and copies of reach's real verdicts (`duplicate`). No stage may panic,
+//! codes, frame names without a terminator, timestamps going backwards, and well-formed verdicts:
+//! one captured 5 s in the future (`clock_error`), one 50 m outside the arm's envelope
+//! (`outside_workspace`), one whose trail goes backwards (`malformed_bad_trail`), and copies of
+//! reach's real verdicts (`duplicate`). No stage may panic,
 //! stop or be restarted; each must count what it refused under a failure label; and no target
 //! built from a rogue message may reach a controller.
 #![allow(non_snake_case)] // monogram names (X_PC)
@@ -17,7 +19,7 @@ use std::time::Duration;
 use reachline_stages::Ports;
 use reachline_wire::service::{DETECTIONS, EXTRINSIC, POINTS, STATE, VERDICTS};
 use reachline_wire::{
-    CameraPoint, Detection, Detections, Extrinsic, FrameName, Header, Points, Pose, RobotState, Target,
+    CameraPoint, Detection, Detections, Extrinsic, FrameName, Header, Points, Pose, RobotState, StageId, Target,
 };
 use serde_json::Value;
 
@@ -125,7 +127,13 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         future.score = f32::INFINITY;
         // Well formed in every field, but captured 5 s from now: a clock publish does not share.
         let ahead = target(header(k, t + 5_000_000_000, "base_link"));
-        for m in [nan, code, rotation, unnamed, future, ahead] {
+        // Well formed, fresh and said to be reachable, 50 m from the arm.
+        let mut far = target(header(k, t, "base_link"));
+        (far.p_BT, far.p_WT) = ([50.5, 0.0, 0.5], [50.5, 0.0, 0.5]);
+        // Received by a stage before it was captured.
+        let mut backwards = target(header(k, t, "base_link"));
+        backwards.header.trail.push_hop(StageId::EXTERNAL, t - 1_000_000, t).unwrap();
+        for m in [nan, code, rotation, unnamed, future, ahead, far, backwards] {
             verdicts.send(m).unwrap();
             sent += 1;
         }
@@ -182,7 +190,7 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
     let s: Value = serde_json::from_str(&text).unwrap();
     assert!(status.success(), "{status}\n{}\n{text}", rest.join("\n"));
-    assert_eq!(sent, 40 * 15);
+    assert_eq!(sent, 40 * 17);
 
     // No stage panicked, stopped or was restarted.
     for (name, e) in s["stage_exits"].as_object().unwrap() {
@@ -202,9 +210,16 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         .sum();
     assert!(malformed >= 40 * 5, "publish refused every rogue verdict: {:#}", s["rejected"]);
     assert_eq!(s["rejected"]["clock_error"], 40, "each verdict from the future: {:#}", s["rejected"]);
-    // A copy of a published target is refused; of a stale or unreachable one, rejected as it was.
+    assert_eq!(s["rejected"]["outside_workspace"], 40, "each verdict 50 m away: {:#}", s["rejected"]);
+    assert!(s["rejected"]["malformed_bad_trail"].as_u64().is_some_and(|n| n >= 40), "{:#}", s["rejected"]);
+    // Each copy is refused, whatever its verdict (or, when it came first, the real one it copied).
     assert!(copies > 0, "the rogue saw reach's verdicts");
-    assert!(s["rejected"]["duplicate"].as_u64().is_some_and(|d| d > 0), "copies: {copies}: {:#}", s["rejected"]);
+    assert_eq!(s["rejected"]["duplicate"], copies, "{:#}", s["rejected"]);
+    // The hop histograms hold one sample per real verdict, none of the rogue's.
+    let real = s["stages"]["reach"]["counters"]["verdicts"].as_u64().unwrap();
+    for (hop, p) in s["latency_us"]["hops"].as_object().unwrap() {
+        assert_eq!(p["n"], real, "{hop}: {p}");
+    }
     // A refused message never enters the latency histograms: every hop stays under a second
     // (a verdict from 5 s ahead would have put a transit of minus 5 s, or a wrapped one, there).
     for (hop, p) in s["latency_us"]["hops"].as_object().unwrap() {

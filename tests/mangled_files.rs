@@ -81,6 +81,8 @@ fn recording() -> &'static [u8] {
                 boundary: reachline_wire::service::TARGETS.name().into(),
                 seq,
                 capture_ns: seq as i64 * 1000,
+                detection_index: 0,
+                verdict: "reachable".into(),
                 hops: vec![],
             };
             w.write_message(ch, seq * 1000, &r).unwrap();

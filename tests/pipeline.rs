@@ -236,8 +236,19 @@ fn validate_names_the_file_and_key_of_each_bad_config_before_anything_starts() {
     let arm_base = "child = \"arm_base\"\ntranslation_m = [0.1, 0.0, 0.45]\nrpy_deg = [0.0, 0.0, 0.0]";
     let cycle = "[[static]]\nparent = \"arm_base\"\nchild = \"base_link\"\ntranslation_m = [0.0, 0.0, 0.0]\nrpy_deg = [0.0, 0.0, 0.0]\n\n[[dynamic]]";
     let sheared = "child = \"arm_base\"\ntranslation_m = [0.1, 0.0, 0.45]\nrotation_matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.1, 1.0]]";
+    // Publish re-checking against the repository's workspace while reach uses the copy's.
+    let other_reach = format!("reach = \"{}\"", root().join("config/stages/reach.toml").display());
     type Case<'a> = (&'a str, (&'a str, &'a str, &'a str), &'a [&'a str]);
-    let cases: [Case; 6] = [
+    let cases: [Case; 7] = [
+        (
+            "a gate that re-checks targets against another workspace than reach's",
+            ("stages/publish.toml", "reach = \"reach.toml\"", &other_reach),
+            &[
+                "stage \"publish\" re-checks targets against workspace",
+                "but stage \"reach\" places them in",
+                "name the reach stage's config in publish's `reach`",
+            ],
+        ),
         (
             "a camera file whose resolution disagrees with the frames",
             ("stages/backproject.toml", "realsense_d435i_ir_left.yaml", "rational_polynomial_example.yaml"),

@@ -12,7 +12,7 @@ use std::process::{Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use reachline_wire::service::{DEPTH, DETECTIONS, EXTRINSIC, FRAMES, POINTS, STATE, TARGETS, TRUTH, VERDICTS};
+use reachline_wire::service::{DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, POINTS, STATE, TARGETS, TRUTH, VERDICTS};
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -72,6 +72,7 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     assert_eq!(count(VERDICTS.name()), n(&s["detections"]), "one verdict per detection");
     assert_eq!(count(TARGETS.name()), n(&s["targets_published"]));
     assert_eq!(count(&format!("{}/latency", TARGETS.name())), count(TARGETS.name()));
+    assert_eq!(count(&format!("{}/latency", GATED.name())), n(&s["detections"]), "every verdict's fate");
     assert_eq!(count(&format!("{}/scene", TARGETS.name())), count(TARGETS.name()));
     assert!(count(EXTRINSIC.name()) >= 1 && count(&format!("{}/tf", EXTRINSIC.name())) == count(EXTRINSIC.name()));
     // ... and what the recorder says it wrote.
@@ -109,24 +110,33 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
         assert!(out.join(f).is_file(), "{f} written");
     }
     let report: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let records: Vec<Value> = rec
-        .messages_on(&topic(&format!("{}/latency", TARGETS.name())))
-        .map(|m| serde_json::from_slice(&m.data).unwrap())
-        .collect();
-    assert_eq!(records.len() as u64, n(&s["targets_published"]));
-    assert_eq!(n(&report["targets"]), records.len() as u64);
+    let records_on = |boundary: &str| -> Vec<Value> {
+        rec.messages_on(&topic(&format!("{boundary}/latency")))
+            .map(|m| serde_json::from_slice(&m.data).unwrap())
+            .collect()
+    };
+    // Capture to publish is the published targets'; the parts and the budgets, every verdict's.
+    let targets = records_on(TARGETS.name());
+    let records = records_on(GATED.name());
+    assert_eq!(targets.len() as u64, n(&s["targets_published"]));
+    assert_eq!(n(&report["targets"]), targets.len() as u64);
+    assert_eq!(n(&report["verdicts"]), records.len() as u64);
+    let published: Vec<&Value> = records.iter().filter(|r| r["verdict"] == "reachable").collect();
+    assert_eq!(published.len(), targets.len(), "gated says reachable of exactly the published targets");
+    let stale = records.iter().filter(|r| r["verdict"] == "stale").count() as u64;
+    assert_eq!(n(&report["stale"]), stale);
+    assert_eq!(s["rejected"]["stale"].as_u64().unwrap_or(0), stale, "{:#}", s["rejected"]);
     let nearest_rank = |mut v: Vec<f64>, q: f64| {
         v.sort_by(f64::total_cmp);
         v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
     };
     let i64_of = |v: &Value| v.as_i64().unwrap();
-    let e2e: Vec<f64> = records
-        .iter()
-        .map(|r| {
-            let hops = r["hops"].as_array().unwrap();
-            (i64_of(&hops[hops.len() - 1]["send_ns"]) - i64_of(&r["capture_ns"])) as f64 * 1e-3
-        })
-        .collect();
+    let e2e_of = |r: &Value| {
+        let hops = r["hops"].as_array().unwrap();
+        (i64_of(&hops[hops.len() - 1]["send_ns"]) - i64_of(&r["capture_ns"])) as f64 * 1e-3
+    };
+    let e2e: Vec<f64> = targets.iter().map(e2e_of).collect();
+    let every_e2e: Vec<f64> = records.iter().map(e2e_of).collect();
     let into_detect: Vec<f64> = records
         .iter()
         .map(|r| {
@@ -142,7 +152,7 @@ fn every_boundary_is_recorded_with_the_counts_its_stages_report() {
     let detect = report["components"].as_array().unwrap().iter().find(|c| c["name"] == "into detect").unwrap();
     assert!(close(nearest_rank(into_detect, 0.5), &detect["latency_us"]["p50"]), "{detect:#}");
     let budget_us = 20_000.0;
-    let over = e2e.iter().filter(|&&x| x > budget_us).count();
+    let over = every_e2e.iter().filter(|&&x| x > budget_us).count();
     assert_eq!(report["violations"].as_array().unwrap().len(), over);
     assert_eq!(report["budget_ms"], 20.0);
     // Stage budgets from the pipeline file: detect's, recounted from the raw hops.

@@ -31,10 +31,17 @@ pub fn run(run: &Path, out: Option<PathBuf>, stdout: &mut impl Write) -> Result<
     }
     write!(stdout, "{}", reachline_report::table(&report))?;
     if let Some(b) = report.budget_ms {
-        writeln!(stdout, "{} of {} targets over the {b} ms budget", report.violations.len(), report.targets)?;
+        let stale = report.violations.iter().filter(|v| v.verdict == "stale").count();
+        writeln!(
+            stdout,
+            "{} of {} verdicts over the {b} ms budget ({stale} rejected as stale); {} published",
+            report.violations.len(),
+            report.verdicts,
+            report.targets
+        )?;
     }
     for b in &report.stage_budgets {
-        writeln!(stdout, "{}: {} of {} targets' hops over its {:.0} µs budget", b.stage, b.over, b.of, b.budget_us)?;
+        writeln!(stdout, "{}: {} of {} verdicts' hops over its {:.0} µs budget", b.stage, b.over, b.of, b.budget_us)?;
     }
     if let Some(acc) = &report.accuracy {
         let p = &acc.world_error_mm;

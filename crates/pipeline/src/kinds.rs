@@ -3,7 +3,7 @@
 //! stage (in `reachline-stages`) opens only what its pipeline entry lists, out of these.
 
 use reachline_wire::service::{
-    ALIVE, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS,
+    ALIVE, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS,
 };
 
 use crate::{StagePorts, may, needs};
@@ -35,9 +35,12 @@ pub const REFINE: StagePorts =
 pub const REACH: StagePorts = StagePorts { inputs: &[needs(POINTS)], outputs: &[needs(VERDICTS)], any_input: false };
 
 /// The ports of a publish stage: the ground truth only to score the run; `alive` to announce
-/// the pipeline is alive.
-pub const PUBLISH: StagePorts =
-    StagePorts { inputs: &[needs(VERDICTS), may(TRUTH)], outputs: &[needs(TARGETS), may(ALIVE)], any_input: false };
+/// the pipeline is alive; `gated` to tell every verdict's fate and latency.
+pub const PUBLISH: StagePorts = StagePorts {
+    inputs: &[needs(VERDICTS), may(TRUTH)],
+    outputs: &[needs(TARGETS), may(ALIVE), may(GATED)],
+    any_input: false,
+};
 
 /// The ports of a record stage: any boundary in, nothing out (no stage waits for it).
 pub const RECORD: StagePorts = StagePorts { inputs: &[], outputs: &[], any_input: true };

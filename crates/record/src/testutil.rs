@@ -10,6 +10,8 @@ pub(crate) fn latency() -> LatencyRecord {
         boundary: "reachline/default/targets".into(),
         seq: 7,
         capture_ns: 1_000,
+        detection_index: 2,
+        verdict: "stale".into(),
         hops: vec![
             HopRecord { stage: 1, stage_name: "ingest".into(), recv_ns: 1_000, send_ns: 1_010 },
             HopRecord { stage: 2, stage_name: "detect".into(), recv_ns: 1_050, send_ns: 1_400 },

@@ -1,4 +1,9 @@
 //! From raw latency records to per-hop percentiles and budget violations.
+//!
+//! The records are `…/gated/latency` when the recording has them: every verdict publish decided
+//! on, published or rejected, with the gate's verdict, so a verdict rejected as stale is listed
+//! among the violations with its trail. An older recording (or one without a `gated` boundary)
+//! has only `…/targets/latency`, the published targets.
 
 use reachline_record::Recording;
 use reachline_record::reachline::LatencyRecord;
@@ -52,17 +57,47 @@ pub struct Component {
     pub share_of_p50: f64,
 }
 
-/// A target that arrived later than the budget, and the part of its trail that took longest.
+/// What the gate did with a verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fate {
+    /// Sent to the controllers.
+    Published,
+    /// Reachable, but older than the budget at the gate.
+    Stale,
+    /// Rejected by reach (or for no point).
+    Rejected,
+}
+
+impl Fate {
+    fn of(verdict: &str) -> Fate {
+        match verdict {
+            // A `targets/latency` record of an older recording has no verdict: it was published.
+            "" | "reachable" => Fate::Published,
+            "stale" => Fate::Stale,
+            _ => Fate::Rejected,
+        }
+    }
+}
+
+/// A verdict that reached the gate's send later than the budget, and where its time went.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Violation {
     /// The frame.
     pub seq: u64,
+    /// Which detection of it.
+    pub detection_index: u32,
+    /// The gate's verdict (`stale`, or reach's when it was rejected there; `reachable`: it was
+    /// published, late by less than the gate's own hop).
+    pub verdict: String,
     /// Capture to publish, µs.
     pub e2e_us: f64,
     /// The longest part of its trail.
     pub worst: String,
     /// How long that part took, µs.
     pub worst_us: f64,
+    /// Each transit and each stage's work, µs, in trail order.
+    pub parts: Vec<(String, f64)>,
 }
 
 /// One of the run's slowest targets by the pipeline's own time, with every part of its trail:
@@ -75,6 +110,8 @@ pub struct Slow {
     pub at_s: f64,
     /// Ingest's send to publish's send, µs.
     pub pipeline_us: f64,
+    /// The gate's verdict.
+    pub verdict: String,
     /// Each transit and each stage's work, µs, in trail order (the names of [`Component`]).
     pub parts: Vec<(String, f64)>,
 }
@@ -117,40 +154,49 @@ pub struct Report {
     pub unreadable_bytes: u64,
     /// The pipeline's capture-to-publish budget, when the recording names its pipeline.
     pub budget_ms: Option<f64>,
-    /// Latency records (one per published target).
+    /// The channel the latency records came from (`…/gated/latency` or `…/targets/latency`).
+    pub source: String,
+    /// Latency records: every verdict the gate decided on (from `…/targets/latency`: the
+    /// published targets).
+    pub verdicts: usize,
+    /// Of them, the published targets.
     pub targets: usize,
-    /// Capture to publish, µs.
+    /// Of them, the reachable ones the gate rejected as older than the budget.
+    pub stale: usize,
+    /// Capture to publish of the published targets, µs.
     pub e2e_us: Percentiles,
-    /// Ingest's send to publish's send (the pipeline without the camera), µs.
+    /// Ingest's send to publish's send of the published targets (the pipeline without the
+    /// camera), µs.
     pub pipeline_us: Percentiles,
-    /// Each transit and each stage's work, in trail order.
+    /// Each transit and each stage's work over every verdict, in trail order.
     pub components: Vec<Component>,
-    /// Every target over budget, in capture order.
+    /// Every verdict over budget, published or not, in capture order.
     pub violations: Vec<Violation>,
-    /// The [`SLOWEST`] targets by ingest's send to publish's send, slowest first.
+    /// The [`SLOWEST`] verdicts by ingest's send to publish's send, slowest first.
     pub slowest: Vec<Slow>,
-    /// Each stage that has a `budget_ms` in the pipeline file, in pipeline order.
+    /// Each stage that has a `budget_ms` in the pipeline file, in pipeline order, over every
+    /// verdict.
     pub stage_budgets: Vec<StageBudget>,
     /// Capture to publish minute by minute (empty for a run shorter than two minutes).
     pub minutes: Vec<Window>,
     /// With ground truth in the recording: each placed point's world error, over the run.
     pub accuracy: Option<Accuracy>,
-    /// Seconds since the first capture and capture-to-publish ms of every target (the timeline).
+    /// Seconds since the first capture, capture-to-publish ms and fate of every verdict (the
+    /// timeline).
     #[serde(skip)]
-    pub timeline: Vec<(f64, f64)>,
+    pub timeline: Vec<(f64, f64, Fate)>,
     /// Every component's raw durations, µs (the CDFs).
     #[serde(skip)]
     pub raw: Vec<(String, Vec<f64>)>,
 }
 
-/// Reads every `…/targets/latency` record of `rec` and reports on them.
+/// Reads every `…/gated/latency` record of `rec` (or, without them, `…/targets/latency`) and
+/// reports on them.
 pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
     let file = rec.path.display().to_string();
-    let topic = rec
-        .channels
-        .values()
-        .map(|c| c.topic.clone())
-        .find(|t| t.ends_with("/targets/latency"))
+    let channel = |tail: &str| rec.channels.values().map(|c| c.topic.clone()).find(|t| t.ends_with(tail));
+    let topic = channel("/gated/latency")
+        .or_else(|| channel("/targets/latency"))
         .ok_or_else(|| ReportError::NoLatency { file: file.clone() })?;
     let mut records: Vec<LatencyRecord> = Vec::new();
     for (index, m) in rec.messages_on(&topic).enumerate() {
@@ -195,7 +241,11 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
     let (mut e2e, mut pipeline, mut timeline, mut violations) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let t0 = records[0].capture_ns;
     let mut slowest: Vec<Slow> = Vec::new();
+    let (mut targets, mut stale, mut published_at) = (0, 0, Vec::new());
     for r in &records {
+        let fate = Fate::of(&r.verdict);
+        targets += usize::from(fate == Fate::Published);
+        stale += usize::from(fate == Fate::Stale);
         let mut parts: Vec<(String, f64)> = Vec::new();
         let mut prev_send = r.capture_ns;
         for h in &r.hops {
@@ -215,14 +265,18 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         }
         let last = r.hops[r.hops.len() - 1].send_ns;
         let total_us = (last - r.capture_ns) as f64 * 1e-3;
-        e2e.push(total_us);
         let pipeline_us = (last - r.hops[0].send_ns) as f64 * 1e-3;
-        pipeline.push(pipeline_us);
         let at_s = (r.capture_ns - t0) as f64 * 1e-9;
-        timeline.push((at_s, total_us * 1e-3));
+        if fate == Fate::Published {
+            e2e.push(total_us);
+            pipeline.push(pipeline_us);
+            published_at.push(at_s);
+        }
+        timeline.push((at_s, total_us * 1e-3, fate));
         if slowest.len() < SLOWEST || pipeline_us > slowest[SLOWEST - 1].pipeline_us {
             let at = slowest.partition_point(|s| s.pipeline_us >= pipeline_us);
-            slowest.insert(at, Slow { seq: r.seq, at_s, pipeline_us, parts: parts.clone() });
+            let verdict = verdict_name(&r.verdict);
+            slowest.insert(at, Slow { seq: r.seq, at_s, pipeline_us, verdict, parts: parts.clone() });
             slowest.truncate(SLOWEST);
         }
         for (name, us) in &parts {
@@ -242,7 +296,15 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
             let (worst, worst_us) = parts
                 .iter()
                 .fold((String::new(), f64::MIN), |acc, (n, v)| if *v > acc.1 { (n.clone(), *v) } else { acc });
-            violations.push(Violation { seq: r.seq, e2e_us: total_us, worst, worst_us });
+            violations.push(Violation {
+                seq: r.seq,
+                detection_index: r.detection_index,
+                verdict: verdict_name(&r.verdict),
+                e2e_us: total_us,
+                worst,
+                worst_us,
+                parts: parts.clone(),
+            });
         }
     }
     let medians: Vec<f64> = raw.iter().map(|v| Percentiles::of(v).p50).collect();
@@ -255,7 +317,7 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         .collect();
     let accuracy = accuracy(rec, t0)?;
     let mut by_minute: Vec<Vec<f64>> = Vec::new();
-    for (&(t, _), &us) in timeline.iter().zip(&e2e) {
+    for (&t, &us) in published_at.iter().zip(&e2e) {
         let m = (t / 60.0) as usize;
         if by_minute.len() <= m {
             by_minute.resize(m + 1, Vec::new());
@@ -272,7 +334,10 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         truncated: rec.truncated,
         unreadable_bytes: rec.unreadable_bytes,
         budget_ms,
-        targets: records.len(),
+        source: topic,
+        verdicts: records.len(),
+        targets,
+        stale,
         e2e_us: Percentiles::of(&e2e),
         pipeline_us: Percentiles::of(&pipeline),
         components,
@@ -284,6 +349,11 @@ pub fn analyze(rec: &Recording) -> Result<Report, ReportError> {
         timeline,
         raw: names.into_iter().zip(raw).collect(),
     })
+}
+
+/// A record's verdict as the report names it: a published target's is `reachable`.
+fn verdict_name(verdict: &str) -> String {
+    if verdict.is_empty() { "reachable".to_string() } else { verdict.to_string() }
 }
 
 #[cfg(test)]
@@ -306,6 +376,8 @@ mod tests {
                 boundary: reachline_wire::service::TARGETS.name().into(),
                 seq: s,
                 capture_ns: capture,
+                detection_index: 0,
+                verdict: "reachable".into(),
                 hops: vec![hop],
             };
             w.write_message(ch, s + 1, &r).unwrap();
@@ -340,6 +412,8 @@ mod tests {
                 boundary: reachline_wire::service::TARGETS.name().into(),
                 seq: s,
                 capture_ns: capture,
+                detection_index: 0,
+                verdict: "reachable".into(),
                 hops,
             };
             w.write_message(ch, s + 1, &r).unwrap();
@@ -358,7 +432,7 @@ mod tests {
         );
         let md = crate::write::slowest_section(&report);
         assert!(md.contains("| into publish | work publish |"), "{md}");
-        assert!(md.contains("| 7 | 0.23 | 5000.0 | 4998.0 | 2.0 |"), "{md}");
+        assert!(md.contains("| 7 | reachable | 0.23 | 5000.0 | 4998.0 | 2.0 |"), "{md}");
     }
 
     #[test]

@@ -25,7 +25,7 @@ mod replay_diff;
 mod write;
 
 pub use accuracy::Accuracy;
-pub use analyze::{Component, Percentiles, Report, SLOWEST, Slow, StageBudget, Violation, Window, analyze};
+pub use analyze::{Component, Fate, Percentiles, Report, SLOWEST, Slow, StageBudget, Violation, Window, analyze};
 pub use compare::{compare, input_note};
 pub use evidence::{Evidence, read_evidence};
 pub use replay_diff::{Difference, VerdictDiff, verdict_diff};

@@ -4,7 +4,7 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use crate::{Report, ReportError};
+use crate::{Fate, Report, ReportError};
 
 const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 520;
@@ -66,8 +66,8 @@ fn time_chart<'a, 'b>(
 pub fn cdf(report: &Report) -> Result<Vec<u8>, ReportError> {
     let mut series: Vec<(String, Vec<f64>)> =
         report.raw.iter().filter(|(n, _)| n.starts_with("into ")).map(|(n, v)| (n.clone(), v.clone())).collect();
-    let e2e: Vec<f64> = report.timeline.iter().map(|(_, ms)| ms * 1e3).collect();
-    series.push(("capture to publish".into(), e2e));
+    let e2e: Vec<f64> = report.timeline.iter().filter(|p| p.2 == Fate::Published).map(|(_, ms, _)| ms * 1e3).collect();
+    series.push(("capture to publish (published)".into(), e2e));
     let lo = series.iter().flat_map(|(_, v)| v).copied().filter(|v| *v > 0.0).fold(f64::MAX, f64::min).max(1.0);
     let hi = series.iter().flat_map(|(_, v)| v).copied().fold(lo * 10.0, f64::max);
     png(|root| {
@@ -84,7 +84,7 @@ pub fn cdf(report: &Report) -> Result<Vec<u8>, ReportError> {
         chart
             .configure_mesh()
             .x_desc("µs (log)")
-            .y_desc("fraction of targets")
+            .y_desc("fraction of verdicts (of targets: capture to publish)")
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(reachline_plot::draw_error)?;
@@ -107,21 +107,33 @@ pub fn cdf(report: &Report) -> Result<Vec<u8>, ReportError> {
     })
 }
 
-/// Capture to publish of every target over the run, the budget as a line, violations in red.
+/// Capture to the gate's send of every verdict over the run, the budget as a line: published
+/// targets in blue (orange over the budget), verdicts rejected as stale in red, the rest grey.
 pub fn timeline(report: &Report) -> Result<Vec<u8>, ReportError> {
-    let t_max = report.timeline.iter().map(|(t, _)| *t).fold(1e-3, f64::max);
+    let t_max = report.timeline.iter().map(|p| p.0).fold(1e-3, f64::max);
     let budget = report.budget_ms;
-    let y_max = report.timeline.iter().map(|(_, ms)| *ms).fold(budget.unwrap_or(0.0), f64::max).max(1e-3) * 1.1;
+    let y_max = report.timeline.iter().map(|p| p.1).fold(budget.unwrap_or(0.0), f64::max).max(1e-3) * 1.1;
     png(|root| {
         let caption = match budget {
-            Some(b) => format!("capture to publish per target; red: over the {b} ms budget"),
-            None => "capture to publish per target".to_string(),
+            Some(b) => format!(
+                "capture to publish per verdict; red: rejected stale ({}), orange: published over the {b} ms budget",
+                report.stale
+            ),
+            None => "capture to publish per verdict".to_string(),
         };
         let mut chart = time_chart(root, caption, t_max, y_max, "ms")?;
         let over = |ms: f64| budget.is_some_and(|b| ms > b);
+        // Rejected first, so the published and the stale are drawn over them.
+        let mut points: Vec<&(f64, f64, Fate)> = report.timeline.iter().collect();
+        points.sort_by_key(|p| p.2 != Fate::Rejected);
         chart
-            .draw_series(report.timeline.iter().map(|&(t, ms)| {
-                let colour = if over(ms) { RGBColor(214, 39, 40) } else { RGBColor(31, 119, 180) };
+            .draw_series(points.into_iter().map(|&(t, ms, fate)| {
+                let colour = match fate {
+                    Fate::Stale => RGBColor(214, 39, 40),
+                    Fate::Published if over(ms) => RGBColor(255, 127, 14),
+                    Fate::Published => RGBColor(31, 119, 180),
+                    Fate::Rejected => RGBColor(170, 170, 170),
+                };
                 Circle::new((t, ms), 2, colour.filled())
             }))
             .map_err(reachline_plot::draw_error)?;

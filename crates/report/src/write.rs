@@ -61,25 +61,45 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
         );
     }
     md += &format!(
-        "{} published targets. Capture to publish: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs.\n\n",
-        report.targets, report.e2e_us.p50, report.e2e_us.p99, report.e2e_us.max
+        "{} verdicts reached the gate, {} were published as targets, {} rejected as stale. Capture to publish of \
+         the targets: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs.\n\n",
+        report.verdicts, report.targets, report.stale, report.e2e_us.p50, report.e2e_us.p99, report.e2e_us.max
     );
-    md += "Each target's latency trail, split into the transit into each stage (the previous stage's send to its \
-           receive: transport and wake-up; into ingest, the camera's capture to delivery) and each stage's work \
-           (receive to send). Percentiles are exact, over the raw records.\n\n";
+    md += &format!(
+        "Each verdict's latency trail (`{}`), split into the transit into each stage (the previous stage's send \
+         to its receive: transport and wake-up; into ingest, the camera's capture to delivery) and each stage's \
+         work (receive to send). The parts are over every verdict, the two totals over the published targets. \
+         Percentiles are exact, over the raw records.\n\n",
+        report.source
+    );
     md += &table(report);
     md += "\n![latency CDF per hop](latency_cdf.png)\n\n";
     match report.budget_ms {
         Some(b) => {
+            let stale = report.violations.iter().filter(|v| v.verdict == "stale").count();
+            let late = report.violations.iter().filter(|v| v.verdict == "reachable").count();
             md += &format!(
-                "## Budget: {b} ms capture to publish\n\n{} of {} targets over budget.\n\n",
+                "## Budget: {b} ms capture to publish\n\n{} of {} verdicts over budget: {stale} rejected as stale, \
+                 {late} published (late by less than the gate's own hop), {} rejected by reach.\n\n",
                 report.violations.len(),
-                report.targets
+                report.verdicts,
+                report.violations.len() - stale - late,
             );
             if !report.violations.is_empty() {
-                md += "| seq | capture to publish µs | longest part | its µs |\n|---|---|---|---|\n";
+                md += "| seq | detection | verdict | capture to publish µs | longest part | its µs | trail µs |\n\
+                       |---|---|---|---|---|---|---|\n";
                 for v in report.violations.iter().take(MAX_ROWS) {
-                    md += &format!("| {} | {:.1} | {} | {:.1} |\n", v.seq, v.e2e_us, v.worst, v.worst_us);
+                    let trail: Vec<String> = v.parts.iter().map(|(n, us)| format!("{n} {us:.0}")).collect();
+                    md += &format!(
+                        "| {} | {} | {} | {:.1} | {} | {:.1} | {} |\n",
+                        v.seq,
+                        v.detection_index,
+                        v.verdict,
+                        v.e2e_us,
+                        v.worst,
+                        v.worst_us,
+                        trail.join(", ")
+                    );
                 }
                 if report.violations.len() > MAX_ROWS {
                     md += &format!("\nThe first {MAX_ROWS}; every one is in `report.json`.\n");
@@ -99,7 +119,7 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
         }
     }
     if !report.stage_budgets.is_empty() {
-        md += "\n## Stage budgets\n\nEach stage's work (receive to send) on the trail of each published target, against its `budget_ms` in the pipeline file.\n\n| stage | budget µs | targets over | of | worst µs (frame) |\n|---|---|---|---|---|\n";
+        md += "\n## Stage budgets\n\nEach stage's work (receive to send) on the trail of each verdict, against its `budget_ms` in the pipeline file.\n\n| stage | budget µs | verdicts over | of | worst µs (frame) |\n|---|---|---|---|---|\n";
         for b in &report.stage_budgets {
             let worst = b.violations.iter().fold(None, |w: Option<(u64, f64)>, v| match w {
                 Some(w) if w.1 >= v.1 => Some(w),
@@ -118,13 +138,13 @@ pub fn write(report: &Report, dir: &Path) -> Result<PathBuf, ReportError> {
     Ok(dir.join("report.md"))
 }
 
-/// The slowest targets, one row each, every part of the trail a column: the tail, hop by hop.
+/// The slowest verdicts, one row each, every part of the trail a column: the tail, hop by hop.
 pub fn slowest_section(report: &Report) -> String {
     let Some(first) = report.slowest.first() else { return String::new() };
     // The first hop is ingest's: the camera's latency and ingest's work, before its send.
     let names: Vec<&str> = first.parts.iter().skip(2).map(|(n, _)| n.as_str()).collect();
     let mut md = format!(
-        "\n## The slowest targets\n\nThe {} slowest targets by ingest's send to publish's send, and where their time went, µs (medians in the last row).\n\n| seq | s since the first capture | ingest's send to publish's send | {} |\n|---|---|---|{}\n",
+        "\n## The slowest verdicts\n\nThe {} slowest verdicts by ingest's send to publish's send, and where their time went, µs (medians in the last row).\n\n| seq | verdict | s since the first capture | ingest's send to publish's send | {} |\n|---|---|---|---|{}\n",
         report.slowest.len(),
         names.join(" | "),
         "---|".repeat(names.len())
@@ -135,13 +155,14 @@ pub fn slowest_section(report: &Report) -> String {
         let same = parts.clone().map(|(n, _)| n.as_str()).eq(names.iter().copied());
         let cells: Vec<String> =
             parts.map(|(n, us)| if same { format!("{us:.1}") } else { format!("{n} {us:.1}") }).collect();
-        md += &format!("| {} | {:.2} | {:.1} | {} |\n", s.seq, s.at_s, s.pipeline_us, cells.join(" | "));
+        md +=
+            &format!("| {} | {} | {:.2} | {:.1} | {} |\n", s.seq, s.verdict, s.at_s, s.pipeline_us, cells.join(" | "));
     }
     let median = |name: &str| {
         report.components.iter().find(|c| c.name == name).map_or(String::new(), |c| format!("{:.1}", c.latency_us.p50))
     };
     let medians: Vec<String> = names.iter().map(|n| median(n)).collect();
-    md += &format!("| median | | {:.1} | {} |\n", report.pipeline_us.p50, medians.join(" | "));
+    md += &format!("| median | | | {:.1} | {} |\n", report.pipeline_us.p50, medians.join(" | "));
     md
 }
 

@@ -640,7 +640,14 @@ pub fn run_until_end_waking<E: From<RuntimeError>>(
             _ => {}
         }
         match result {
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(Stop::Signal),
+            WaitSetRunResult::TerminationRequest => return Ok(Stop::Signal),
+            // The wait was interrupted by a signal: a stop only for SIGINT or SIGTERM. Linux's
+            // epoll_wait also fails with EINTR when a stopped process is continued (SIGSTOP,
+            // then SIGCONT: a debugger, `kill -STOP`, Ctrl-Z and `fg`), and a stage resumed
+            // that way must go on, not end its outputs.
+            WaitSetRunResult::Interrupt if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() => {
+                return Ok(Stop::Signal);
+            }
             _ => {}
         }
         if inputs.iter().all(|i| i.ended()) {

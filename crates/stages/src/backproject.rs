@@ -178,7 +178,7 @@ impl Checks for Backproject {
     /// The camera file's image size, which the frames must have.
     fn check(config: &Config, _: &StageSpec) -> Result<Checked, StageError> {
         let size = (config.camera.width(), config.camera.height());
-        Ok(Checked { frames: None, camera: Some((size, config.camera_file.clone())) })
+        Ok(Checked { camera: Some((size, config.camera_file.clone())), ..Checked::default() })
     }
 }
 

@@ -3,6 +3,10 @@
 //!
 //! A verdict becomes a published target only when it is reachable and younger than the latency
 //! budget at the gate; everything else is counted under its failure label and never sent.
+//! With `gated` among its outputs, every verdict it decided on (published or rejected, but not
+//! one it refused as malformed or forged) goes out there too, after the targets, with publish's
+//! hop on its trail and the gate's verdict: the recorder keeps each one's latency, so the report
+//! can list the verdicts that missed the budget.
 //! With a ground-truth input (a synthetic source), every placed point is scored against the
 //! true surface point behind its pixel, per extrinsic version, so a calibration run shows the
 //! accuracy before and after refinement.
@@ -11,41 +15,46 @@
 //!
 //! ```toml
 //! score = true      # score against ground truth when the pipeline has a truth boundary
+//! reach = "reach.toml"   # optional: reach's config, whose envelope bounds every target must lie in
 //! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
-use reachline_wire::service::{ALIVE, TARGETS, TRUTH, VERDICTS};
+use reachline_wire::service::{ALIVE, GATED, TARGETS, TRUTH, VERDICTS};
 use reachline_wire::{FrameName, GroundTruth, Header, Liveness, Refusal, StageId, Target, Verdict};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure, SeriesId};
 
-use crate::Checks;
 use crate::ports::{Input, Output, Wake};
 use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Checked, Checks, StageSpec};
 use crate::{Kind, Ports, StageError, Stats};
 
 /// The publish stage's config.
-#[derive(Debug, Clone)]
 pub struct Config {
     /// Score against ground truth when it is available.
     pub score: bool,
+    /// Reach's config (the workspace and the arm's mount), to re-check every target against.
+    pub reach: Option<crate::reach::Config>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Doc {
     score: Option<bool>,
+    reach: Option<std::path::PathBuf>,
 }
 
 impl Config {
-    /// Reads the config.
+    /// Reads the config (and the reach config it names, relative to it).
     pub fn load(path: &Path) -> Result<Config, StageError> {
         let doc: Doc = reachline_config::from_toml(&reachline_config::read(path)?, path)?;
-        Ok(Config { score: doc.score.unwrap_or(true) })
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let reach = doc.reach.map(|r| crate::reach::Config::load(&dir.join(r))).transpose()?;
+        Ok(Config { score: doc.score.unwrap_or(true), reach })
     }
 }
 
@@ -65,13 +74,15 @@ pub const CLOCK_TOLERANCE_NS: i64 = 1_000_000;
 /// The publish stage.
 pub struct Publish {
     latency_budget_ns: i64,
+    /// The workspace every reachable target must lie within the envelope bounds of.
+    reach: Option<crate::reach::Config>,
     placed: BTreeMap<u64, Vec<Placed>>,
     truths: BTreeMap<u64, GroundTruth>,
     /// The wake-up's targets with their verdicts, for [`Stage::postprocess`].
     done: Vec<(Target, Verdict)>,
-    /// The detections published, per frame `seq`: bit `i` for detection index `i` (the
-    /// capacity is 128), the last [`PUBLISHED_FRAMES`] frames.
-    published: BTreeMap<u64, u128>,
+    /// The detections with a verdict, per frame `seq`: bit `i` for detection index `i` (the
+    /// capacity is 128), the last [`WEIGHED_FRAMES`] frames.
+    weighed: BTreeMap<u64, u128>,
     /// What the next liveness announcement says, and when the last went out.
     alive: Liveness,
     last_alive_ns: i64,
@@ -80,9 +91,9 @@ pub struct Publish {
 /// How often publish announces that the pipeline is alive (on `alive`, when its entry lists it).
 pub const ALIVE_PERIOD: Duration = Duration::from_millis(100);
 
-/// How many frames back publish remembers what it published, to refuse a second target of one
-/// detection: a few seconds at camera rates, far beyond any queue.
-const PUBLISHED_FRAMES: usize = 1024;
+/// How many frames back publish remembers the detections it weighed, to refuse a second verdict
+/// of one: a few seconds at camera rates, far beyond any queue.
+const WEIGHED_FRAMES: usize = 1024;
 
 impl Publish {
     /// Announces on `alive` (when the entry lists it) how far the pipeline has got.
@@ -97,14 +108,23 @@ impl Publish {
         Ok(())
     }
 
-    /// Records that detection `index` of frame `seq` is published; false if it already was.
-    fn first_publication(&mut self, seq: u64, index: u32) -> bool {
+    /// Whether the target lies within the bounds of the arm's envelope (true without a reach
+    /// config): a few comparisons, so a forged verdict placed far away is never sent.
+    fn within_workspace(&self, target: &Target) -> bool {
+        let Some(reach) = &self.reach else { return true };
+        let p_A = reach.X_AB * nalgebra::Point3::from(target.p_BT);
+        // Slack for the rounding of the transform reach applied to the same point.
+        reach.workspace.within_envelope_bounds(&reachline_frames::Point::new(p_A.x, p_A.y, p_A.z), 1e-9)
+    }
+
+    /// Records that detection `index` of frame `seq` has its verdict; false if it already had.
+    fn first_verdict(&mut self, seq: u64, index: u32) -> bool {
         let bit = 1u128 << (index % 128);
-        let seen = self.published.entry(seq).or_default();
+        let seen = self.weighed.entry(seq).or_default();
         let first = *seen & bit == 0;
         *seen |= bit;
-        while self.published.len() > PUBLISHED_FRAMES {
-            self.published.pop_first();
+        while self.weighed.len() > WEIGHED_FRAMES {
+            self.weighed.pop_first();
         }
         first
     }
@@ -116,9 +136,15 @@ pub struct Io {
     truth_in: Option<Input<GroundTruth>>,
     targets_out: Output<Target>,
     alive_out: Option<Output<Liveness>>,
+    gated_out: Option<Output<Target>>,
 }
 
-impl Checks for Publish {}
+impl Checks for Publish {
+    /// The workspace file it re-checks targets against.
+    fn check(config: &Config, _: &StageSpec) -> Result<Checked, StageError> {
+        Ok(Checked { gate_workspace: config.reach.as_ref().map(|r| r.workspace_file.clone()), ..Checked::default() })
+    }
+}
 
 impl Stage for Publish {
     const KIND: Kind = Kind::Publish;
@@ -136,13 +162,15 @@ impl Stage for Publish {
             truth_in: if config.score { ports.optional_input(&TRUTH)? } else { None },
             targets_out: ports.output(&TARGETS)?,
             alive_out: ports.optional_output(&ALIVE)?,
+            gated_out: ports.optional_output(&GATED)?,
         };
         let publish = Publish {
             latency_budget_ns: cx.limits.latency_budget_ns,
+            reach: config.reach,
             placed: BTreeMap::new(),
             truths: BTreeMap::new(),
             done: Vec::new(),
-            published: BTreeMap::new(),
+            weighed: BTreeMap::new(),
             alive: Liveness {
                 header: Header::new(0, 0, FrameName::new("world")?),
                 period_ns: ALIVE_PERIOD.as_nanos() as i64,
@@ -164,6 +192,9 @@ impl Stage for Publish {
     fn outputs(io: &Io) -> Vec<&dyn Ending> {
         let mut outputs: Vec<&dyn Ending> = vec![&io.targets_out];
         if let Some(out) = &io.alive_out {
+            outputs.push(out);
+        }
+        if let Some(out) = &io.gated_out {
             outputs.push(out);
         }
         outputs
@@ -194,15 +225,6 @@ impl Stage for Publish {
                 stats.label(Group::Rejected, Refusal::ClockError.as_str());
                 continue;
             }
-            if io.truth_in.is_some()
-                && !matches!(verdict, Verdict::InvalidDepth | Verdict::UnresolvedTransform | Verdict::InvalidInput)
-            {
-                self.placed.entry(target.header.seq).or_default().push(Placed {
-                    detection_index: target.detection_index,
-                    p_WT: target.p_WT,
-                    extrinsic_version: target.extrinsic_version,
-                });
-            }
             let age = recv - target.header.capture_ns;
             if verdict == Verdict::Reachable && age > self.latency_budget_ns {
                 verdict = Verdict::Stale;
@@ -214,12 +236,17 @@ impl Stage for Publish {
                 stats.label(Group::Rejected, Refusal::BadTrail.as_str());
                 continue;
             }
+            if verdict == Verdict::Reachable && !self.within_workspace(&out) {
+                stats.label(Group::Rejected, Refusal::OutsideWorkspace.as_str());
+                continue;
+            }
+            // A detection gets one verdict: a second is a copy (a rogue, a replay), refused
+            // whatever it says, so it is neither a second target nor a second latency sample.
+            if !self.first_verdict(out.header.seq, out.detection_index) {
+                stats.label(Group::Rejected, Refusal::Duplicate.as_str());
+                continue;
+            }
             if verdict == Verdict::Reachable {
-                // A detection is a target once: a second one is a copy (a rogue, a replay).
-                if !self.first_publication(out.header.seq, out.detection_index) {
-                    stats.label(Group::Rejected, Refusal::Duplicate.as_str());
-                    continue;
-                }
                 io.targets_out.send(out)?;
             }
             self.done.push((out, verdict));
@@ -240,7 +267,21 @@ impl Stage for Publish {
         if now.saturating_sub(self.last_alive_ns) >= ALIVE_PERIOD.as_nanos() as i64 {
             self.announce(io, now)?;
         }
-        for (target, verdict) in self.done.drain(..) {
+        for (mut target, verdict) in self.done.drain(..) {
+            if io.truth_in.is_some()
+                && !matches!(verdict, Verdict::InvalidDepth | Verdict::UnresolvedTransform | Verdict::InvalidInput)
+            {
+                self.placed.entry(target.header.seq).or_default().push(Placed {
+                    detection_index: target.detection_index,
+                    p_WT: target.p_WT,
+                    extrinsic_version: target.extrinsic_version,
+                });
+            }
+            if let Some(out) = &io.gated_out {
+                // The gate's verdict, its hop on the trail: the fate and latency of each.
+                target.verdict = verdict.code();
+                out.send(target)?;
+            }
             for hop in target.header.trail.per_hop(target.header.capture_ns) {
                 sample_hop(stats, hop);
             }

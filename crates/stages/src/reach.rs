@@ -31,10 +31,10 @@ use serde::Deserialize;
 
 use crate::metric::{Counter, Group};
 
-use crate::Checks;
 use crate::math::isometry;
 use crate::ports::{Input, Output, Wake};
 use crate::stage::{Context, Ending, Progress, Stage};
+use crate::{Checked, Checks, StageSpec};
 use crate::{Kind, Ports, StageError, Stats};
 
 /// The reach stage's config.
@@ -141,7 +141,12 @@ pub struct Io {
     verdicts_out: Output<Target>,
 }
 
-impl Checks for Reach {}
+impl Checks for Reach {
+    /// The workspace file, for publish's re-check.
+    fn check(config: &Config, _: &StageSpec) -> Result<Checked, StageError> {
+        Ok(Checked { workspace: Some(config.workspace_file.clone()), ..Checked::default() })
+    }
+}
 
 impl Stage for Reach {
     const KIND: Kind = Kind::Reach;

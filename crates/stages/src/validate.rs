@@ -46,6 +46,21 @@ pub enum ValidateError {
         /// Where the frames' size comes from.
         frames_from: String,
     },
+    /// Publish re-checks targets against another workspace than the one reach placed them in.
+    #[error(
+        "stage {stage:?} re-checks targets against workspace {}, but stage {reach:?} places them in {}: name the reach stage's config in publish's `reach`",
+        checks.display(), places.display()
+    )]
+    WorkspaceMismatch {
+        /// The publish stage.
+        stage: String,
+        /// The workspace file it checks against.
+        checks: PathBuf,
+        /// The reach stage.
+        reach: String,
+        /// The workspace file reach uses.
+        places: PathBuf,
+    },
 }
 
 impl From<ConfigError> for ValidateError {
@@ -85,7 +100,32 @@ pub fn validate(path: &Path) -> Result<Pipeline, ValidateError> {
             }
         }
     }
+    // Publish's re-check of every target must use the envelope reach placed them in, or it
+    // would refuse good targets (or pass bad ones) as `outside_workspace`.
+    for (stage, c) in &checked {
+        let Some(checks) = &c.gate_workspace else { continue };
+        for (reach, r) in &checked {
+            if let Some(places) = &r.workspace
+                && !same_file(checks, places)
+            {
+                return Err(ValidateError::WorkspaceMismatch {
+                    stage: stage.name.clone(),
+                    checks: checks.clone(),
+                    reach: reach.name.clone(),
+                    places: places.clone(),
+                });
+            }
+        }
+    }
     Ok(pipeline)
+}
+
+/// Two paths name one file (compared canonically; as written when one does not exist).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
 }
 
 /// What a checked stage config says about image sizes, for the checks across stages.
@@ -95,6 +135,10 @@ pub struct Checked {
     pub frames: Option<((u32, u32), String)>,
     /// A stage that reads frames through a camera file: the file's image size, and the file.
     pub camera: Option<((u32, u32), PathBuf)>,
+    /// A reach stage: the workspace file it places targets in.
+    pub workspace: Option<PathBuf>,
+    /// A publish stage that re-checks targets: the workspace file it checks them against.
+    pub gate_workspace: Option<PathBuf>,
 }
 
 /// Checks a stage's config file the way the stage would load it

@@ -187,6 +187,10 @@ boundaries! {
     VERDICTS, Verdicts, "verdicts", Target, (), Qos::MESSAGES;
     /// The published, reachable and fresh targets, for controllers.
     TARGETS, Targets, "targets", Target, (), Qos::MESSAGES;
+    /// Every verdict the gate decided on, published or rejected, with publish's hop on its
+    /// trail and the gate's verdict (`stale` for a reachable one over the latency budget): the
+    /// latency of each, for the report.
+    GATED, Gated, "gated", Target, (), Qos::MESSAGES;
     /// A synthetic source's ground truth: the true point behind each detection's pixel.
     TRUTH, Truth, "truth", GroundTruth, (), Qos::MESSAGES;
     /// Publish's announcement that the pipeline is alive, at a fixed rate; a late subscriber

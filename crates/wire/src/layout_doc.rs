@@ -466,6 +466,7 @@ pub(crate) fn boundary_types(id: BoundaryId) -> BoundaryTypes {
         BoundaryId::Points => types_of(&service::POINTS),
         BoundaryId::Verdicts => types_of(&service::VERDICTS),
         BoundaryId::Targets => types_of(&service::TARGETS),
+        BoundaryId::Gated => types_of(&service::GATED),
         BoundaryId::Truth => types_of(&service::TRUTH),
         BoundaryId::Alive => types_of(&service::ALIVE),
     }
@@ -482,6 +483,9 @@ fn boundary_meaning(id: BoundaryId) -> &'static str {
         BoundaryId::Points => "backproject's points in the body frame, one message per frame",
         BoundaryId::Verdicts => "reach's verdicts: a `Target` of any verdict, one per detection",
         BoundaryId::Targets => "the published, reachable and fresh targets, for controllers",
+        BoundaryId::Gated => {
+            "every verdict the gate decided on, published or rejected, with publish's hop and the gate's verdict (`stale` over the budget)"
+        }
         BoundaryId::Truth => "a synthetic source's ground truth",
         BoundaryId::Alive => {
             "publish's announcement that the pipeline is alive, at a fixed rate; a late subscriber gets the newest"
@@ -781,6 +785,7 @@ mod tests {
                     BoundaryId::Points => open_message(&node, &instance, &service::POINTS),
                     BoundaryId::Verdicts => open_message(&node, &instance, &service::VERDICTS),
                     BoundaryId::Targets => open_message(&node, &instance, &service::TARGETS),
+                    BoundaryId::Gated => open_message(&node, &instance, &service::GATED),
                     BoundaryId::Truth => open_message(&node, &instance, &service::TRUTH),
                     BoundaryId::Alive => open_message(&node, &instance, &service::ALIVE),
                 }

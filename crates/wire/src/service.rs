@@ -49,8 +49,8 @@ pub type MessageService<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>
 pub type EventService = event::PortFactory<ipc::Service>;
 
 pub use crate::boundary::{
-    ALIVE, Boundary, BoundaryId, CLOSED_PUBLISHERS, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, Qos,
-    STATE, TARGETS, TRUTH, VERDICTS,
+    ALIVE, Boundary, BoundaryId, CLOSED_PUBLISHERS, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, OBSERVATIONS, POINTS,
+    Qos, STATE, TARGETS, TRUTH, VERDICTS,
 };
 
 /// A boundary's service held open ([`BoundaryId::hold_service`]); dropping it lets the service

@@ -106,13 +106,16 @@ pub enum Refusal {
     ClockError,
     /// Its latency trail goes backwards once the gate's hop is on it.
     BadTrail,
-    /// A reachable verdict for a detection already published (a copy).
+    /// A second verdict for a detection the gate already weighed (a copy).
     Duplicate,
+    /// A reachable verdict whose point lies outside the bounds of the arm's reach envelope.
+    OutsideWorkspace,
 }
 
 impl Refusal {
     /// Every refusal.
-    pub const ALL: [Refusal; 3] = [Refusal::ClockError, Refusal::BadTrail, Refusal::Duplicate];
+    pub const ALL: [Refusal; 4] =
+        [Refusal::ClockError, Refusal::BadTrail, Refusal::Duplicate, Refusal::OutsideWorkspace];
 
     /// The failure label.
     pub fn as_str(self) -> &'static str {
@@ -120,6 +123,7 @@ impl Refusal {
             Refusal::ClockError => "clock_error",
             Refusal::BadTrail => "bad_trail",
             Refusal::Duplicate => "duplicate",
+            Refusal::OutsideWorkspace => "outside_workspace",
         }
     }
 
@@ -130,7 +134,10 @@ impl Refusal {
                 "captured, or passed through a stage, later than the publish gate's clock allows (another clock, or a forgery)"
             }
             Refusal::BadTrail => "its latency trail went backwards once the publish gate's hop was on it",
-            Refusal::Duplicate => "a second reachable verdict for a detection already published (a copy)",
+            Refusal::Duplicate => "a second verdict for a detection the publish gate already weighed (a copy)",
+            Refusal::OutsideWorkspace => {
+                "a reachable verdict whose point lies outside the bounds of the arm's reach envelope (re-checked at the gate)"
+            }
         }
     }
 }

@@ -87,6 +87,29 @@ pub(crate) struct Envelope {
 }
 
 impl Envelope {
+    /// A box that holds the whole envelope (`min`, `max` corners): a shell's sphere clipped to
+    /// its height band (its cuts left out), a mesh's bounding box. Never smaller than the
+    /// envelope, so a point outside it is outside the envelope.
+    pub(crate) fn bounds(&self) -> (Point3<f64>, Point3<f64>) {
+        let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        for part in &self.parts {
+            let (a, b) = match &part.part {
+                Part::Shell(s) => {
+                    let r = Vector3::repeat(s.outer_radius_m);
+                    let (mut a, mut b) = (s.center - r, s.center + r);
+                    a.z = a.z.max(s.z_min_m.unwrap_or(f64::NEG_INFINITY));
+                    b.z = b.z.min(s.z_max_m.unwrap_or(f64::INFINITY));
+                    (a, b)
+                }
+                Part::Mesh(solid) => solid.bounds(),
+            };
+            lo = lo.inf(&a);
+            hi = hi.sup(&b);
+        }
+        (lo, hi)
+    }
+
     /// The margin of `p` (see the module docs): positive inside.
     #[inline]
     pub(crate) fn margin(&self, p: &Point3<f64>, p_parry: Vector) -> f64 {

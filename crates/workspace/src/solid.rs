@@ -1,7 +1,6 @@
 //! A placed solid: one parry shape and its pose in the workspace frame, with
 //! the signed distance every check is built on.
 
-#[cfg(feature = "plot")]
 use nalgebra::Point3;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
@@ -156,7 +155,6 @@ impl Solid {
     }
 
     /// The solid's bounding box in the workspace frame.
-    #[cfg(feature = "plot")]
     pub(crate) fn bounds(&self) -> (Point3<f64>, Point3<f64>) {
         (convert::to_point(self.aabb.mins), convert::to_point(self.aabb.maxs))
     }

@@ -78,6 +78,15 @@ impl<F: Frame> Workspace<F> {
         self.envelope.margin(&c, convert::point(&c))
     }
 
+    /// Whether `p` lies in a box that holds the whole reach envelope (the envelope's bounds,
+    /// grown by `slack_m`): a check of a few comparisons, for a gate that re-checks a target it
+    /// did not place. Inside the box does not mean inside the envelope.
+    pub fn within_envelope_bounds(&self, p: &Point<F>, slack_m: f64) -> bool {
+        let (lo, hi) = self.envelope.bounds();
+        let c = p.coords();
+        (0..3).all(|i| c[i] >= lo[i] - slack_m && c[i] <= hi[i] + slack_m)
+    }
+
     /// The nearest obstacle and the signed clearance to it (negative inside).
     pub fn nearest_obstacle(&self, p: &Point<F>) -> Option<Nearest<'_>> {
         obstacle::nearest(&self.obstacles, convert::point(&p.coords()))

@@ -541,3 +541,42 @@ translation_m = [0.0, 1.0, 0.0]
     }
     assert_eq!(at(&ws, 0.0, 1.0, 0.0).reason, Some(Reason::KeepOut { zone: "zone" }));
 }
+
+/// The envelope's bounds hold every point the envelope holds (a grid over each shipped
+/// workspace, the mesh envelope included), and a shell's bounds are its sphere cut to its band.
+#[test]
+fn every_point_inside_the_envelope_is_within_its_bounds() {
+    let root = repo().join("config/workspaces");
+    for name in ["table_top_arm.toml", "mobile_manipulator.toml", "mobile_long_reach.toml"] {
+        let ws: Workspace<Base> = reachline_workspace::file::load(&root.join(name)).unwrap();
+        let (mut inside, step) = (0, 0.05);
+        for i in -40..=40 {
+            for j in -40..=40 {
+                for k in -20..=40 {
+                    let p = Point::new(i as f64 * step, j as f64 * step, k as f64 * step);
+                    if ws.margin_m(&p) >= 0.0 {
+                        inside += 1;
+                        assert!(ws.within_envelope_bounds(&p, 0.0), "{name}: {:?} is inside, not within", p.coords());
+                    }
+                }
+            }
+        }
+        assert!(inside > 1000, "{name}: the grid saw the envelope ({inside} points)");
+        assert!(!ws.within_envelope_bounds(&Point::new(50.0, 0.0, 0.5), 0.0), "{name}");
+    }
+    let shell = ws(
+        "frame = \"arm_base\"\n[[envelope.shell]]\ncenter_m = [0.0, 0.0, 0.2]\ninner_radius_m = 0.2\nouter_radius_m = 1.0\nz_min_m = -0.3\n",
+    );
+    for (p, within) in [
+        ([0.999, 0.0, 0.2], true),
+        ([1.001, 0.0, 0.2], false),
+        ([0.0, -0.999, 0.2], true),
+        ([0.0, 0.0, 1.199], true),
+        ([0.0, 0.0, 1.201], false),
+        ([0.0, 0.0, -0.299], true),
+        ([0.0, 0.0, -0.301], false),
+    ] {
+        assert_eq!(shell.within_envelope_bounds(&Point::new(p[0], p[1], p[2]), 0.0), within, "{p:?}");
+    }
+    assert!(shell.within_envelope_bounds(&Point::new(1.001, 0.0, 0.2), 0.002), "the slack grows the box");
+}

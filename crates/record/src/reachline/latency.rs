@@ -14,6 +14,13 @@ pub struct LatencyRecord {
     pub seq: u64,
     /// Capture time, ns (CLOCK_MONOTONIC).
     pub capture_ns: i64,
+    /// Which detection of the frame the message is about (0 for a message of the whole frame).
+    #[serde(default)]
+    pub detection_index: u32,
+    /// The verdict the message carried (on `gated`, the gate's: `stale` for a reachable one
+    /// over the budget); empty for a message without one. Recordings before it read as empty.
+    #[serde(default)]
+    pub verdict: String,
     /// The hops, oldest first.
     pub hops: Vec<HopRecord>,
 }

@@ -170,6 +170,8 @@ pub fn write_sample<W: std::io::Write + std::io::Seek>(
             boundary: "reachline/test/verdicts".into(),
             seq: i,
             capture_ns: t as i64,
+            detection_index: 0,
+            verdict: "reachable".into(),
             hops: vec![
                 HopRecord { stage: 1, stage_name: "ingest".into(), recv_ns: t as i64, send_ns: t as i64 + 100 },
                 HopRecord {
@@ -302,7 +304,14 @@ pub fn small_file(name: &str, messages: u64, chunk_bytes: u64) -> PathBuf {
         } else {
             let hops =
                 vec![HopRecord { stage: 1, stage_name: "ingest".into(), recv_ns: t as i64, send_ns: t as i64 + 9 }];
-            let trail = LatencyRecord { boundary: "reachline/test/frames".into(), seq: i, capture_ns: t as i64, hops };
+            let trail = LatencyRecord {
+                boundary: "reachline/test/frames".into(),
+                seq: i,
+                capture_ns: t as i64,
+                detection_index: 0,
+                verdict: String::new(),
+                hops,
+            };
             writer.write_message(latency, t, &trail).unwrap();
         }
     }

@@ -175,7 +175,7 @@ impl Checks for Ingest {
             Source::Mcap(m) => mcap::check_ports(spec, &m.plan)?,
             Source::Synthetic(_) => {}
         }
-        Ok(Checked { frames: Some(config.source.frame_size()), camera: None })
+        Ok(Checked { frames: Some(config.source.frame_size()), ..Checked::default() })
     }
 }
 

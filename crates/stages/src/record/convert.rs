@@ -6,8 +6,8 @@ use reachline_record::reachline::{
     PointsRecord, PoseRecord, TruthPointRecord, TruthRecord, VerdictRecord,
 };
 use reachline_wire::{
-    Detections, Extrinsic, ExtrinsicSource, FrameName, GroundTruth, Header, Observation, PointStatus, Points, Pose,
-    Target,
+    Detections, Extrinsic, ExtrinsicSource, FrameName, GroundTruth, Observation, PointStatus, Points, Pose, Target,
+    Verdict,
 };
 
 fn name(f: &FrameName) -> String {
@@ -18,12 +18,15 @@ fn pose(p: &Pose) -> PoseRecord {
     PoseRecord { p: p.p, q: p.q }
 }
 
-/// A message's latency trail.
-pub fn latency(boundary: &str, header: &Header) -> LatencyRecord {
+/// A target's latency trail, with its detection and verdict.
+pub fn latency(boundary: &str, target: &Target) -> LatencyRecord {
+    let header = &target.header;
     LatencyRecord {
         boundary: boundary.to_string(),
         seq: header.seq,
         capture_ns: header.capture_ns,
+        detection_index: target.detection_index,
+        verdict: target.verdict().map_or("unknown", Verdict::as_str).to_string(),
         hops: header
             .trail
             .iter()

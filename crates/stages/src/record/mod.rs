@@ -26,6 +26,7 @@
 //! | `reachline/<instance>/verdicts` | `reachline.Verdict` | every verdict, reachable or not |
 //! | `reachline/<instance>/targets` | `reachline.Verdict` | what controllers received |
 //! | `reachline/<instance>/targets/latency` | `reachline.LatencyRecord` | each target's latency trail |
+//! | `reachline/<instance>/gated/latency` | `reachline.LatencyRecord` | every verdict publish decided on, published or rejected, with the gate's verdict and its trail (what the report reads) |
 //! | `reachline/<instance>/targets/scene` | `foxglove.SceneUpdate` | each target as a sphere in `world` |
 //! | `reachline/<instance>/truth`, `…/observations` | `reachline.GroundTruth`, `reachline.Observation` | synthetic runs |
 //! | `reachline/<instance>/log` | `foxglove.Log` | each line of every stage's log (`logs/<stage>.log` in the run directory), named after the stage |
@@ -69,7 +70,8 @@ use reachline_record::reachline::{
 };
 use reachline_record::{ChannelId, Compression, Encode, FRAMES_METADATA, RecordError, RecordWriter, WriterOptions};
 use reachline_wire::service::{
-    DEPTH, DETECTIONS, EXTRINSIC, FRAMES, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS, service_name_raw,
+    DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS,
+    service_name_raw,
 };
 use reachline_wire::{
     Detections, Encoding, Extrinsic, GroundTruth, ImageHeader, Observation, Points, RobotState, Target,
@@ -265,6 +267,7 @@ struct Topics {
     targets: String,
     latency: String,
     scene: String,
+    gated: String,
     log: String,
 }
 
@@ -278,6 +281,7 @@ pub struct Io {
     points_in: Option<Input<Points>>,
     verdicts_in: Option<Input<Target>>,
     targets_in: Option<Input<Target>>,
+    gated_in: Option<Input<Target>>,
     truth_in: Option<Input<GroundTruth>>,
     observations_in: Option<Input<Observation>>,
 }
@@ -286,7 +290,8 @@ impl Checks for Record {
     /// The camera file's image size, when it names one.
     fn check(config: &Config, _: &StageSpec) -> Result<Checked, StageError> {
         let camera = config.camera.as_ref().zip(config.camera_file.as_ref());
-        Ok(Checked { frames: None, camera: camera.map(|(c, file)| ((c.width(), c.height()), file.clone())) })
+        let camera = camera.map(|(c, file)| ((c.width(), c.height()), file.clone()));
+        Ok(Checked { camera, ..Checked::default() })
     }
 }
 
@@ -311,6 +316,7 @@ impl Stage for Record {
             points_in: ports.optional_input(&POINTS)?,
             verdicts_in: ports.optional_input(&VERDICTS)?,
             targets_in: ports.optional_input(&TARGETS)?,
+            gated_in: ports.optional_input(&GATED)?,
             truth_in: ports.optional_input(&TRUTH)?,
             observations_in: ports.optional_input(&OBSERVATIONS)?,
         };
@@ -371,6 +377,7 @@ impl Stage for Record {
             targets: topic(TARGETS.name())?,
             latency: format!("{}/latency", topic(TARGETS.name())?),
             scene: format!("{}/scene", topic(TARGETS.name())?),
+            gated: format!("{}/latency", topic(GATED.name())?),
             log: topic("log")?,
         };
         let t = &topics;
@@ -403,6 +410,9 @@ impl Stage for Record {
             rec.channel::<VerdictRecord>(t.targets.clone())?;
             rec.channel::<LatencyRecord>(t.latency.clone())?;
             rec.channel::<SceneUpdate<'_>>(t.scene.clone())?;
+        }
+        if io.gated_in.is_some() {
+            rec.channel::<LatencyRecord>(t.gated.clone())?;
         }
         if io.truth_in.is_some() {
             rec.channel::<TruthRecord>(t.truth.clone())?;
@@ -439,7 +449,17 @@ impl Stage for Record {
         macro_rules! wake {
             ($($i:ident),*) => { $( if let Some(i) = &io.$i { inputs.push(i); } )* };
         }
-        wake!(state_in, extrinsic_in, detections_in, points_in, verdicts_in, targets_in, truth_in, observations_in);
+        wake!(
+            state_in,
+            extrinsic_in,
+            detections_in,
+            points_in,
+            verdicts_in,
+            targets_in,
+            gated_in,
+            truth_in,
+            observations_in
+        );
         inputs
     }
 
@@ -466,6 +486,7 @@ impl Stage for Record {
             targets: targets_t,
             latency: latency_t,
             scene: scene_t,
+            gated: gated_t,
             log: _,
         } = &*topics;
         // Depth first: ingest sends each frame's depth before its RGB, so the choice of which
@@ -605,6 +626,9 @@ impl Stage for Record {
         drain(&io.verdicts_in, verdicts_t, clock, rec, stats, |v| {
             v.validate().map(|()| (v.header.capture_ns, convert::verdict(v)))
         })?;
+        drain(&io.gated_in, gated_t, clock, rec, stats, |g| {
+            g.validate().map(|()| (g.header.capture_ns, convert::latency(GATED.name(), g)))
+        })?;
         drain(&io.truth_in, truth_t, clock, rec, stats, |g| {
             g.validate().map(|()| (g.header.capture_ns, convert::truth(g)))
         })?;
@@ -620,7 +644,7 @@ impl Stage for Record {
                 }
                 let (recv, capture) = (clock.now_ns(), target.header.capture_ns);
                 rec.write(targets_t, recv, capture, &convert::verdict(target), stats);
-                rec.write(latency_t, recv, capture, &convert::latency(TARGETS.name(), &target.header), stats);
+                rec.write(latency_t, recv, capture, &convert::latency(TARGETS.name(), target), stats);
                 let id = format!("{}-{}", target.header.seq, target.detection_index);
                 let spheres = [Primitive::at(target.p_WT, [0.05; 3], [0.1, 0.9, 0.2, 0.9])];
                 let entity = SceneEntity {
