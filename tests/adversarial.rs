@@ -192,6 +192,14 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     assert!(status.success(), "{status}\n{}\n{text}", rest.join("\n"));
     assert_eq!(sent, 40 * 17);
 
+    // Each opened boundary says the rogue published there: its own stage's publisher and one more.
+    for b in ["verdicts", "points", "detections", "state", "extrinsic"] {
+        let boundary = &s["boundaries"][b];
+        assert_eq!(boundary["open_to_outside"], true, "{b}: {boundary:#}");
+        assert_eq!(boundary["publishers_seen"], 2, "{b}: {boundary:#}");
+    }
+    assert_eq!(s["boundaries"]["targets"]["publishers_seen"], 1, "{:#}", s["boundaries"]["targets"]);
+
     // No stage panicked, stopped or was restarted.
     for (name, e) in s["stage_exits"].as_object().unwrap() {
         assert_eq!(e["code"], 0, "{name}: {e}");

@@ -136,4 +136,5 @@ fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
     assert!(status.success(), "the pipeline ran on undisturbed: {status}");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["boundaries"]["verdicts"]["open_to_outside"], false, "{:#}", s["boundaries"]["verdicts"]);
+    assert_eq!(s["boundaries"]["verdicts"]["publishers_seen"], 1, "{:#}", s["boundaries"]["verdicts"]);
 }

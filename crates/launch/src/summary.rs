@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use reachline_pipeline::{Kind, Pipeline};
 use reachline_runtime::live::{self, Flow};
-use reachline_runtime::metric::Counter;
+use reachline_runtime::metric::{Counter, Group};
 pub use reachline_summary::Summary;
 use reachline_summary::{
     Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, Percentiles, Recording,
@@ -202,7 +202,10 @@ fn boundaries(
         let exact = producers.iter().chain(&consumers).all(|s| exact_for(s));
         let producers = producers.into_iter().map(str::to_string).collect();
         let open_to_outside = BoundaryId::parse(boundary).is_some_and(|b| pipeline.external_inputs.contains(&b));
-        let traffic = BoundaryTraffic { producers, sent, consumers: by_consumer, exact, open_to_outside };
+        let publishers_seen =
+            consumers.iter().map(|c| label(reports.get(*c), Group::PublishersSeen.name(), boundary)).max().unwrap_or(0);
+        let traffic =
+            BoundaryTraffic { producers, sent, consumers: by_consumer, exact, open_to_outside, publishers_seen };
         out.insert(boundary.to_string(), traffic);
     }
     out
@@ -280,6 +283,17 @@ pub fn table(summary: &Summary) -> String {
     }
     if let Some(drops) = drops(&summary.boundaries) {
         out += &format!("dropped (newest kept): {drops}\n");
+    }
+    let open: Vec<String> = summary
+        .boundaries
+        .iter()
+        .filter(|(_, b)| b.open_to_outside)
+        .map(|(name, b)| {
+            format!("{name} ({} publishers seen, {} of the pipeline's stages)", b.publishers_seen, b.producers.len())
+        })
+        .collect();
+    if !open.is_empty() {
+        out += &format!("open to outside producers: {}\n", open.join(", "));
     }
     let acc = &summary.accuracy.world_error_m;
     if acc.n > 0 {

@@ -85,6 +85,7 @@ names! {
         Sent = "sent",
         Received = "received",
         Superseded = "superseded",
+        PublishersSeen = "publishers_seen",
     }
 }
 

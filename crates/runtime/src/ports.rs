@@ -60,6 +60,28 @@ struct Traffic {
     sent: Count,
     received: Count,
     superseded: Count,
+    /// The publishers samples came from (at most [`PUBLISHERS_KEPT`]): a boundary open to
+    /// outside producers has more than the pipeline's own.
+    publishers: RefCell<Vec<iceoryx2::identifiers::UniquePublisherId>>,
+}
+
+/// Publishers a port tells apart; a service allows a handful ([`reachline_wire::Qos`]).
+const PUBLISHERS_KEPT: usize = 64;
+
+impl Traffic {
+    fn saw(&self, publisher: iceoryx2::identifiers::UniquePublisherId) {
+        let mut seen = self.publishers.borrow_mut();
+        // The newest is last: one comparison for a stream from one publisher.
+        if seen.last() != Some(&publisher) && seen.len() < PUBLISHERS_KEPT {
+            match seen.iter().position(|p| *p == publisher) {
+                Some(k) => {
+                    let p = seen.remove(k);
+                    seen.push(p);
+                }
+                None => seen.push(publisher),
+            }
+        }
+    }
 }
 
 fn bump(count: &Count) {
@@ -168,13 +190,15 @@ impl Ports {
                     sent: count(Flow::Sent),
                     received: count(Flow::Received),
                     superseded: count(Flow::Superseded),
+                    publishers: RefCell::default(),
                 })
             })
             .clone()
     }
 
     /// Adds this process's traffic to `stats`, per boundary: `sent` (published), `received`
-    /// (taken from the queue) and `superseded` (received, then skipped for a newer sample).
+    /// (taken from the queue), `superseded` (received, then skipped for a newer sample) and
+    /// `publishers_seen` (how many publishers the samples came from).
     pub fn count_traffic(&self, stats: &mut Stats) {
         for (boundary, t) in self.traffic.borrow().iter() {
             for (group, n) in
@@ -183,6 +207,10 @@ impl Ports {
                 if n.get() > 0 {
                     stats.add(group, boundary.name(), n.get());
                 }
+            }
+            let publishers = t.publishers.borrow().len() as u64;
+            if publishers > 0 {
+                stats.add(Group::PublishersSeen, boundary.name(), publishers);
             }
         }
     }
@@ -505,8 +533,11 @@ impl<P: Payload + ?Sized> Input<P> {
         let span = tracing::trace_span!("receive", boundary = boundary.name(), empty = Empty).entered();
         let sample =
             P::receive(&self.subscriber).map_err(|e| TransportError::new(format!("receive on {boundary}"), e))?;
-        match sample {
-            Some(_) => bump(&self.traffic.received),
+        match &sample {
+            Some(s) => {
+                bump(&self.traffic.received);
+                self.traffic.saw(s.origin());
+            }
             None => {
                 span.record("empty", true);
             }

@@ -205,6 +205,9 @@ pub struct BoundaryTraffic {
     /// Open to producers outside the pipeline (its `external_inputs`): `sent` counts only the
     /// pipeline's own. Every other boundary refuses a second publisher.
     pub open_to_outside: bool,
+    /// The most publishers one consumer received samples from (each process's publisher: a
+    /// restarted producer counts again); beyond the producers' processes, outside producers.
+    pub publishers_seen: u64,
 }
 
 /// What one consumer of a boundary received.
@@ -392,6 +395,7 @@ mod tests {
                         .collect(),
                     exact: true,
                     open_to_outside: false,
+                    publishers_seen: 1,
                 },
             )]
             .into_iter()
