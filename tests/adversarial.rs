@@ -5,7 +5,8 @@
 //! backproject): NaN and infinite values, non-unit rotations, counts beyond capacity, unknown
 //! codes, frame names without a terminator, timestamps going backwards, and well-formed verdicts:
 //! one captured 5 s in the future (`clock_error`), one 50 m outside the arm's envelope
-//! (`outside_workspace`), one whose trail goes backwards (`malformed_bad_trail`), and copies of
+//! (`outside_workspace`), one whose trail goes backwards (`malformed_bad_trail`), one in a frame
+//! the arm does not know (`wrong_frame`), and copies of
 //! reach's real verdicts (`duplicate`). No stage may panic,
 //! stop or be restarted; each must count what it refused under a failure label; and no target
 //! built from a rogue message may reach a controller.
@@ -43,6 +44,8 @@ fn target(h: Header) -> Target {
         p_WT: [0.5, 0.0, 0.5],
         q_WT: [0.0, 0.0, 0.0, 1.0],
         cov_p_BT: [1e-6, 0.0, 0.0, 0.0, 1e-6, 0.0, 0.0, 0.0, 1e-6],
+        cov_p_WT: [1e-6, 0.0, 0.0, 0.0, 1e-6, 0.0, 0.0, 0.0, 1e-6],
+        sigma_m: 0.0,
         margin_m: 0.1,
         clearance_m: 0.1,
         score: 0.9,
@@ -133,7 +136,9 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         // Received by a stage before it was captured.
         let mut backwards = target(header(k, t, "base_link"));
         backwards.header.trail.push_hop(StageId::EXTERNAL, t - 1_000_000, t).unwrap();
-        for m in [nan, code, rotation, unnamed, future, ahead, far, backwards] {
+        // Reachable in a frame the arm does not know.
+        let elsewhere = target(header(k, t, "odom"));
+        for m in [nan, code, rotation, unnamed, future, ahead, far, backwards, elsewhere] {
             verdicts.send(m).unwrap();
             sent += 1;
         }
@@ -190,7 +195,7 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
     let s: Value = serde_json::from_str(&text).unwrap();
     assert!(status.success(), "{status}\n{}\n{text}", rest.join("\n"));
-    assert_eq!(sent, 40 * 17);
+    assert_eq!(sent, 40 * 18);
 
     // Each opened boundary says the rogue published there: its own stage's publisher and one more.
     for b in ["verdicts", "points", "detections", "state", "extrinsic"] {
@@ -219,6 +224,7 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     assert!(malformed >= 40 * 5, "publish refused every rogue verdict: {:#}", s["rejected"]);
     assert_eq!(s["rejected"]["clock_error"], 40, "each verdict from the future: {:#}", s["rejected"]);
     assert_eq!(s["rejected"]["outside_workspace"], 40, "each verdict 50 m away: {:#}", s["rejected"]);
+    assert_eq!(s["rejected"]["wrong_frame"], 40, "each verdict in odom: {:#}", s["rejected"]);
     assert!(s["rejected"]["malformed_bad_trail"].as_u64().is_some_and(|n| n >= 40), "{:#}", s["rejected"]);
     // Each copy is refused, whatever its verdict (or, when it came first, the real one it copied).
     assert!(copies > 0, "the rogue saw reach's verdicts");
@@ -262,6 +268,9 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
         let detection = (v["seq"].as_u64(), v["detection_index"].as_u64());
         assert!(detections.insert(detection), "a detection was published twice: {v}");
         assert_eq!(v["verdict"], "reachable");
+        // With k sigma to spare (config/stages/reach.toml: uncertainty_k = 3), sigma on the target.
+        let (margin, sigma) = (v["margin_m"].as_f64().unwrap(), v["sigma_m"].as_f64().unwrap());
+        assert!(sigma > 0.0 && margin > 3.0 * sigma, "margin {margin} m, sigma {sigma} m: {v}");
         assert!(v["p_WT"].as_array().unwrap().iter().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{v}");
         n += 1;
     }

@@ -4,7 +4,7 @@
 //! the code, has the layout tables for C, C++ and Python), so this test holds the repository to it with a reader
 //! that shares no code with the Rust side: `tools/python/print_targets.py`, on the iceoryx2
 //! Python binding pinned in `tools/python/requirements.txt`. It opens `reachline/<instance>/targets`
-//! under the instance's file prefix with a ctypes `reachline.Target.v2`, so a change of layout,
+//! under the instance's file prefix with a ctypes `reachline.Target.v3`, so a change of layout,
 //! type name, QoS, prefix or event ids that breaks outside subscribers fails here. The venv lives
 //! under `CARGO_TARGET_TMPDIR` and is reused; pip needs PyPI (or a pip cache) the first time, and
 //! a failed install fails the test rather than skipping it.
@@ -16,6 +16,9 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
+
+/// Each test runs a pipeline: one at a time, so none starves another of the two cores.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -40,6 +43,7 @@ impl Drop for Pipeline {
 
 #[test]
 fn a_python_subscriber_receives_reachable_targets_with_their_latency_trail() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let python = support::venv_python("venv-iox2", "requirements.txt");
     let instance = format!("t-py-{}", std::process::id());
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-subscriber").join(&instance);
@@ -99,6 +103,7 @@ fn a_python_subscriber_receives_reachable_targets_with_their_latency_trail() {
 /// not open `verdicts` to outside producers, so its one publisher (reach) is all it allows.
 #[test]
 fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     use std::io::{BufRead, BufReader};
 
     let python = support::venv_python("venv-iox2", "requirements.txt");
@@ -137,4 +142,66 @@ fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
     let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["boundaries"]["verdicts"]["open_to_outside"], false, "{:#}", s["boundaries"]["verdicts"]);
     assert_eq!(s["boundaries"]["verdicts"]["publishers_seen"], 1, "{:#}", s["boundaries"]["verdicts"]);
+}
+
+/// The same outside process on a pipeline that opens `verdicts` to outside producers: its
+/// publisher is accepted, and the three forged verdicts it sends (5 s ahead, 50 m away, a trail
+/// that goes backwards; `try_publish.py --forge`) are refused, each under its label, none is
+/// published and none enters the latency histograms.
+#[test]
+fn forged_verdicts_from_an_outside_process_on_an_open_boundary_are_refused_under_their_labels() {
+    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    use std::io::{BufRead, BufReader};
+
+    let python = support::venv_python("venv-iox2", "requirements.txt");
+    let instance = format!("t-pyopen-{}", std::process::id());
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-open").join(&instance);
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let text = std::fs::read_to_string(root().join("pipelines/default.toml"))
+        .unwrap()
+        .replace("\"../config", &format!("\"{}", root().join("config").display()))
+        .replace("frames = 300", "frames = 300\nexternal_inputs = [\"verdicts\"]");
+    let file = out.join("open.toml");
+    std::fs::write(&file, text).unwrap();
+    let mut pipeline = Pipeline(
+        Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .args(["run", "--duration", "4s", "--instance", &instance, "--out"])
+            .arg(&out)
+            .arg(&file)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start reachline run"),
+    );
+    let mut lines = BufReader::new(pipeline.0.stderr.take().unwrap()).lines();
+    assert!(lines.any(|l| l.is_ok_and(|l| l.contains("stages ready"))), "the pipeline never got ready");
+    let o = Command::new(&python)
+        .arg(root().join("tools/python/try_publish.py"))
+        .args(["--instance", &instance, "--boundary", "verdicts", "--forge"])
+        .output()
+        .expect("run try_publish.py");
+    assert!(o.status.success(), "try_publish.py --forge: {}", show(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.starts_with("accepted; sent 3 forged verdicts"), "{said}");
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let mut table = String::new();
+    std::io::Read::read_to_string(&mut pipeline.0.stdout.take().unwrap(), &mut table).unwrap();
+    let status = pipeline.0.wait().unwrap();
+    assert!(status.success(), "{status}\n{}", rest.join("\n"));
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rejected = &s["rejected"];
+    assert_eq!(rejected["clock_error"], 1, "5 s ahead: {rejected:#}");
+    assert_eq!(rejected["outside_workspace"], 1, "50 m away: {rejected:#}");
+    assert_eq!(rejected["malformed_bad_trail"], 1, "received before captured: {rejected:#}");
+    assert_eq!(s["boundaries"]["verdicts"]["open_to_outside"], true);
+    assert_eq!(s["boundaries"]["verdicts"]["publishers_seen"], 2, "reach and the outsider");
+    // The histograms hold reach's verdicts and nothing else.
+    let real = s["stages"]["reach"]["counters"]["verdicts"].as_u64().unwrap();
+    for (hop, p) in s["latency_us"]["hops"].as_object().unwrap() {
+        assert_eq!(p["n"], real, "{hop}: {p}");
+    }
+    assert!(table.contains("open to outside producers: verdicts (2 publishers seen"), "{table}");
+    let _ = std::fs::remove_dir_all(&out);
 }

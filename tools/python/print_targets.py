@@ -6,7 +6,7 @@ A controller written in Python (or any language with iceoryx2 bindings) subscrib
 (`iox2_rl_u<uid>_<instance>_`) and the user's iceoryx2 root (`/tmp/reachline_iox2_u<uid>/`) in the
 node's config, open the publish-subscribe service with a payload
 type of the same name, size and alignment as the Rust `reachline_wire::Target`
-(`reachline.Target.v2`, 504 bytes, align 8) and no user header, wait on the event service of the
+(`reachline.Target.v3`, 584 bytes, align 8) and no user header, wait on the event service of the
 same name (id 1 after each send, id 2 at end of stream), and validate every sample before trusting
 it: shared memory is written by another process.
 
@@ -31,7 +31,7 @@ import time
 
 import iceoryx2 as iox2
 
-LAYOUT_VERSION = 2
+LAYOUT_VERSION = 3
 DATA_EVENT = 1  # reachline_wire::service::DATA_EVENT
 END_OF_STREAM = 2  # reachline_wire::service::END_OF_STREAM
 # The QoS the pipeline creates `targets` with (reachline_wire::service::qos; one publisher, as
@@ -98,6 +98,8 @@ class Target(ctypes.Structure):
         ("p_WT", ctypes.c_double * 3),
         ("q_WT", ctypes.c_double * 4),
         ("cov_p_BT", ctypes.c_double * 9),
+        ("cov_p_WT", ctypes.c_double * 9),
+        ("sigma_m", ctypes.c_double),
         ("margin_m", ctypes.c_double),
         ("clearance_m", ctypes.c_double),
         ("score", ctypes.c_float),
@@ -116,12 +118,13 @@ class Target(ctypes.Structure):
 
 def _check_layout():
     """The layout of docs/wire_layout.md (rendered from the Rust code), checked at start."""
-    for t, size in [(FrameName, 32), (Hop, 24), (LatencyTrail, 200), (Header, 248), (Target, 504)]:
+    for t, size in [(FrameName, 32), (Hop, 24), (LatencyTrail, 200), (Header, 248), (Target, 584)]:
         assert ctypes.sizeof(t) == size, (t.__name__, ctypes.sizeof(t))
         assert ctypes.alignment(t) == (1 if t is FrameName else 8), t.__name__
     offsets = {"header": 0, "world_frame": 248, "p_BT": 280, "q_BT": 304, "p_WT": 336, "q_WT": 360,
-               "cov_p_BT": 392, "margin_m": 464, "clearance_m": 472, "score": 480, "class_": 484,
-               "verdict": 488, "detection_index": 492, "extrinsic_version": 496, "reserved2": 500}
+               "cov_p_BT": 392, "cov_p_WT": 464, "sigma_m": 536, "margin_m": 544, "clearance_m": 552,
+               "score": 560, "class_": 564, "verdict": 568, "detection_index": 572, "extrinsic_version": 576,
+               "reserved2": 580}
     for field, offset in offsets.items():
         assert getattr(Target, field).offset == offset, field
     assert Header.trail.offset == 48 and LatencyTrail.len.offset == 192 and Hop.stage.offset == 16
@@ -187,23 +190,29 @@ def decode(t):
     (score,) = _finite("score", [t.score])
     if not 0.0 <= score <= 1.0:
         raise Malformed(f"score {score} outside 0 to 1")
-    cov = _finite("cov_p_BT", t.cov_p_BT)
-    scale = max(abs(v) for v in cov)
-    if any(cov[4 * i] < 0 for i in range(3)) or any(
-            abs(cov[3 * i + j] - cov[3 * j + i]) > 1e-9 * scale for i, j in [(0, 1), (0, 2), (1, 2)]):
-        raise Malformed("cov_p_BT: not symmetric with a non-negative diagonal")
-    margin, clearance = _finite("margin_m/clearance_m", [t.margin_m, t.clearance_m])
-    if margin < 0 or clearance < 0:
-        raise Malformed(f"margin {margin} or clearance {clearance} < 0 for a reachable target")
+    cov, cov_W = _covariance("cov_p_BT", t.cov_p_BT), _covariance("cov_p_WT", t.cov_p_WT)
+    margin, clearance, sigma = _finite("margin_m/clearance_m/sigma_m", [t.margin_m, t.clearance_m, t.sigma_m])
+    if margin < 0 or clearance < 0 or sigma < 0:
+        raise Malformed(f"margin {margin}, clearance {clearance} or sigma {sigma} < 0 for a reachable target")
     return {
         "seq": h.seq, "capture_ns": h.capture_ns, "frame": frame, "world_frame": world,
         "class": t.class_, "score": score, "verdict": "reachable", "detection_index": t.detection_index,
         "extrinsic_version": t.extrinsic_version,
         "p_BT": _finite("p_BT", t.p_BT), "q_BT": _unit_quaternion("q_BT", t.q_BT),
         "p_WT": _finite("p_WT", t.p_WT), "q_WT": _unit_quaternion("q_WT", t.q_WT),
-        "cov_p_BT": cov, "margin_m": margin, "clearance_m": clearance, "trail": trail,
+        "cov_p_BT": cov, "cov_p_WT": cov_W, "sigma_m": sigma, "margin_m": margin, "clearance_m": clearance,
+        "trail": trail,
         "capture_to_publish_us": (previous - h.capture_ns) / 1e3,
     }
+
+
+def _covariance(name, values):
+    cov = _finite(name, values)
+    scale = max(abs(v) for v in cov)
+    if any(cov[4 * i] < 0 for i in range(3)) or any(
+            abs(cov[3 * i + j] - cov[3 * j + i]) > 1e-9 * scale for i, j in [(0, 1), (0, 2), (1, 2)]):
+        raise Malformed(f"{name}: not symmetric with a non-negative diagonal")
+    return cov
 
 
 def _vec(v):

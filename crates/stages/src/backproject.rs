@@ -300,6 +300,8 @@ struct Frames {
     tree: FrameTree,
     body: FrameName,
     extrinsic_version: u32,
+    /// The extrinsic's standard deviations, per axis: rotation (rad) and translation (m).
+    extrinsic_std: ExtrinsicStd,
     latest_state: Option<i64>,
     /// The newest depth frames with the time each arrived.
     held: VecDeque<(DepthSample, i64)>,
@@ -314,6 +316,7 @@ impl Frames {
             tree,
             body: FrameName::new(BODY)?,
             extrinsic_version: 0,
+            extrinsic_std: ExtrinsicStd::default(),
             latest_state: None,
             held: VecDeque::new(),
             depth_seen: None,
@@ -377,6 +380,8 @@ impl Frames {
                 let provenance = Provenance::si(format!("extrinsic v{}", e.version));
                 self.tree.set_static(BODY, OPTICAL, isometry(&e.X_BC), None, provenance)?;
                 self.extrinsic_version = e.version;
+                self.extrinsic_std =
+                    ExtrinsicStd { rotation_rad: e.std_rotation_deg.to_radians(), translation_m: e.std_translation_m };
                 stats.count(Counter::ExtrinsicUpdates, 1);
             }
             Ok(()) => stats.label(Group::RejectedExtrinsic, "wrong_frames"),
@@ -410,7 +415,8 @@ impl Frames {
             stats.count(Counter::FramesWithoutDepth, 1);
         }
         for (i, det) in d.as_slice().iter().enumerate() {
-            let status = place(config, image.as_ref(), det.u, det.v, X_WB.as_ref().zip(X_BC.as_ref()));
+            let poses = X_WB.as_ref().zip(X_BC.as_ref());
+            let status = place(config, image.as_ref(), det.u, det.v, poses, self.extrinsic_std);
             let point = match status {
                 Ok((p, covariance)) => {
                     CameraPoint { p, covariance, status: PointStatus::Ok.code(), ..CameraPoint::default() }
@@ -427,13 +433,33 @@ impl Frames {
 
 type Placed = ([f64; 3], [f64; 9]);
 
-/// One detection's point in the body frame with its covariance, or why it has none.
+/// How well the extrinsic is known: refine's standard deviations, taken per axis (zero for one
+/// from the config, which says nothing of its error).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct ExtrinsicStd {
+    rotation_rad: f64,
+    translation_m: f64,
+}
+
+impl ExtrinsicStd {
+    /// What the extrinsic's error adds to the covariance of a point at `r` from the camera,
+    /// in the body frame: a rotation error `dtheta` moves it by `dtheta x r`, so
+    /// `sigma_rot^2 (|r|^2 I - r r^T)`, and a translation error by itself, `sigma_t^2 I`.
+    fn covariance(&self, r: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
+        let (s_r, s_t) = (self.rotation_rad.powi(2), self.translation_m.powi(2));
+        nalgebra::Matrix3::identity() * (s_r * r.norm_squared() + s_t) - r * r.transpose() * s_r
+    }
+}
+
+/// One detection's point in the body frame with its covariance (pixel and depth noise, and the
+/// extrinsic's), or why it has none.
 fn place(
     config: &Config,
     image: Option<&DepthImage<'_>>,
     u: f64,
     v: f64,
     poses: Option<(&Isometry3<f64>, &Isometry3<f64>)>,
+    extrinsic: ExtrinsicStd,
 ) -> Result<Placed, PointStatus> {
     let px = Pixel::new(u, v);
     if !config.camera.contains(px) {
@@ -456,7 +482,8 @@ fn place(
     let p_C = point.p_C.coords();
     let p_B = X_BC * p_C;
     let r = X_BC.rotation.to_rotation_matrix();
-    let cov = r.matrix() * point.covariance * r.matrix().transpose();
+    let ray_B = r * p_C.coords;
+    let cov = r.matrix() * point.covariance * r.matrix().transpose() + extrinsic.covariance(&ray_B);
     let mut c = [0.0; 9];
     for i in 0..3 {
         for j in 0..3 {
@@ -469,6 +496,21 @@ fn place(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A point 2 m along the optical axis: a rotation error of 1 mrad per axis moves it 2 mm
+    /// sideways (either way) and not along the ray; a translation error of 1 mm moves it 1 mm
+    /// every way. Drawn by hand, against the formula.
+    #[test]
+    fn the_extrinsic_error_spreads_a_point_across_its_ray() {
+        let std = ExtrinsicStd { rotation_rad: 1e-3, translation_m: 1e-3 };
+        let cov = std.covariance(&nalgebra::Vector3::new(0.0, 0.0, 2.0));
+        let expected = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(4e-6 + 1e-6, 4e-6 + 1e-6, 1e-6));
+        assert!((cov - expected).norm() < 1e-18, "{cov}");
+        assert_eq!(
+            ExtrinsicStd::default().covariance(&nalgebra::Vector3::new(1.0, 2.0, 3.0)),
+            nalgebra::Matrix3::zeros()
+        );
+    }
 
     #[test]
     fn detections_wait_for_their_depth_and_no_longer() {

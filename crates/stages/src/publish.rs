@@ -74,6 +74,9 @@ pub const CLOCK_TOLERANCE_NS: i64 = 1_000_000;
 /// The publish stage.
 pub struct Publish {
     latency_budget_ns: i64,
+    /// The frames reach places targets in (`base_link`, `world`).
+    body: FrameName,
+    world: FrameName,
     /// The workspace every reachable target must lie within the envelope bounds of.
     reach: Option<crate::reach::Config>,
     placed: BTreeMap<u64, Vec<Placed>>,
@@ -167,6 +170,8 @@ impl Stage for Publish {
         let publish = Publish {
             latency_budget_ns: cx.limits.latency_budget_ns,
             reach: config.reach,
+            body: FrameName::new("base_link")?,
+            world: FrameName::new("world")?,
             placed: BTreeMap::new(),
             truths: BTreeMap::new(),
             done: Vec::new(),
@@ -225,10 +230,6 @@ impl Stage for Publish {
                 stats.label(Group::Rejected, Refusal::ClockError.as_str());
                 continue;
             }
-            let age = recv - target.header.capture_ns;
-            if verdict == Verdict::Reachable && age > self.latency_budget_ns {
-                verdict = Verdict::Stale;
-            }
             let mut out = *target;
             out.header.trail.push_woken_hop(StageId::PUBLISH, woke, recv, clock.now_ns())?;
             // What a controller checks of the trail, publish's own hop included.
@@ -236,9 +237,18 @@ impl Stage for Publish {
                 stats.label(Group::Rejected, Refusal::BadTrail.as_str());
                 continue;
             }
+            if verdict == Verdict::Reachable && (out.header.frame != self.body || out.world_frame != self.world) {
+                stats.label(Group::Rejected, Refusal::WrongFrame.as_str());
+                continue;
+            }
             if verdict == Verdict::Reachable && !self.within_workspace(&out) {
                 stats.label(Group::Rejected, Refusal::OutsideWorkspace.as_str());
                 continue;
+            }
+            // Only a claim the gate believes can be stale: the checks above refuse a forged one
+            // however old it is.
+            if verdict == Verdict::Reachable && recv - target.header.capture_ns > self.latency_budget_ns {
+                verdict = Verdict::Stale;
             }
             // A detection gets one verdict: a second is a copy (a rogue, a replay), refused
             // whatever it says, so it is neither a second target nor a second latency sample.

@@ -17,7 +17,9 @@
 //! `uncertain` instead unless, with `sigma` the standard deviation along its worst direction
 //! (the covariance's largest eigenvalue, in the arm's frame), its envelope margin, its
 //! clearance beyond the workspace's minimum and its distance to every keep-out zone all exceed
-//! `k sigma`. The extrinsic's and the pose lookup's uncertainty are not added yet.
+//! `k sigma`. The covariance holds the extrinsic's uncertainty when refine estimated it
+//! (backproject adds it); the robot's pose carries none on the wire. Every placed target carries
+//! `sigma_m` and its covariance in the body and world frames (`cov_p_BT`, `cov_p_WT`).
 
 use std::path::{Path, PathBuf};
 
@@ -97,8 +99,9 @@ impl Config {
 pub const DEFAULT_UNCERTAINTY_K: f64 = 3.0;
 
 /// What reach says about one point in the body frame with its covariance: the verdict, the
-/// envelope margin and the obstacle clearance (m).
-pub fn decide(config: &Config, p_B: [f64; 3], cov_B: &[f64; 9]) -> (Verdict, f64, f64) {
+/// envelope margin, the obstacle clearance and the standard deviation along the covariance's
+/// worst direction (m).
+pub fn decide(config: &Config, p_B: [f64; 3], cov_B: &[f64; 9]) -> (Verdict, f64, f64, f64) {
     let p_A = config.X_AB * Point3::from(p_B);
     let verdict = config.workspace.query(&Point::new(p_A.x, p_A.y, p_A.z));
     let margin = verdict.margin_m.unwrap_or(0.0);
@@ -114,19 +117,17 @@ pub fn decide(config: &Config, p_B: [f64; 3], cov_B: &[f64; 9]) -> (Verdict, f64
     if v == Verdict::Reachable && clearance < 0.0 {
         v = Verdict::InCollision;
     }
+    // The largest eigenvalue: the same in every frame (the arm's is the body's, rotated).
+    let worst = SymmetricEigen::new(Matrix3::from_row_slice(cov_B)).eigenvalues.max().max(0.0).sqrt();
     let k = config.uncertainty_k;
     if v == Verdict::Reachable && k > 0.0 {
-        // The covariance in the arm's frame, and its principal axes.
-        let R = config.X_AB.rotation.to_rotation_matrix();
-        let cov_A = R.matrix() * Matrix3::from_row_slice(cov_B) * R.matrix().transpose();
-        let worst = SymmetricEigen::new(cov_A).eigenvalues.max().max(0.0).sqrt();
         let spare = clearance - config.workspace.min_clearance_m();
         let zone = config.workspace.keep_out_distance_m(&Point::new(p_A.x, p_A.y, p_A.z)).unwrap_or(f64::INFINITY);
         if margin <= k * worst || spare <= k * worst || zone <= k * worst {
             v = Verdict::Uncertain;
         }
     }
-    (v, margin, clearance)
+    (v, margin, clearance, worst)
 }
 
 /// The reach stage.
@@ -196,6 +197,8 @@ impl Stage for Reach {
                     p_WT: [0.0; 3],
                     q_WT: [0.0, 0.0, 0.0, 1.0],
                     cov_p_BT: [0.0; 9],
+                    cov_p_WT: [0.0; 9],
+                    sigma_m: 0.0,
                     margin_m: 0.0,
                     clearance_m: 0.0,
                     score: point.score,
@@ -214,9 +217,15 @@ impl Stage for Reach {
                         let q = X_WB.rotation.coords;
                         target.q_WT = [q.x, q.y, q.z, q.w];
                         target.cov_p_BT = point.covariance;
-                        let (verdict, margin, clearance) = decide(config, point.p, &point.covariance);
+                        let R_WB = X_WB.rotation.to_rotation_matrix();
+                        let cov_W =
+                            R_WB.matrix() * Matrix3::from_row_slice(&point.covariance) * R_WB.matrix().transpose();
+                        // Row-major, as cov_p_BT (nalgebra stores columns; the matrix is symmetric).
+                        target.cov_p_WT.copy_from_slice(cov_W.transpose().as_slice());
+                        let (verdict, margin, clearance, sigma) = decide(config, point.p, &point.covariance);
                         target.margin_m = margin;
                         target.clearance_m = clearance;
+                        target.sigma_m = sigma;
                         verdict
                     }
                     Ok(PointStatus::UnresolvedTransform) => Verdict::UnresolvedTransform,
@@ -285,7 +294,7 @@ mod tests {
         ) {
             let config = shipped();
             let cov = covariance(&Rotation3::from_euler_angles(roll, pitch, yaw), s);
-            let (verdict, _, _) = decide(&config, [x, y, z], &cov);
+            let (verdict, _, _, _) = decide(&config, [x, y, z], &cov);
             // 400 reachable cases, whatever share of the box is out of reach (proptest fails if
             // it cannot find them within its limit of rejected cases).
             prop_assume!(verdict == Verdict::Reachable);

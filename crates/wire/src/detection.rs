@@ -10,7 +10,7 @@ use crate::{Header, WireError};
 /// Pixels follow OpenCV: centres at integer coordinates, the image spans
 /// `[-0.5, width - 0.5)` by `[-0.5, height - 0.5)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.Detection.v2")]
+#[type_name("reachline.Detection.v3")]
 #[repr(C)]
 pub struct Detection {
     /// The pixel to back-project (e.g. the blob's centroid), column, px.
@@ -64,7 +64,7 @@ impl Detection {
 /// The detections in one frame (possibly none): the header's `seq` and `capture_ns` are the
 /// frame's, its `frame` is the camera's optical frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Detections.v2")]
+#[type_name("reachline.Detections.v3")]
 #[repr(C)]
 pub struct Detections {
     /// The frame's sequence and capture time, the optical frame, the latency trail.

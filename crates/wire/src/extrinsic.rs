@@ -35,7 +35,7 @@ impl ExtrinsicSource {
 /// used on every point, so each target says which extrinsic placed it.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.Extrinsic.v2")]
+#[type_name("reachline.Extrinsic.v3")]
 #[repr(C)]
 pub struct Extrinsic {
     /// `seq`: the version; `capture_ns`: when it was made; `frame`: the body frame (`base_link`).

@@ -12,7 +12,7 @@ use crate::WireError;
 /// and a C reader can treat it as a C string. It holds no whitespace or control characters, and
 /// every byte after the first NUL is NUL. [`FrameName::as_str`] checks all of this on read.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, ZeroCopySend)]
-#[type_name("reachline.FrameName.v2")]
+#[type_name("reachline.FrameName.v3")]
 #[repr(C)]
 pub struct FrameName {
     pub(crate) bytes: [u8; 32],

@@ -6,7 +6,7 @@ use crate::{FrameName, LatencyTrail, WireError};
 
 /// The part every message starts with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("reachline.Header.v2")]
+#[type_name("reachline.Header.v3")]
 #[repr(C)]
 pub struct Header {
     /// The captured frame's sequence number, assigned by ingest and carried unchanged by every

@@ -48,7 +48,7 @@ impl Encoding {
 ///
 /// Rows are `stride_bytes` apart and the payload is exactly `stride_bytes * height` bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.ImageHeader.v2")]
+#[type_name("reachline.ImageHeader.v3")]
 #[repr(C)]
 pub struct ImageHeader {
     /// Sequence, capture time, the camera's optical frame, latency trail.

@@ -16,7 +16,7 @@ use crate::{
 };
 
 /// The wire layout version, the `v<N>` suffix of every type name.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 
 macro_rules! layout {
     ($t:ty, size $size:expr, align $align:expr $(, $field:ident @ $offset:expr)* $(,)?) => {
@@ -58,10 +58,10 @@ layout!(Observation, size 336, align 8, header @ 0, target @ 248, X_CT @ 280);
 layout!(TruthPoint, size 32, align 8, p_W @ 0, detection_index @ 24, surface @ 28);
 layout!(GroundTruth, size 4464, align 8, header @ 0, X_WB @ 248, X_WC @ 304, count @ 360, reserved @ 364, items @ 368);
 layout!(
-    Target, size 504, align 8,
-    header @ 0, world_frame @ 248, p_BT @ 280, q_BT @ 304, p_WT @ 336, q_WT @ 360, cov_p_BT @ 392,
-    margin_m @ 464, clearance_m @ 472, score @ 480, class @ 484, reserved @ 486, verdict @ 488, detection_index @ 492,
-    extrinsic_version @ 496, reserved2 @ 500,
+    Target, size 584, align 8,
+    header @ 0, world_frame @ 248, p_BT @ 280, q_BT @ 304, p_WT @ 336, q_WT @ 360, cov_p_BT @ 392, cov_p_WT @ 464,
+    sigma_m @ 536, margin_m @ 544, clearance_m @ 552, score @ 560, class @ 564, reserved @ 566, verdict @ 568,
+    detection_index @ 572, extrinsic_version @ 576, reserved2 @ 580,
 );
 
 #[cfg(test)]

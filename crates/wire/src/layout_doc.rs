@@ -404,7 +404,17 @@ pub(crate) fn messages() -> Vec<Message> {
                 field!(Target, q_BT, "unit quaternion [x, y, z, w], norm 1 to 1e-6"),
                 field!(Target, p_WT, "m; via `X_WB` at capture time"),
                 field!(Target, q_WT, "unit quaternion [x, y, z, w], norm 1 to 1e-6"),
-                field!(Target, cov_p_BT, "m^2; row-major 3x3 covariance of `p_BT`"),
+                field!(
+                    Target,
+                    cov_p_BT,
+                    "m^2; row-major 3x3 covariance of `p_BT` (pixel, depth and, when estimated, extrinsic noise)"
+                ),
+                field!(Target, cov_p_WT, "m^2; row-major 3x3 covariance of `p_WT`"),
+                field!(
+                    Target,
+                    sigma_m,
+                    "m; standard deviation along the covariance's worst direction, >= 0 when reachable"
+                ),
                 field!(Target, margin_m, "m; inside the reach envelope, >= 0 when reachable"),
                 field!(Target, clearance_m, "m; to the nearest obstacle, >= 0 when reachable"),
                 field!(Target, score, "the detection's score, 0 to 1"),

@@ -10,7 +10,7 @@ use crate::{Header, WireError};
 /// pipeline as dead; one whose `last_frame_capture_ns` stops advancing while announcements go
 /// on has a live gate and a stalled camera or stage before it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.Liveness.v2")]
+#[type_name("reachline.Liveness.v3")]
 #[repr(C)]
 pub struct Liveness {
     /// `seq`: the announcement's number from 0; `capture_ns`: when it was sent; `frame`: the

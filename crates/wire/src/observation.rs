@@ -9,7 +9,7 @@ use crate::{FrameName, Header, Pose, WireError};
 /// with noise). Refine pairs it with `X_WB` at the same capture time.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.Observation.v2")]
+#[type_name("reachline.Observation.v3")]
 #[repr(C)]
 pub struct Observation {
     /// The frame's `seq` and `capture_ns`; `frame` is the camera's optical frame.

@@ -66,7 +66,7 @@ impl PointStatus {
 
 /// A detection's 3D point with its covariance, in the frame named by the message header.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.CameraPoint.v2")]
+#[type_name("reachline.CameraPoint.v3")]
 #[repr(C)]
 pub struct CameraPoint {
     /// The point `(x, y, z)`, m, in the header's frame. Read only when `status` is ok.
@@ -120,7 +120,7 @@ impl CameraPoint {
 /// world: backproject publishes each on its own boundary).
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Points.v2")]
+#[type_name("reachline.Points.v3")]
 #[repr(C)]
 pub struct Points {
     /// The frame's sequence and capture time, the frame the points are in, the latency trail.

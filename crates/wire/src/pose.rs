@@ -9,7 +9,7 @@ use crate::error::finite;
 /// `X_PC`: frame C's pose in frame P. Translation in metres; rotation a unit quaternion
 /// `[x, y, z, w]` (Hamilton, ROS order).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Pose.v2")]
+#[type_name("reachline.Pose.v3")]
 #[repr(C)]
 pub struct Pose {
     /// Translation `p_PC`, m.

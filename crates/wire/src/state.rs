@@ -9,7 +9,7 @@ use crate::{FrameName, Header, Pose, WireError};
 /// the pose up at each frame's capture time.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.RobotState.v2")]
+#[type_name("reachline.RobotState.v3")]
 #[repr(C)]
 pub struct RobotState {
     /// `seq`: the sample's index; `capture_ns`: when the pose held; `frame`: the parent (`world`).

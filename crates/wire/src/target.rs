@@ -110,12 +110,14 @@ pub enum Refusal {
     Duplicate,
     /// A reachable verdict whose point lies outside the bounds of the arm's reach envelope.
     OutsideWorkspace,
+    /// A reachable verdict in other frames than the pipeline's body (`base_link`) and world.
+    WrongFrame,
 }
 
 impl Refusal {
     /// Every refusal.
-    pub const ALL: [Refusal; 4] =
-        [Refusal::ClockError, Refusal::BadTrail, Refusal::Duplicate, Refusal::OutsideWorkspace];
+    pub const ALL: [Refusal; 5] =
+        [Refusal::ClockError, Refusal::BadTrail, Refusal::Duplicate, Refusal::OutsideWorkspace, Refusal::WrongFrame];
 
     /// The failure label.
     pub fn as_str(self) -> &'static str {
@@ -124,6 +126,7 @@ impl Refusal {
             Refusal::BadTrail => "bad_trail",
             Refusal::Duplicate => "duplicate",
             Refusal::OutsideWorkspace => "outside_workspace",
+            Refusal::WrongFrame => "wrong_frame",
         }
     }
 
@@ -138,6 +141,7 @@ impl Refusal {
             Refusal::OutsideWorkspace => {
                 "a reachable verdict whose point lies outside the bounds of the arm's reach envelope (re-checked at the gate)"
             }
+            Refusal::WrongFrame => "a reachable verdict in other frames than the pipeline's body (base_link) and world",
         }
     }
 }
@@ -147,7 +151,7 @@ impl Refusal {
 /// position in base B, `q_WT` its orientation in world W.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.Target.v2")]
+#[type_name("reachline.Target.v3")]
 #[repr(C)]
 pub struct Target {
     /// The frame's sequence and capture time, the base frame (e.g. `base_link`), the trail.
@@ -162,8 +166,16 @@ pub struct Target {
     pub p_WT: [f64; 3],
     /// Orientation in the world frame, unit quaternion `[x, y, z, w]`.
     pub q_WT: [f64; 4],
-    /// Covariance of `p_BT`, row-major 3x3, m^2.
+    /// Covariance of `p_BT`, row-major 3x3, m^2: pixel and depth noise, and the extrinsic's
+    /// uncertainty when refine estimated it.
     pub cov_p_BT: [f64; 9],
+    /// Covariance of `p_WT`, row-major 3x3, m^2 (`cov_p_BT` rotated by `X_WB`; the robot's pose
+    /// carries no uncertainty of its own on the wire).
+    pub cov_p_WT: [f64; 9],
+    /// The standard deviation of the position along its worst direction (the square root of the
+    /// covariance's largest eigenvalue), m: what reach required `uncertainty_k` times of the
+    /// margins, and why an `uncertain` verdict is one.
+    pub sigma_m: f64,
     /// How far inside the reach envelope, m (>= 0 when reachable).
     pub margin_m: f64,
     /// Distance to the nearest obstacle, m (finite: a large value when there is none).
@@ -192,7 +204,7 @@ impl Target {
 
     /// Checks the header, the world frame's name, the verdict, the detection index and the
     /// score; for a reachable target also that the poses are finite, the quaternions of unit
-    /// norm to 1e-6, the covariance valid and the margin and clearance finite and >= 0.
+    /// norm to 1e-6, both covariances valid and the margin, clearance and sigma finite and >= 0.
     pub fn validate(&self) -> Result<(), WireError> {
         self.header.validate()?;
         self.world_frame.validate()?;
@@ -220,7 +232,12 @@ impl Target {
         unit_quaternion("target.q_BT", &self.q_BT)?;
         unit_quaternion("target.q_WT", &self.q_WT)?;
         validate_covariance("target.cov_p_BT", &self.cov_p_BT)?;
-        for (field, value) in [("target.margin_m", self.margin_m), ("target.clearance_m", self.clearance_m)] {
+        validate_covariance("target.cov_p_WT", &self.cov_p_WT)?;
+        for (field, value) in [
+            ("target.margin_m", self.margin_m),
+            ("target.clearance_m", self.clearance_m),
+            ("target.sigma_m", self.sigma_m),
+        ] {
             if finite(field, value)? < 0.0 {
                 return Err(WireError::OutOfRange { field, value, allowed: ">= 0 for a reachable target" });
             }
@@ -242,6 +259,8 @@ mod tests {
             p_WT: [1.5, 2.0, 0.3],
             q_WT: [0.0, 0.0, core::f64::consts::FRAC_1_SQRT_2, core::f64::consts::FRAC_1_SQRT_2],
             cov_p_BT: [1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4],
+            cov_p_WT: [1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4],
+            sigma_m: 0.0,
             margin_m: 0.2,
             clearance_m: 0.1,
             score: 0.8,

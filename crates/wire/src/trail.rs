@@ -10,7 +10,7 @@ use crate::WireError;
 /// a marker detector) picks any other non-zero value, and [`StageId::EXTERNAL`] is there for one
 /// that does not care.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, ZeroCopySend)]
-#[type_name("reachline.StageId.v2")]
+#[type_name("reachline.StageId.v3")]
 #[repr(C)]
 pub struct StageId(pub u16);
 
@@ -50,7 +50,7 @@ impl StageId {
 
 /// One stage's pass over a message: when it received its input and when it sent this message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("reachline.Hop.v2")]
+#[type_name("reachline.Hop.v3")]
 #[repr(C)]
 pub struct Hop {
     /// When the stage received its input (for ingest: the capture time), monotonic ns.
@@ -85,7 +85,7 @@ pub struct HopLatency {
 
 /// The hops a message has passed through, oldest first; the last stage to send it is last.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("reachline.LatencyTrail.v2")]
+#[type_name("reachline.LatencyTrail.v3")]
 #[repr(C)]
 pub struct LatencyTrail {
     pub(crate) hops: [Hop; LatencyTrail::CAPACITY],

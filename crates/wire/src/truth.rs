@@ -8,7 +8,7 @@ use crate::{Detections, Header, Pose, WireError};
 /// The true surface point behind one detection's pixel.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("reachline.TruthPoint.v2")]
+#[type_name("reachline.TruthPoint.v3")]
 #[repr(C)]
 pub struct TruthPoint {
     /// The first surface the detection pixel's ray meets, in the world, m (from the true camera
@@ -25,7 +25,7 @@ pub struct TruthPoint {
 /// and the true point behind each detection, so the publish stage can score every target.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("reachline.GroundTruth.v2")]
+#[type_name("reachline.GroundTruth.v3")]
 #[repr(C)]
 pub struct GroundTruth {
     /// The frame's `seq` and `capture_ns`; `frame` is the world frame.

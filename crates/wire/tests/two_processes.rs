@@ -203,14 +203,14 @@ fn a_killed_stage_leaves_files_that_remove_instance_leftovers_removes() {
 
 #[test]
 fn a_subscriber_of_another_layout_version_fails_to_connect() {
-    /// What a build of layout version 3 (the next) would call its image header (same size, new meaning).
+    /// What a build of layout version 4 (the next) would call its image header (same size, new meaning).
     #[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
-    #[type_name("reachline.ImageHeader.v3")]
+    #[type_name("reachline.ImageHeader.v4")]
     #[repr(C)]
-    struct ImageHeaderV3 {
+    struct ImageHeaderV4 {
         words: [[u64; 17]; 2],
     }
-    assert_eq!(size_of::<ImageHeaderV3>(), size_of::<ImageHeader>());
+    assert_eq!(size_of::<ImageHeaderV4>(), size_of::<ImageHeader>());
 
     let instance = unique_instance("mismatch");
     {
@@ -223,19 +223,19 @@ fn a_subscriber_of_another_layout_version_fails_to_connect() {
         let err = other
             .service_builder(&name)
             .publish_subscribe::<[u8]>()
-            .user_header::<ImageHeaderV3>()
+            .user_header::<ImageHeaderV4>()
             .open()
             .expect_err("a different header type must not connect");
         assert_eq!(err, PublishSubscribeOpenError::IncompatibleTypes);
 
         // Through the crate's helper the error names the service and iceoryx2's reason.
         #[derive(Debug, Clone, Copy, ZeroCopySend)]
-        #[type_name("reachline.Header.v3")]
+        #[type_name("reachline.Header.v4")]
         #[repr(C)]
-        struct HeaderV3 {
+        struct HeaderV4 {
             seq: u64,
         }
-        let wrong = reachline_wire::service::open_message_service_raw::<HeaderV3>(
+        let wrong = reachline_wire::service::open_message_service_raw::<HeaderV4>(
             &other,
             &instance,
             service::FRAMES.name(),

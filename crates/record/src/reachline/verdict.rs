@@ -36,6 +36,10 @@ pub struct VerdictRecord {
     pub q_WT: [f64; 4],
     /// Covariance of `p_BT`, row-major 3x3, m^2.
     pub cov_p_BT: [f64; 9],
+    /// Covariance of `p_WT`, row-major 3x3, m^2.
+    pub cov_p_WT: [f64; 9],
+    /// Standard deviation along the position's worst direction, m.
+    pub sigma_m: f64,
     /// How far inside the reach envelope, m.
     pub margin_m: f64,
     /// Distance to the nearest obstacle, m.

@@ -255,6 +255,8 @@ pub fn write_sample<W: std::io::Write + std::io::Seek>(
             p_WT: [1.5, 2.0, 0.3],
             q_WT: [0.0, 0.0, 0.0, 1.0],
             cov_p_BT: [1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4],
+            cov_p_WT: [1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4],
+            sigma_m: 0.01,
             margin_m: 0.2,
             clearance_m: 0.1,
             extrinsic_version: 1,

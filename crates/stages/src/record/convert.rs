@@ -102,6 +102,8 @@ pub fn verdict(t: &Target) -> VerdictRecord {
         p_WT: t.p_WT,
         q_WT: t.q_WT,
         cov_p_BT: t.cov_p_BT,
+        cov_p_WT: t.cov_p_WT,
+        sigma_m: t.sigma_m,
         margin_m: t.margin_m,
         clearance_m: t.clearance_m,
         extrinsic_version: t.extrinsic_version,
