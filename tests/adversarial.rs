@@ -18,7 +18,8 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use reachline_stages::Ports;
-use reachline_wire::service::{DETECTIONS, EXTRINSIC, POINTS, STATE, VERDICTS};
+use reachline_stages::metric::Counter;
+use reachline_wire::service::{DETECTIONS, EXTRINSIC, POINTS, STATE, TARGETS, VERDICTS};
 use reachline_wire::{
     CameraPoint, Detection, Detections, Extrinsic, FrameName, Header, Points, Pose, RobotState, StageId, Target,
 };
@@ -198,12 +199,12 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     assert_eq!(sent, 40 * 18);
 
     // Each opened boundary says the rogue published there: its own stage's publisher and one more.
-    for b in ["verdicts", "points", "detections", "state", "extrinsic"] {
+    for b in [VERDICTS.name(), POINTS.name(), DETECTIONS.name(), STATE.name(), EXTRINSIC.name()] {
         let boundary = &s["boundaries"][b];
         assert_eq!(boundary["open_to_outside"], true, "{b}: {boundary:#}");
         assert_eq!(boundary["publishers_seen"], 2, "{b}: {boundary:#}");
     }
-    assert_eq!(s["boundaries"]["targets"]["publishers_seen"], 1, "{:#}", s["boundaries"]["targets"]);
+    assert_eq!(s["boundaries"][TARGETS.name()]["publishers_seen"], 1, "{:#}", s["boundaries"][TARGETS.name()]);
 
     // No stage panicked, stopped or was restarted.
     for (name, e) in s["stage_exits"].as_object().unwrap() {
@@ -230,7 +231,7 @@ fn malformed_messages_from_a_rogue_process_are_refused_and_never_published() {
     assert!(copies > 0, "the rogue saw reach's verdicts");
     assert_eq!(s["rejected"]["duplicate"], copies, "{:#}", s["rejected"]);
     // The hop histograms hold one sample per real verdict, none of the rogue's.
-    let real = s["stages"]["reach"]["counters"]["verdicts"].as_u64().unwrap();
+    let real = s["stages"]["reach"]["counters"][Counter::Verdicts.name()].as_u64().unwrap();
     for (hop, p) in s["latency_us"]["hops"].as_object().unwrap() {
         assert_eq!(p["n"], real, "{hop}: {p}");
     }

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use reachline_wire::service::GATED;
 use serde_json::Value;
 
 fn root() -> PathBuf {
@@ -56,7 +57,7 @@ fn every_verdict_rejected_as_stale_is_in_the_report_with_its_trail() {
     let s: Value = serde_json::from_str(&text).unwrap();
     // A stopped stage is not a dead one: no restart, nothing lost on the way to the recorder.
     assert_eq!(s["stage_exits"]["reach"]["restarts"], Value::Array(vec![]), "{:#}", s["stage_exits"]);
-    assert_eq!(s["recording"]["lost"]["gated"], 0, "{:#}", s["recording"]);
+    assert_eq!(s["recording"]["lost"][GATED.name()], 0, "{:#}", s["recording"]);
     let stale = s["rejected"]["stale"].as_u64().unwrap_or(0);
     assert!(stale > 0, "a 60 ms stop of reach makes verdicts stale: {:#}", s["rejected"]);
 

@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use reachline_stages::metric::Counter;
+use reachline_wire::service::{TARGETS, VERDICTS};
 use serde_json::Value;
 
 /// Each test runs a pipeline: one at a time, so none starves another of the two cores.
@@ -132,7 +134,7 @@ fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
         assert!(o.status.success(), "try_publish.py on {boundary}: {}", show(&o));
         String::from_utf8_lossy(&o.stdout).trim().to_string()
     };
-    for boundary in ["verdicts", "targets"] {
+    for boundary in [VERDICTS.name(), TARGETS.name()] {
         let said = attempt(boundary);
         assert!(said.starts_with("refused:") && said.contains("ExceedsMaxSupportedPublishers"), "{boundary}: {said}");
     }
@@ -140,8 +142,8 @@ fn an_outside_process_cannot_publish_on_a_boundary_the_pipeline_keeps_closed() {
     let status = pipeline.0.wait().unwrap();
     assert!(status.success(), "the pipeline ran on undisturbed: {status}");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(s["boundaries"]["verdicts"]["open_to_outside"], false, "{:#}", s["boundaries"]["verdicts"]);
-    assert_eq!(s["boundaries"]["verdicts"]["publishers_seen"], 1, "{:#}", s["boundaries"]["verdicts"]);
+    assert_eq!(s["boundaries"][VERDICTS.name()]["open_to_outside"], false, "{:#}", s["boundaries"][VERDICTS.name()]);
+    assert_eq!(s["boundaries"][VERDICTS.name()]["publishers_seen"], 1, "{:#}", s["boundaries"][VERDICTS.name()]);
 }
 
 /// The same outside process on a pipeline that opens `verdicts` to outside producers: its
@@ -179,7 +181,7 @@ fn forged_verdicts_from_an_outside_process_on_an_open_boundary_are_refused_under
     assert!(lines.any(|l| l.is_ok_and(|l| l.contains("stages ready"))), "the pipeline never got ready");
     let o = Command::new(&python)
         .arg(root().join("tools/python/try_publish.py"))
-        .args(["--instance", &instance, "--boundary", "verdicts", "--forge"])
+        .args(["--instance", &instance, "--boundary", VERDICTS.name(), "--forge"])
         .output()
         .expect("run try_publish.py");
     assert!(o.status.success(), "try_publish.py --forge: {}", show(&o));
@@ -195,10 +197,10 @@ fn forged_verdicts_from_an_outside_process_on_an_open_boundary_are_refused_under
     assert_eq!(rejected["clock_error"], 1, "5 s ahead: {rejected:#}");
     assert_eq!(rejected["outside_workspace"], 1, "50 m away: {rejected:#}");
     assert_eq!(rejected["malformed_bad_trail"], 1, "received before captured: {rejected:#}");
-    assert_eq!(s["boundaries"]["verdicts"]["open_to_outside"], true);
-    assert_eq!(s["boundaries"]["verdicts"]["publishers_seen"], 2, "reach and the outsider");
+    assert_eq!(s["boundaries"][VERDICTS.name()]["open_to_outside"], true);
+    assert_eq!(s["boundaries"][VERDICTS.name()]["publishers_seen"], 2, "reach and the outsider");
     // The histograms hold reach's verdicts and nothing else.
-    let real = s["stages"]["reach"]["counters"]["verdicts"].as_u64().unwrap();
+    let real = s["stages"]["reach"]["counters"][Counter::Verdicts.name()].as_u64().unwrap();
     for (hop, p) in s["latency_us"]["hops"].as_object().unwrap() {
         assert_eq!(p["n"], real, "{hop}: {p}");
     }
