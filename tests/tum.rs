@@ -8,33 +8,18 @@
 //! world: seen from the true camera at its frame's time, the surface along the ray through it
 //! must be where the target is. A wrong body pose (a mount applied the wrong way round, poses
 //! out of step with frames) moves targets off the surfaces by centimetres or more.
-#![allow(non_snake_case)] // monogram names (X_WC, p_WT) are the point
 
-use std::io::{BufRead, BufReader};
+mod support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
-use reachline_frames::{CameraOptical, Point};
-use reachline_wire::Target;
-use reachline_wire::service::{TARGETS, service_name};
 use reachline_world::World;
 use serde_json::Value;
+use support::{collect_targets, start_run, surface_errors};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Stops the pipeline if a check fails first.
-struct Pipeline(Child);
-
-impl Drop for Pipeline {
-    fn drop(&mut self) {
-        if self.0.try_wait().ok().flatten().is_none() {
-            let _ = Command::new("kill").arg("-TERM").arg(self.0.id().to_string()).status();
-            let _ = self.0.wait();
-        }
-    }
 }
 
 /// `pipelines/tum.toml` and its ingest config, copied to `dir` with the folder set to `seq` and
@@ -56,39 +41,6 @@ fn pipeline_for(seq: &Path, dir: &Path) -> PathBuf {
     let path = dir.join("tum.toml");
     std::fs::write(&path, pipeline).unwrap();
     path
-}
-
-/// Subscribes to the run's targets once the service exists and collects those of frames before
-/// `until_seq`, then lets go (so the run's files can all be removed when it ends).
-fn collect_targets(instance: &str, until_seq: u64) -> Vec<Target> {
-    let node = reachline_wire::create_node(instance, "test_controller").expect("node");
-    let name = service_name(instance, TARGETS).unwrap();
-    let give_up = Instant::now() + Duration::from_secs(60);
-    let service = loop {
-        match node.service_builder(&name).publish_subscribe::<Target>().open() {
-            Ok(s) => break s,
-            Err(e) => {
-                assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        }
-    };
-    let subscriber = service.subscriber_builder().create().expect("subscriber");
-    let mut targets = Vec::new();
-    while Instant::now() < give_up {
-        match subscriber.receive().expect("receive") {
-            Some(sample) => {
-                let t = *sample.payload();
-                t.validate().expect("a published target validates");
-                if t.header.seq >= until_seq {
-                    return targets;
-                }
-                targets.push(t);
-            }
-            None => std::thread::sleep(Duration::from_millis(2)),
-        }
-    }
-    panic!("no target of frame {until_seq} or later within 60 s ({} collected)", targets.len());
 }
 
 #[test]
@@ -128,28 +80,7 @@ fn a_tum_folder_of_the_synthetic_world_replays_to_targets_on_its_surfaces() {
     let pipeline = pipeline_for(&seq, &dir);
     let instance = format!("t-tum-{}", std::process::id());
     let run_dir = dir.join("run");
-    let mut run = Pipeline(
-        Command::new(env!("CARGO_BIN_EXE_reachline"))
-            .args(["run", "--instance", &instance, "--out"])
-            .arg(&run_dir)
-            .arg(&pipeline)
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    );
-    // The launcher refuses to start beside a live node of its instance, so the test joins only
-    // once every stage is ready (ingest then waits `start_delay_ms` before its first frame).
-    let mut stderr = BufReader::new(run.0.stderr.take().unwrap()).lines();
-    let mut log = String::new();
-    loop {
-        let line = stderr.next().unwrap_or_else(|| panic!("the run ended before it was ready:\n{log}")).unwrap();
-        log += &line;
-        log.push('\n');
-        if line.contains("stages ready") {
-            break;
-        }
-    }
-    let drain = std::thread::spawn(move || stderr.map_while(Result::ok).collect::<Vec<String>>().join("\n"));
+    let (mut run, log, drain) = start_run(&instance, &run_dir, &pipeline);
     let targets = collect_targets(&instance, 60);
     let status = run.0.wait().unwrap();
     let rest = drain.join().unwrap();
@@ -163,21 +94,7 @@ fn a_tum_folder_of_the_synthetic_world_replays_to_targets_on_its_surfaces() {
     assert_eq!(s["accuracy"]["world_error_m"]["n"], 0, "a recording has no ground truth to score: {s:#}");
 
     let world = World::load(&world_file).unwrap();
-    let mut errors: Vec<f64> = targets
-        .iter()
-        .map(|t| {
-            let time = world.frame_time(t.header.seq);
-            let X_WC = world.X_WC(time);
-            let p_WT = nalgebra::Vector3::from(t.p_WT);
-            let p_C = X_WC.isometry().inverse_transform_point(&p_WT.into());
-            // A target the true camera cannot see, or with nothing behind it, is off by everything.
-            let Ok(px) = world.camera().project(&Point::<CameraOptical>::new(p_C.x, p_C.y, p_C.z)) else {
-                return f64::INFINITY;
-            };
-            world.cast(time, px).map_or(f64::INFINITY, |hit| (hit.p_W.coords().coords - p_WT).norm())
-        })
-        .collect();
-    errors.sort_by(f64::total_cmp);
+    let errors = surface_errors(&world, &targets);
     assert!(errors.len() >= 20, "only {} targets from the first 60 frames", errors.len());
     let p50 = errors[errors.len() / 2];
     eprintln!(

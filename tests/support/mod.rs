@@ -1,5 +1,6 @@
 //! Runs the real `reachline` binary under a watchdog.
 #![allow(dead_code)] // each test binary uses its own share of these
+#![allow(non_snake_case)] // monogram names (X_WC, p_WT) are the point
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -86,4 +87,103 @@ pub fn venv_python(name: &str, requirements: &str) -> PathBuf {
         .expect("run pip");
     assert!(o.status.success(), "pip install -r {} failed: {}", requirements.display(), show(&o));
     python
+}
+
+/// A `reachline run` under test: stopped (SIGTERM) if a check fails before it ends.
+pub struct Running(pub std::process::Child);
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if self.0.try_wait().ok().flatten().is_none() {
+            let _ = Command::new("kill").arg("-TERM").arg(self.0.id().to_string()).status();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+/// Starts `reachline run --instance INSTANCE --out OUT PIPELINE` and returns once every stage
+/// is ready: the run, its log so far, and a thread that drains the rest of its stderr (so the
+/// launcher never blocks on the pipe) and returns it. The launcher refuses to start beside a
+/// live node of its instance, so a test joins only once the stages are ready.
+pub fn start_run(instance: &str, out: &Path, pipeline: &Path) -> (Running, String, std::thread::JoinHandle<String>) {
+    use std::io::{BufRead, BufReader};
+    let mut run = Running(
+        Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .args(["run", "--instance", instance, "--out"])
+            .arg(out)
+            .arg(pipeline)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn reachline run"),
+    );
+    let mut stderr = BufReader::new(run.0.stderr.take().unwrap()).lines();
+    let mut log = String::new();
+    loop {
+        let line = stderr.next().unwrap_or_else(|| panic!("the run ended before it was ready:\n{log}")).unwrap();
+        log += &line;
+        log.push('\n');
+        if line.contains("stages ready") {
+            break;
+        }
+    }
+    let drain = std::thread::spawn(move || stderr.map_while(Result::ok).collect::<Vec<String>>().join("\n"));
+    (run, log, drain)
+}
+
+/// Subscribes to a run's targets once the service exists and collects those of frames before
+/// `until_seq`, then lets go (so the run's files can all be removed when it ends).
+pub fn collect_targets(instance: &str, until_seq: u64) -> Vec<reachline_wire::Target> {
+    use reachline_wire::service::{TARGETS, service_name};
+    let node = reachline_wire::create_node(instance, "test_controller").expect("node");
+    let name = service_name(instance, TARGETS).unwrap();
+    let give_up = Instant::now() + Duration::from_secs(60);
+    let service = loop {
+        match node.service_builder(&name).publish_subscribe::<reachline_wire::Target>().open() {
+            Ok(s) => break s,
+            Err(e) => {
+                assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    };
+    let subscriber = service.subscriber_builder().create().expect("subscriber");
+    let mut targets = Vec::new();
+    while Instant::now() < give_up {
+        match subscriber.receive().expect("receive") {
+            Some(sample) => {
+                let t = *sample.payload();
+                t.validate().expect("a published target validates");
+                if t.header.seq >= until_seq {
+                    return targets;
+                }
+                targets.push(t);
+            }
+            None => std::thread::sleep(Duration::from_millis(2)),
+        }
+    }
+    panic!("no target of frame {until_seq} or later within 60 s ({} collected)", targets.len());
+}
+
+/// Each target's distance to the world's surface along the ray the true camera sees it on, at
+/// its frame's time, sorted (infinite for a target the true camera cannot see, or with nothing
+/// behind it). A recording has no per-pixel truth; a wrong body pose (a mount applied the wrong
+/// way round, poses out of step with frames) moves targets off the surfaces by centimetres.
+pub fn surface_errors(world: &reachline_world::World, targets: &[reachline_wire::Target]) -> Vec<f64> {
+    use reachline_frames::{CameraOptical, Point};
+    let mut errors: Vec<f64> = targets
+        .iter()
+        .map(|t| {
+            let time = world.frame_time(t.header.seq);
+            let X_WC = world.X_WC(time);
+            let p_WT = nalgebra::Vector3::from(t.p_WT);
+            let p_C = X_WC.isometry().inverse_transform_point(&p_WT.into());
+            let Ok(px) = world.camera().project(&Point::<CameraOptical>::new(p_C.x, p_C.y, p_C.z)) else {
+                return f64::INFINITY;
+            };
+            world.cast(time, px).map_or(f64::INFINITY, |hit| (hit.p_W.coords().coords - p_WT).norm())
+        })
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    errors
 }

@@ -76,6 +76,7 @@ names! {
         RejectedFrames = "rejected_frames",
         RejectedObservations = "rejected_observations",
         RejectedPoints = "rejected_points",
+        RejectedRos = "rejected_ros",
         RejectedState = "rejected_state",
         RejectedStates = "rejected_states",
         RejectedTruth = "rejected_truth",
@@ -100,6 +101,7 @@ names! {
         PipelineUs = "pipeline_us",
         RenderMs = "render_ms",
         SolveMs = "solve_ms",
+        StampOffsetMs = "stamp_offset_ms",
         WorldErrorM = "world_error_m",
     }
 }

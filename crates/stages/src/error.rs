@@ -25,6 +25,20 @@ pub enum StageError {
     /// A recording could not be written, or a recorded message read.
     #[error(transparent)]
     Record(#[from] reachline_record::RecordError),
+    /// A ROS 2 bag could not be read.
+    #[error(transparent)]
+    Bag(#[from] reachline_ros2::bag::BagError),
+    /// A ROS 2 message read again at replay failed the check it passed when the bag was indexed.
+    #[error("a ROS 2 message: {0}")]
+    RosMessage(#[from] reachline_ros2::check::Refusal),
+    /// Replaying a bag, it ended before an image the index had found.
+    #[error("{}: ended before message {ordinal}, which it held when indexed (did it change?)", bag.display())]
+    BagEnded {
+        /// The bag.
+        bag: std::path::PathBuf,
+        /// The image's position among its messages.
+        ordinal: u64,
+    },
     /// An image of a TUM sequence could not be read.
     #[error(transparent)]
     Tum(#[from] reachline_tum::TumError),

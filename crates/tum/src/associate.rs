@@ -15,18 +15,28 @@ pub struct Pair {
 /// frame used at most once, closest pairs first (`associate.py`'s greedy rule); the pairs come
 /// back in colour-time order. Frames left without a partner are dropped.
 pub fn associate(rgb: &[Entry], depth: &[Entry], max_difference_ns: i64) -> Vec<Pair> {
+    let times = |e: &[Entry]| e.iter().map(|e| e.time_ns).collect::<Vec<_>>();
+    associate_times(&times(rgb), &times(depth), max_difference_ns)
+        .into_iter()
+        .map(|(i, j)| Pair { rgb: rgb[i].clone(), depth: depth[j].clone() })
+        .collect()
+}
+
+/// [`associate`] on bare capture times (sorted, ns): the index pairs `(colour, depth)`, in
+/// colour order. Any RGB-D source pairs its streams with it (a ROS 2 bag's approximate time).
+pub fn associate_times(rgb: &[i64], depth: &[i64], max_difference_ns: i64) -> Vec<(usize, usize)> {
     // Both lists are sorted: only depth frames within the window of each colour frame qualify.
     let mut candidates: Vec<(i64, usize, usize)> = Vec::new();
     let mut lo = 0;
-    for (i, r) in rgb.iter().enumerate() {
-        while lo < depth.len() && depth[lo].time_ns < r.time_ns - max_difference_ns {
+    for (i, &r) in rgb.iter().enumerate() {
+        while lo < depth.len() && depth[lo] < r - max_difference_ns {
             lo += 1;
         }
-        for (j, d) in depth.iter().enumerate().skip(lo) {
-            if d.time_ns > r.time_ns + max_difference_ns {
+        for (j, &d) in depth.iter().enumerate().skip(lo) {
+            if d > r + max_difference_ns {
                 break;
             }
-            candidates.push(((d.time_ns - r.time_ns).abs(), i, j));
+            candidates.push(((d - r).abs(), i, j));
         }
     }
     candidates.sort_unstable();
@@ -40,7 +50,7 @@ pub fn associate(rgb: &[Entry], depth: &[Entry], max_difference_ns: i64) -> Vec<
         }
     }
     pairs.sort_unstable();
-    pairs.into_iter().map(|(i, j)| Pair { rgb: rgb[i].clone(), depth: depth[j].clone() }).collect()
+    pairs
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ mod sequence;
 mod time;
 mod writer;
 
-pub use associate::{Pair, associate};
+pub use associate::{Pair, associate, associate_times};
 pub use error::TumError;
 pub use groundtruth::{PoseSample, Trajectory};
 pub use image::{DEPTH_UNITS_PER_M, read_depth, read_rgb, write_depth, write_rgb};

@@ -1,9 +1,11 @@
-//! The ingest stage: the camera and the robot state of a pipeline, from one of three sources.
+//! The ingest stage: the camera and the robot state of a pipeline, from one of four sources.
 //!
 //! - `synthetic` ([`synthetic`]): the ray-cast world of `config/worlds/`, with its robot state,
 //!   an optional calibration target and the ground truth every run is scored against.
 //! - `tum` ([`tum`]): a recorded RGB-D sequence in the TUM RGB-D folder layout, replayed at its
 //!   recorded rate, with the body's trajectory from the sequence's `groundtruth.txt`.
+//! - `rosbag` ([`rosbag`]): a ROS 2 bag in MCAP storage (CDR images, camera info and `/tf`),
+//!   replayed at its recorded pace.
 //! - `mcap` ([`mcap`]): a run's own recording, played back on its recorded clock
 //!   (`reachline replay`).
 //!
@@ -14,12 +16,13 @@
 //! Config (`config/stages/ingest.toml`; the source's own keys are in its module):
 //!
 //! ```toml
-//! source = "synthetic"               # or "tum", "mcap"
+//! source = "synthetic"               # or "tum", "rosbag", "mcap"
 //! camera_latency_ms = 8.0            # capture to delivery, >= 0
 //! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
 //! ```
 
 pub mod mcap;
+pub mod rosbag;
 pub mod synthetic;
 pub mod tum;
 
@@ -60,6 +63,8 @@ pub enum Source {
     Synthetic(synthetic::Config),
     /// A TUM RGB-D folder.
     Tum(tum::Config),
+    /// A ROS 2 bag.
+    Rosbag(Box<rosbag::Config>),
     /// A run's MCAP recording (`reachline replay`).
     Mcap(Box<mcap::Config>),
 }
@@ -101,12 +106,16 @@ impl Config {
                 let (c, t) = tum::Config::load(path, &text)?;
                 (Source::Tum(c), t, 0.0)
             }
+            Some("rosbag") => {
+                let (c, t) = rosbag::Config::load(path, &text)?;
+                (Source::Rosbag(Box::new(c)), t, 0.0)
+            }
             Some("mcap") => {
                 let (c, t) = mcap::Config::load(path, &text)?;
                 (Source::Mcap(Box::new(c)), t, 0.0)
             }
             other => {
-                let m = format!("{other:?}: expected \"synthetic\", \"tum\" or \"mcap\"");
+                let m = format!("{other:?}: expected \"synthetic\", \"tum\", \"rosbag\" or \"mcap\"");
                 return Err(ConfigError::value(path, "ingest", "source", m).into());
             }
         };
@@ -127,6 +136,9 @@ impl Source {
             Source::Tum(t) => {
                 ((t.width, t.height), format!("the camera file ingest reads {} with", t.folder.display()))
             }
+            Source::Rosbag(r) => {
+                ((r.width, r.height), format!("the camera file ingest reads {} with", r.bag.display()))
+            }
             Source::Mcap(m) => ((m.plan.width, m.plan.height), format!("the frames recorded in {}", m.file.display())),
         }
     }
@@ -138,6 +150,8 @@ pub enum Ingest {
     Synthetic(Box<synthetic::Camera>),
     /// A TUM RGB-D sequence, replayed.
     Tum(Box<tum::Replay>),
+    /// A ROS 2 bag, replayed.
+    Rosbag(Box<rosbag::Replay>),
     /// A run's recording, replayed.
     Mcap(Box<mcap::Replay>),
 }
@@ -172,6 +186,7 @@ impl Checks for Ingest {
     fn check(config: &Config, spec: &StageSpec) -> Result<Checked, StageError> {
         match &config.source {
             Source::Tum(_) => tum::check_ports(spec)?,
+            Source::Rosbag(_) => rosbag::check_ports(spec)?,
             Source::Mcap(m) => mcap::check_ports(spec, &m.plan)?,
             Source::Synthetic(_) => {}
         }
@@ -199,6 +214,10 @@ impl Stage for Ingest {
             Source::Tum(t) => {
                 let (replay, io) = tum::Replay::open(timing, t, ports, cx, stats)?;
                 (Ingest::Tum(Box::new(replay)), io)
+            }
+            Source::Rosbag(r) => {
+                let (replay, io) = rosbag::Replay::open(timing, *r, ports, cx, stats)?;
+                (Ingest::Rosbag(Box::new(replay)), io)
             }
             Source::Mcap(m) => {
                 let (replay, io) = mcap::Replay::open(timing, *m, ports, cx, stats)?;
@@ -229,6 +248,7 @@ impl Stage for Ingest {
         match self {
             Ingest::Synthetic(c) => c.frame(io, cx, stats),
             Ingest::Tum(r) => r.frame(io, cx, stats),
+            Ingest::Rosbag(r) => r.frame(io, cx, stats),
             Ingest::Mcap(r) => r.frame(io, cx, stats),
         }
     }
@@ -236,7 +256,7 @@ impl Stage for Ingest {
     fn finish(self, io: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
         match self {
             Ingest::Synthetic(c) => c.finish(io, cx, stats),
-            Ingest::Tum(_) => Ok(()),
+            Ingest::Tum(_) | Ingest::Rosbag(_) => Ok(()),
             Ingest::Mcap(r) => r.finish(io, cx, stats),
         }
     }
@@ -359,7 +379,7 @@ mod tests {
     #[test]
     fn each_source_takes_only_its_own_keys_and_names_what_is_accepted() {
         let e = load("unknown_source", "source = \"kinect\"\n");
-        assert!(e.contains("key `source`") && e.contains("\"synthetic\", \"tum\" or \"mcap\""), "{e}");
+        assert!(e.contains("key `source`") && e.contains("\"synthetic\", \"tum\", \"rosbag\" or \"mcap\""), "{e}");
         let e = load("no_source", "world = \"w.toml\"\n");
         assert!(e.contains("key `source`"), "{e}");
         let e =
