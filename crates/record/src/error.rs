@@ -91,6 +91,16 @@ pub enum RecordError {
         /// What is wrong.
         reason: String,
     },
+    /// A chunk is compressed with a codec this build does not read (zstd: only lz4 is built in).
+    #[error("{} has a chunk at byte {offset} compressed with `{compression}`; reachline reads uncompressed and lz4 chunks", path.display())]
+    UnsupportedCompression {
+        /// The file.
+        path: PathBuf,
+        /// Where the chunk starts.
+        offset: u64,
+        /// The chunk's compression, as the file names it.
+        compression: String,
+    },
     /// A metadata record this crate defines is missing a key or has a malformed value.
     #[error("metadata `{name}`: {reason}")]
     BadMetadata {

@@ -269,6 +269,11 @@ impl<R: Read + Seek> Reader<R> {
             Ok(other) => return Err(self.corrupt(offset, format!("expected a chunk, parsed {:?}", other.opcode()))),
             Err(e) => return Err(self.corrupt(offset, e)),
         };
+        // Told apart from damage, so a reader can say how to convert the file.
+        if !matches!(header.compression.as_str(), "" | "lz4") {
+            let compression = header.compression.clone();
+            return Err(RecordError::UnsupportedCompression { path: self.path.clone(), offset, compression });
+        }
         let limit = (body.len() as u64).saturating_mul(MAX_INFLATION).max(1 << 20);
         if header.uncompressed_size > limit {
             return Err(self.corrupt(

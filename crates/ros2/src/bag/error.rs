@@ -65,7 +65,7 @@ pub enum BagError {
     ChunkCompression {
         /// The MCAP file.
         path: PathBuf,
-        /// The MCAP reader's message.
+        /// Which codec, e.g. chunks compressed with `zstd`.
         detail: String,
     },
     /// The MCAP file is damaged (or not MCAP at all).
@@ -99,10 +99,8 @@ impl BagError {
     /// Wraps the MCAP reader's error, telling an unreadable chunk codec apart from damage.
     pub(crate) fn mcap(e: RecordError) -> Self {
         match e {
-            // reachline_record reports the codec only in the corruption's text; tests/bag.rs
-            // pins this against a zstd-chunked bag written by rosbags.
-            RecordError::Corrupt { path, reason, .. } if reason.contains("Unsupported compression") => {
-                BagError::ChunkCompression { path, detail: reason }
+            RecordError::UnsupportedCompression { path, compression, .. } => {
+                BagError::ChunkCompression { path, detail: format!("chunks compressed with `{compression}`") }
             }
             e => BagError::Mcap(e),
         }
