@@ -91,8 +91,9 @@ pub enum RecordError {
         /// What is wrong.
         reason: String,
     },
-    /// A chunk is compressed with a codec this build does not read (zstd: only lz4 is built in).
-    #[error("{} has a chunk at byte {offset} compressed with `{compression}`; reachline reads uncompressed and lz4 chunks", path.display())]
+    /// A chunk is compressed with a codec this build does not read (zstd without the `zstd`
+    /// feature).
+    #[error("{} has a chunk at byte {offset} compressed with `{compression}`; this build reads uncompressed and lz4 chunks (and zstd when built with the `zstd` feature)", path.display())]
     UnsupportedCompression {
         /// The file.
         path: PathBuf,

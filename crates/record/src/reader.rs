@@ -20,6 +20,9 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use crate::{RecordError, RunMetadata};
 
+/// Whether this build decompresses zstd chunks (the `zstd` feature); lz4 is always built in.
+const READS_ZSTD: bool = cfg!(feature = "zstd");
+
 /// A channel as declared in the file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ChannelInfo {
@@ -270,7 +273,12 @@ impl<R: Read + Seek> Reader<R> {
             Err(e) => return Err(self.corrupt(offset, e)),
         };
         // Told apart from damage, so a reader can say how to convert the file.
-        if !matches!(header.compression.as_str(), "" | "lz4") {
+        let readable = match header.compression.as_str() {
+            "" | "lz4" => true,
+            "zstd" => READS_ZSTD,
+            _ => false,
+        };
+        if !readable {
             let compression = header.compression.clone();
             return Err(RecordError::UnsupportedCompression { path: self.path.clone(), offset, compression });
         }

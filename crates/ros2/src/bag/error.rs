@@ -55,11 +55,11 @@ pub enum BagError {
         format: String,
     },
     /// MCAP chunks compressed with a codec this build lacks: zstd, the MCAP writer's default,
-    /// and so what `ros2 bag record -s mcap` writes unless told otherwise. This build reads
-    /// uncompressed and lz4 chunks only.
+    /// and so what `ros2 bag record -s mcap` writes unless told otherwise, read only with the
+    /// `zstd` feature.
     #[error(
         "{}: its MCAP chunks are compressed with a codec this build cannot read ({detail}); \
-         reachline reads uncompressed and lz4 chunks: record with `--storage-config-file` \
+         build reachline with `--features zstd`, record with `--storage-config-file` \
          setting `compression: \"Lz4\"` (or \"None\"), or {CONVERT}", path.display()
     )]
     ChunkCompression {

@@ -7,9 +7,10 @@
 //!
 //! The MCAP parsing is `reachline_record`'s [`Reader`]: CRCs checked, a file cut off by a
 //! killed recorder read up to its last complete chunk ([`Bag::truncated`]), a lying length never
-//! allocated for. It reads uncompressed and lz4 chunks; zstd chunks, what `ros2 bag record -s
-//! mcap` writes by default, are refused with [`BagError::ChunkCompression`], which says how to
-//! convert the bag. So are sqlite3 storage and rosbag2's file and message compression.
+//! allocated for. It reads uncompressed and lz4 chunks, and zstd chunks (what `ros2 bag record
+//! -s mcap` writes by default) with the `zstd` feature; without it they are refused with
+//! [`BagError::ChunkCompression`], which says how to build or convert. So are sqlite3 storage
+//! and rosbag2's file and message compression.
 
 mod error;
 mod layout;

@@ -68,6 +68,17 @@ fn a_bag_opens_from_its_directory_its_metadata_or_its_mcap_file() {
     assert_eq!(Bag::open(&scratch).unwrap().message_count(), 4);
 }
 
+#[cfg(feature = "zstd")]
+#[test]
+fn zstd_chunks_are_read_with_the_zstd_feature() {
+    let bag = Bag::open(&data_dir().join("tiny_bag_zstd")).unwrap();
+    let plain = Bag::open(&data_dir().join("tiny_bag")).unwrap();
+    assert_eq!(bag.topics(), plain.topics());
+    let data = |b: &Bag| b.messages().unwrap().map(|m| m.unwrap().data).collect::<Vec<_>>();
+    assert_eq!(data(&bag), data(&plain), "the same messages, compressed differently");
+}
+
+#[cfg(not(feature = "zstd"))]
 #[test]
 fn zstd_chunks_are_refused_saying_how_to_convert() {
     let e = Bag::open(&data_dir().join("tiny_bag_zstd")).unwrap_err();
