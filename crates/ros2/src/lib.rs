@@ -3,8 +3,10 @@
 //!
 //! - [`cdr`]: plain CDR (XCDR1) as every ROS 2 middleware writes it: [`cdr::Reader`] over
 //!   borrowed bytes, [`cdr::Writer`] into a `Vec<u8>`.
-//! - [`msg`]: `sensor_msgs/msg/Image` (pixels borrowed, not copied), `CameraInfo`,
-//!   `tf2_msgs/msg/TFMessage`, `nav_msgs/msg/Odometry`, each with `decode` and `encode`.
+//! - [`msg`]: what reachline reads, `sensor_msgs/msg/Image` (pixels borrowed, not copied),
+//!   `CameraInfo`, `tf2_msgs/msg/TFMessage`, `nav_msgs/msg/Odometry`, and what it publishes,
+//!   `geometry_msgs/msg/PoseStamped`, `PointStamped`, `PoseArray` and
+//!   `visualization_msgs/msg/Marker`, `MarkerArray`; each with `decode` and `encode`.
 //! - [`check`]: what a decoded message must satisfy before the pipeline uses it; every failure
 //!   is a [`check::Refusal`] with a stable label to count it under.
 //! - [`pixels`]: the per-frame copies from a message into the pipeline's tightly packed RGB and
@@ -14,7 +16,7 @@
 //!
 //! # Why hand-rolled CDR
 //!
-//! The messages needed are five fixed layouts. A DDS stack (`rustdds` with `ros2-client`) or
+//! The messages needed are a dozen fixed layouts. A DDS stack (`rustdds` with `ros2-client`) or
 //! `r2r` would bring 80 to 100 crates, or a ROS install, to read them; the encoding itself is a
 //! few hundred lines here. Its bytes are pinned against an independent implementation (rosbags,
 //! `tests/data/make_fixtures.py`): every fixture decodes to the values the script wrote and

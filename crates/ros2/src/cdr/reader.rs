@@ -159,6 +159,22 @@ impl<'a> Reader<'a> {
         Ok(count)
     }
 
+    /// A sequence of `T`, each element read by `read`. `min_element_bytes` (at least 1) is
+    /// the fewest bytes an element takes on the wire, bounding a lying count as
+    /// [`Reader::seq_len`] does before the `Vec` is reserved.
+    pub fn seq<T>(
+        &mut self,
+        min_element_bytes: usize,
+        mut read: impl FnMut(&mut Self) -> Result<T, CdrError>,
+    ) -> Result<Vec<T>, CdrError> {
+        let n = self.seq_len(min_element_bytes)?;
+        let mut out = Vec::with_capacity(n);
+        for _ in 0..n {
+            out.push(read(self)?);
+        }
+        Ok(out)
+    }
+
     /// `n` bytes, unaligned and borrowed (the elements of a `uint8[]`).
     pub fn bytes(&mut self, n: usize) -> Result<&'a [u8], CdrError> {
         self.take(n, "a byte array")

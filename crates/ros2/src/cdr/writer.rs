@@ -100,6 +100,17 @@ impl Writer {
         self.u32(u32::try_from(n).expect("a CDR sequence holds at most u32::MAX elements"));
     }
 
+    /// A sequence: its count, then each element written by `write`.
+    ///
+    /// # Panics
+    /// If it holds more than `u32::MAX` elements, which CDR cannot express.
+    pub fn seq<T>(&mut self, items: &[T], mut write: impl FnMut(&T, &mut Self)) {
+        self.seq_len(items.len());
+        for item in items {
+            write(item, self);
+        }
+    }
+
     /// Raw bytes, unaligned (the elements of a `uint8[]`).
     pub fn bytes(&mut self, b: &[u8]) {
         self.bytes.extend_from_slice(b);

@@ -17,9 +17,9 @@ pub struct TransformStamped {
     pub rotation_xyzw: [f64; 4],
 }
 
-/// Bytes of the smallest `TransformStamped` on the wire (empty frame ids, no padding): the
-/// bound on a lying element count.
-const MIN_TRANSFORM_BYTES: usize = 4 + 4 + 5 + 5 + 7 * 8;
+/// Bytes of the smallest `TransformStamped` on the wire (stamp, two frame ids of length 0 as
+/// some writers send an empty string, no padding): the bound on a lying element count.
+const MIN_TRANSFORM_BYTES: usize = 4 + 4 + 4 + 4 + 7 * 8;
 
 impl TransformStamped {
     /// The ROS name.
@@ -73,11 +73,7 @@ impl TfMessage {
     /// Decodes a whole CDR message.
     pub fn decode(bytes: &[u8]) -> Result<Self, CdrError> {
         let mut r = Reader::new(bytes)?;
-        let n = r.seq_len(MIN_TRANSFORM_BYTES)?;
-        let mut transforms = Vec::with_capacity(n);
-        for _ in 0..n {
-            transforms.push(TransformStamped::read(&mut r)?);
-        }
+        let transforms = r.seq(MIN_TRANSFORM_BYTES, TransformStamped::read)?;
         r.finish()?;
         Ok(TfMessage { transforms })
     }
@@ -85,10 +81,7 @@ impl TfMessage {
     /// Encodes as a whole CDR message.
     pub fn encode(&self) -> Vec<u8> {
         let mut w = Writer::with_capacity(8 + 128 * self.transforms.len());
-        w.seq_len(self.transforms.len());
-        for t in &self.transforms {
-            t.write(&mut w);
-        }
+        w.seq(&self.transforms, TransformStamped::write);
         w.into_bytes()
     }
 }

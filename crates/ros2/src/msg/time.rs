@@ -1,4 +1,4 @@
-//! `builtin_interfaces/msg/Time` and `std_msgs/msg/Header`.
+//! `builtin_interfaces/msg/Time` and `Duration`, and `std_msgs/msg/Header`.
 
 use crate::cdr::{CdrError, Reader, Writer};
 
@@ -56,6 +56,33 @@ impl Time {
     }
 }
 
+/// `builtin_interfaces/msg/Duration`: a span of time (a marker's `lifetime`, 0 for forever).
+/// Negative spans keep `nanosec` positive: -1 ns is `sec: -1, nanosec: 999_999_999`, as
+/// rclcpp writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub struct Duration {
+    /// Whole seconds, rounded toward the past.
+    pub sec: i32,
+    /// Nanoseconds to add to `sec`, `< 1_000_000_000`.
+    pub nanosec: u32,
+}
+
+impl Duration {
+    /// The ROS name.
+    pub const TYPE: &str = "builtin_interfaces/msg/Duration";
+
+    /// Reads the layout (`int32 sec`, `uint32 nanosec`), the same as [`Time`]'s.
+    pub fn read(r: &mut Reader<'_>) -> Result<Duration, CdrError> {
+        Ok(Duration { sec: r.i32()?, nanosec: r.u32()? })
+    }
+
+    /// Writes the layout.
+    pub fn write(&self, w: &mut Writer) {
+        w.i32(self.sec);
+        w.u32(self.nanosec);
+    }
+}
+
 /// `std_msgs/msg/Header`: when the data was captured and in which frame.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Header {
@@ -68,6 +95,9 @@ pub struct Header {
 impl Header {
     /// The ROS name.
     pub const TYPE: &str = "std_msgs/msg/Header";
+    /// Bytes of the smallest on the wire (`frame_id` empty, written as length 0 with no NUL,
+    /// which [`Reader::string`] takes): the bound on a lying element count.
+    pub(crate) const MIN_CDR_BYTES: usize = 4 + 4 + 4;
 
     /// Reads the layout (`stamp`, `string frame_id`).
     pub fn read(r: &mut Reader<'_>) -> Result<Header, CdrError> {

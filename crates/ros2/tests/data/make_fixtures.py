@@ -39,6 +39,16 @@ Pose = T['geometry_msgs/msg/Pose']
 Point = T['geometry_msgs/msg/Point']
 TwistWithCovariance = T['geometry_msgs/msg/TwistWithCovariance']
 Twist = T['geometry_msgs/msg/Twist']
+Duration = T['builtin_interfaces/msg/Duration']
+PoseStamped = T['geometry_msgs/msg/PoseStamped']
+PointStamped = T['geometry_msgs/msg/PointStamped']
+PoseArray = T['geometry_msgs/msg/PoseArray']
+ColorRGBA = T['std_msgs/msg/ColorRGBA']
+CompressedImage = T['sensor_msgs/msg/CompressedImage']
+Marker = T['visualization_msgs/msg/Marker']
+MarkerArray = T['visualization_msgs/msg/MarkerArray']
+UVCoordinate = T['visualization_msgs/msg/UVCoordinate']
+MeshFile = T['visualization_msgs/msg/MeshFile']
 
 
 def header(sec, nanosec, frame_id):
@@ -114,12 +124,100 @@ odometry = Odometry(
     ),
 )
 
+
+# What reachline publishes. Frame ids, namespaces and texts have odd lengths so the fields after
+# them need padding; colours and texture coordinates are float32, so only values float32 holds
+# exactly (k / 2^n) are used, making the Rust literals the same numbers.
+def pose(p, q):
+    return Pose(position=Point(x=p[0], y=p[1], z=p[2]), orientation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3]))
+
+
+pose_stamped = PoseStamped(
+    header=header(1700000003, 250000000, 'world'),
+    pose=pose((0.4, -0.3, 0.85), (0.0, 0.0, 0.6, 0.8)),
+)
+
+point_stamped = PointStamped(
+    header=header(1700000004, 1, 'base_link'),
+    point=Point(x=1.25, y=-2.5, z=0.125),
+)
+
+# frame_id 'map' (4 B with the NUL) puts the pose count 4 B short of an 8-byte boundary.
+pose_array = PoseArray(
+    header=header(1700000005, 0, 'map'),
+    poses=[
+        pose((0.5, -0.25, 1.125), (0.0, 0.0, 0.24740395925452294, 0.9689124217106447)),
+        pose((-1.0, 0.0, 0.0), (-0.5, 0.5, -0.5, 0.5)),
+    ],
+)
+
+
+def no_texture():
+    return CompressedImage(header=header(0, 0, ''), format='', data=np.array([], dtype=np.uint8))
+
+
+def no_mesh():
+    return MeshFile(filename='', data=np.array([], dtype=np.uint8))
+
+
+def marker(head, ns, id_, kind, at, scale, color, lifetime, text=''):
+    return Marker(
+        header=head, ns=ns, id=id_, type=kind, action=Marker.ADD, pose=at,
+        scale=Vector3(x=scale[0], y=scale[1], z=scale[2]),
+        color=ColorRGBA(r=color[0], g=color[1], b=color[2], a=color[3]),
+        lifetime=Duration(sec=lifetime[0], nanosec=lifetime[1]),
+        frame_locked=False, points=[], colors=[], texture_resource='', texture=no_texture(),
+        uv_coordinates=[], text=text, mesh_resource='', mesh_file=no_mesh(),
+        mesh_use_embedded_materials=False,
+    )
+
+
+marker_array = MarkerArray(markers=[
+    # A target: a sphere where it is, lasting 2.5 s.
+    marker(header(1700000006, 123000000, 'world'), 'reach', 7, Marker.SPHERE,
+           pose((0.5, -0.25, 1.125), (0.0, 0.0, 0.24740395925452294, 0.9689124217106447)),
+           (0.1, 0.2, 0.3), (0.25, 0.5, 1.0, 0.75), (2, 500000000)),
+    # Its verdict as text above it (scale.z is the text height), lasting 0.1 s.
+    marker(header(1700000006, 123000000, 'world'), 'reach_label', 8, Marker.TEXT_VIEW_FACING,
+           pose((0.5, -0.25, 1.375), (0.0, 0.0, 0.0, 1.0)),
+           (0.0, 0.0, 0.05), (1.0, 0.125, 0.0, 1.0), (0, 100000000), text='outside_workspace'),
+])
+
+# One Marker on its own with every sequence, the texture and the mesh file filled, both bools
+# true (what the two above leave empty or false), and a lifetime of -1 s + 999999999 ns (-1 ns)
+# for Duration's signed seconds.
+marker_full = Marker(
+    header=header(1700000007, 42, 'camera_color_optical_frame'),
+    ns='mesh', id=-3, type=Marker.TRIANGLE_LIST, action=Marker.DELETE,
+    pose=pose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)),
+    scale=Vector3(x=1.0, y=1.0, z=1.0),
+    color=ColorRGBA(r=0.5, g=0.5, b=0.5, a=1.0),
+    lifetime=Duration(sec=-1, nanosec=999999999),
+    frame_locked=True,
+    points=[Point(x=0.0, y=0.0, z=1.0), Point(x=0.5, y=0.0, z=1.0), Point(x=0.0, y=0.5, z=1.5)],
+    colors=[ColorRGBA(r=1.0, g=0.0, b=0.0, a=1.0), ColorRGBA(r=0.0, g=1.0, b=0.0, a=0.5),
+            ColorRGBA(r=0.0, g=0.0, b=1.0, a=0.25)],
+    texture_resource='embedded://tex',
+    texture=CompressedImage(header=header(1700000007, 41, 'tex'), format='png',
+                            data=np.array([0x89, 0x50, 0x4E, 0x47, 0x0D], dtype=np.uint8)),
+    uv_coordinates=[UVCoordinate(u=0.0, v=0.0), UVCoordinate(u=1.0, v=0.0), UVCoordinate(u=0.0, v=0.75)],
+    text='',
+    mesh_resource='package://reachline/arm.dae',
+    mesh_file=MeshFile(filename='arm.stl', data=np.array([1, 2, 3], dtype=np.uint8)),
+    mesh_use_embedded_materials=True,
+)
+
 MESSAGES = {
     'image_rgb8': (image_rgb8, Image),
     'image_16uc1': (image_16uc1, Image),
     'camera_info': (camera_info, CameraInfo),
     'tf_message': (tf_message, TFMessage),
     'odometry': (odometry, Odometry),
+    'pose_stamped': (pose_stamped, PoseStamped),
+    'point_stamped': (point_stamped, PointStamped),
+    'pose_array': (pose_array, PoseArray),
+    'marker_array': (marker_array, MarkerArray),
+    'marker': (marker_full, Marker),
 }
 
 for name, (msg, cls) in MESSAGES.items():

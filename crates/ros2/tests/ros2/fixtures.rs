@@ -8,6 +8,11 @@ pub const CAMERA_INFO: &[u8] = include_bytes!("../data/camera_info.cdr");
 pub const CAMERA_INFO_BE: &[u8] = include_bytes!("../data/camera_info_be.cdr");
 pub const TF_MESSAGE: &[u8] = include_bytes!("../data/tf_message.cdr");
 pub const ODOMETRY: &[u8] = include_bytes!("../data/odometry.cdr");
+pub const POSE_STAMPED: &[u8] = include_bytes!("../data/pose_stamped.cdr");
+pub const POINT_STAMPED: &[u8] = include_bytes!("../data/point_stamped.cdr");
+pub const POSE_ARRAY: &[u8] = include_bytes!("../data/pose_array.cdr");
+pub const MARKER_ARRAY: &[u8] = include_bytes!("../data/marker_array.cdr");
+pub const MARKER: &[u8] = include_bytes!("../data/marker.cdr");
 
 /// Every golden message, named.
 pub const ALL: &[(&str, &[u8])] = &[
@@ -17,6 +22,11 @@ pub const ALL: &[(&str, &[u8])] = &[
     ("camera_info_be", CAMERA_INFO_BE),
     ("tf_message", TF_MESSAGE),
     ("odometry", ODOMETRY),
+    ("pose_stamped", POSE_STAMPED),
+    ("point_stamped", POINT_STAMPED),
+    ("pose_array", POSE_ARRAY),
+    ("marker_array", MARKER_ARRAY),
+    ("marker", MARKER),
 ];
 
 /// `RGB` in make_fixtures.py: 3x2 rgb8, step 10, each row padded with 0xEE.

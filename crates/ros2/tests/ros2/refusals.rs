@@ -7,7 +7,10 @@ use nalgebra::{Point3, Vector3};
 use reachline_camera::Distortion;
 use reachline_ros2::cdr::{CdrError, HEADER_LE, Reader, Writer};
 use reachline_ros2::check::{self, ColorEncoding, DepthEncoding, Refusal};
-use reachline_ros2::msg::{CameraInfo, Image, Odometry, RegionOfInterest, TfMessage, TransformStamped};
+use reachline_ros2::msg::{
+    CameraInfo, Image, Marker, MarkerArray, Odometry, PointStamped, PoseArray, PoseStamped, RegionOfInterest,
+    TfMessage, TransformStamped,
+};
 use reachline_ros2::pixels;
 
 use crate::fixtures::*;
@@ -182,13 +185,18 @@ fn transforms_are_X_parent_child_and_refuse_rather_than_renormalise() {
     assert_eq!(check::transform(&t).unwrap_err().label(), "non_unit_quaternion");
 }
 
-fn decode_all(bytes: &[u8]) -> [bool; 5] {
+fn decode_all(bytes: &[u8]) -> [bool; 10] {
     [
         Image::decode(bytes).is_ok(),
         CameraInfo::decode(bytes).is_ok(),
         TfMessage::decode(bytes).is_ok(),
         TransformStamped::decode(bytes).is_ok(),
         Odometry::decode(bytes).is_ok(),
+        PoseStamped::decode(bytes).is_ok(),
+        PointStamped::decode(bytes).is_ok(),
+        PoseArray::decode(bytes).is_ok(),
+        Marker::decode(bytes).is_ok(),
+        MarkerArray::decode(bytes).is_ok(),
     ]
 }
 
@@ -202,6 +210,11 @@ fn every_truncation_of_every_golden_message_is_an_error() {
                 "camera_info" | "camera_info_be" => CameraInfo::decode(cut).err(),
                 "tf_message" => TfMessage::decode(cut).err(),
                 "odometry" => Odometry::decode(cut).err(),
+                "pose_stamped" => PoseStamped::decode(cut).err(),
+                "point_stamped" => PointStamped::decode(cut).err(),
+                "pose_array" => PoseArray::decode(cut).err(),
+                "marker_array" => MarkerArray::decode(cut).err(),
+                "marker" => Marker::decode(cut).err(),
                 other => unreachable!("{other}"),
             };
             let err = err.unwrap_or_else(|| panic!("{name} cut to {len} B decoded"));
@@ -248,6 +261,29 @@ fn lying_lengths_are_refused_before_allocating() {
     w.bytes(&[0; 400]);
     let e = CameraInfo::decode(&w.into_bytes()).unwrap_err();
     assert!(matches!(e, CdrError::Truncated { need, .. } if need == u64::from(u32::MAX) * 8), "{e}");
+    // A PoseArray claiming 2^32 - 1 poses, and a MarkerArray as many markers (each at least
+    // 186 B on the wire, a Vec of them over a terabyte).
+    let mut w = Writer::new();
+    w.i32(1);
+    w.u32(2);
+    w.string("map");
+    w.u32(u32::MAX);
+    w.bytes(&[0; 112]);
+    let e = PoseArray::decode(&w.into_bytes()).unwrap_err();
+    assert!(matches!(e, CdrError::Truncated { need, remain: 112, .. } if need == u64::from(u32::MAX) * 56), "{e}");
+    let mut bytes = HEADER_LE.to_vec();
+    bytes.extend(u32::MAX.to_le_bytes());
+    bytes.extend(&MARKER[4..]);
+    let e = MarkerArray::decode(&bytes).unwrap_err();
+    assert!(matches!(e, CdrError::Truncated { need, .. } if need == u64::from(u32::MAX) * 186), "{e}");
+    // A Marker whose 3 points claim to be 2^32 - 1. Their count is at 176: stamp to 12, frame
+    // id (4 + 27) to 43, ns (4 + 5, aligned) to 53, 3 i32 (aligned) to 68, pose, scale,
+    // colour and lifetime to 172, frame_locked, 3 B of padding.
+    let mut bytes = MARKER.to_vec();
+    assert_eq!(bytes[176..180], 3u32.to_le_bytes());
+    bytes[176..180].copy_from_slice(&u32::MAX.to_le_bytes());
+    let e = Marker::decode(&bytes).unwrap_err();
+    assert!(matches!(e, CdrError::Truncated { need, .. } if need == u64::from(u32::MAX) * 24), "{e}");
     // A string claiming more than remains.
     let mut bytes = HEADER_LE.to_vec();
     bytes.extend([0; 8]);
