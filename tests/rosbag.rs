@@ -70,14 +70,17 @@ fn write_bag(seq: &Path, bag: &Path, fx_scale: f64, args: &[&str]) -> Output {
         .expect("run write_rosbag.py")
 }
 
-/// `pipelines/rosbag.toml` and its ingest config, copied to `dir` with the bag set to `bag` and
-/// every other path made absolute.
-fn pipeline_for(bag: &Path, dir: &Path) -> PathBuf {
+/// `pipelines/rosbag.toml` and its ingest config, copied to `dir` with the bag set to `bag`, the
+/// body's pose from `/odom` instead of `/tf` if `odometry`, and every other path made absolute.
+fn pipeline_for(bag: &Path, dir: &Path, odometry: bool) -> PathBuf {
     let config = repo().join("config");
     let ingest = std::fs::read_to_string(config.join("stages/ingest_rosbag.toml"))
         .unwrap()
         .replace("\"../../runs/rosbag_default\"", &format!("{:?}", bag.display().to_string()))
         .replace("\"../", &format!("\"{}/", config.display()));
+    let tf = "tf_topic = \"/tf\"";
+    assert!(ingest.contains(tf), "{ingest}");
+    let ingest = if odometry { ingest.replace(tf, "odometry_topic = \"/odom\"") } else { ingest };
     std::fs::write(dir.join("ingest_rosbag.toml"), ingest).unwrap();
     let pipeline = std::fs::read_to_string(repo().join("pipelines/rosbag.toml"))
         .unwrap()
@@ -93,9 +96,9 @@ fn pipeline_for(bag: &Path, dir: &Path) -> PathBuf {
 
 /// Runs the bag through the pipeline; returns the summary and the targets of frames before
 /// `until_seq`, scored against the world (p50 of the distance to the surface, m).
-fn replay(name: &str, dir: &Path, bag: &Path, until_seq: u64) -> (Value, f64) {
+fn replay(name: &str, dir: &Path, bag: &Path, odometry: bool, until_seq: u64) -> (Value, f64) {
     let _one = ONE_PIPELINE.lock().unwrap_or_else(|p| p.into_inner());
-    let pipeline = pipeline_for(bag, dir);
+    let pipeline = pipeline_for(bag, dir, odometry);
     let instance = format!("t-bag-{name}-{}", std::process::id());
     let run_dir = dir.join("run");
     let (mut run, log, drain) = start_run(&instance, &run_dir, &pipeline);
@@ -129,7 +132,7 @@ fn a_rosbags_bag_of_the_synthetic_world_replays_to_targets_on_its_surfaces_and_r
     let said: Value = serde_json::from_slice(&o.stdout).expect("write_rosbag.py prints its summary");
     assert_eq!(said["frames"], 60, "{said}");
 
-    let (s, p50) = replay("rgb8", &dir, &bag, 45);
+    let (s, p50) = replay("rgb8", &dir, &bag, false, 45);
     // Every pair of the bag (60: the pipeline's 300 is more than there are) went through.
     assert_eq!((s["frames_captured"].as_u64(), s["frames_processed"].as_u64()), (Some(60), Some(60)), "{s:#}");
     assert!(p50 < 0.005, "p50 {p50} m");
@@ -145,13 +148,13 @@ fn a_rosbags_bag_of_the_synthetic_world_replays_to_targets_on_its_surfaces_and_r
 }
 
 #[test]
-fn bgr8_colour_and_32fc1_depth_in_metres_place_the_same_targets() {
+fn bgr8_colour_32fc1_depth_in_metres_and_the_pose_from_odometry_place_the_same_targets() {
     let dir = scratch("rosbag-bgr8");
     let seq = export(&dir, 45);
     let bag = dir.join("bag");
-    let o = write_bag(&seq, &bag, 1.0, &["--color-encoding", "bgr8", "--depth-encoding", "32FC1"]);
+    let o = write_bag(&seq, &bag, 1.0, &["--color-encoding", "bgr8", "--depth-encoding", "32FC1", "--odometry"]);
     assert!(o.status.success(), "write_rosbag.py: {}", show(&o));
-    let (s, p50) = replay("bgr8", &dir, &bag, 40);
+    let (s, p50) = replay("bgr8", &dir, &bag, true, 40);
     assert_eq!(s["frames_processed"], 45, "{s:#}");
     assert!(p50 < 0.005, "p50 {p50} m");
     let _ = std::fs::remove_dir_all(&dir);
@@ -164,8 +167,11 @@ fn a_bag_whose_camera_is_not_the_camera_file_is_refused_naming_the_value() {
     let bag = dir.join("bag");
     let o = write_bag(&seq, &bag, 1.01, &[]);
     assert!(o.status.success(), "write_rosbag.py: {}", show(&o));
-    let o =
-        Command::new(env!("CARGO_BIN_EXE_reachline")).arg("validate").arg(pipeline_for(&bag, &dir)).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .arg("validate")
+        .arg(pipeline_for(&bag, &dir, false))
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(!o.status.success(), "{}", show(&o));
     assert!(text.contains("key `camera`") && text.contains("fx "), "{}", show(&o));
@@ -173,7 +179,7 @@ fn a_bag_whose_camera_is_not_the_camera_file_is_refused_naming_the_value() {
     // A missing bag names the key and says how to make one.
     let o = Command::new(env!("CARGO_BIN_EXE_reachline"))
         .arg("validate")
-        .arg(pipeline_for(&dir.join("no_such_bag"), &dir))
+        .arg(pipeline_for(&dir.join("no_such_bag"), &dir, false))
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);

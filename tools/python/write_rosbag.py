@@ -9,6 +9,7 @@ implementation independent of reachline's:
     /camera/color/camera_info                 sensor_msgs/msg/CameraInfo, one per colour frame
     /tf                                       tf2_msgs/msg/TFMessage world -> base_link, per groundtruth pose
     /tf_static                                tf2_msgs/msg/TFMessage base_link -> camera_color_optical_frame, once
+    /odom                                     nav_msgs/msg/Odometry world -> base_link, per groundtruth pose (--odometry)
 
 groundtruth.txt holds X_WC, the colour camera's optical frame in the world; with the mount X_BC
 (the optical frame in base_link, `--mount`) the body's pose is X_WB = X_WC * X_BC^-1. Header
@@ -151,6 +152,9 @@ class Messages:
         self.TFMessage, self.TransformStamped = t['tf2_msgs/msg/TFMessage'], t['geometry_msgs/msg/TransformStamped']
         self.Transform, self.Vector3 = t['geometry_msgs/msg/Transform'], t['geometry_msgs/msg/Vector3']
         self.Quaternion = t['geometry_msgs/msg/Quaternion']
+        self.Odometry, self.Point = t['nav_msgs/msg/Odometry'], t['geometry_msgs/msg/Point']
+        self.Pose, self.PoseCov = t['geometry_msgs/msg/Pose'], t['geometry_msgs/msg/PoseWithCovariance']
+        self.Twist, self.TwistCov = t['geometry_msgs/msg/Twist'], t['geometry_msgs/msg/TwistWithCovariance']
 
     def header(self, stamp, frame_id):
         return self.Header(stamp=self.Time(sec=stamp[0], nanosec=stamp[1]), frame_id=frame_id)
@@ -176,6 +180,15 @@ class Messages:
                                    rotation=self.Quaternion(x=q[0], y=q[1], z=q[2], w=q[3]))
         ts = self.TransformStamped(header=self.header(stamp, parent), child_frame_id=child, transform=transform)
         return self.TFMessage(transforms=[ts])
+
+    def odometry(self, stamp, parent, child, t, q):
+        pose = self.Pose(position=self.Point(x=t[0], y=t[1], z=t[2]),
+                         orientation=self.Quaternion(x=q[0], y=q[1], z=q[2], w=q[3]))
+        zero = self.Vector3(x=0.0, y=0.0, z=0.0)
+        return self.Odometry(header=self.header(stamp, parent), child_frame_id=child,
+                             pose=self.PoseCov(pose=pose, covariance=np.zeros(36, dtype=np.float64)),
+                             twist=self.TwistCov(twist=self.Twist(linear=zero, angular=zero),
+                                                 covariance=np.zeros(36, dtype=np.float64)))
 
     def cdr(self, msg):
         return self.ts.serialize_cdr(msg, msg.__msgtype__)
@@ -272,6 +285,9 @@ def convert(args):
         q_WC = unit((qx, qy, qz, qw), f'{seq}/groundtruth.txt: pose {n}')
         t, q = X_WB((tx, ty, tz), q_WC, t_BC, q_BC)
         plan.append((ns(stamp), TF, '/tf', m.TFMessage, lambda s=stamp, t=t, q=q: m.tf(s, WORLD, BODY, t, q)))
+        if args.odometry:
+            plan.append((ns(stamp), TF, '/odom', m.Odometry,
+                         lambda s=stamp, t=t, q=q: m.odometry(s, WORLD, BODY, t, q)))
     start = min(p[0] for p in plan)
     start_stamp = (start // 1_000_000_000, start % 1_000_000_000)
     plan.append((start, TF_STATIC, '/tf_static', m.TFMessage, lambda: m.tf(start_stamp, BODY, OPTICAL, t_BC, q_BC)))
@@ -306,7 +322,8 @@ def convert(args):
         with Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as bag:
             connections = {}
             for topic, typ in [(INFO_TOPIC, m.CameraInfo), (COLOR_TOPIC, m.Image), (DEPTH_TOPIC, m.Image),
-                               ('/tf', m.TFMessage), ('/tf_static', m.TFMessage)]:
+                               ('/tf', m.TFMessage), ('/tf_static', m.TFMessage)] + (
+                                  [('/odom', m.Odometry)] if args.odometry else []):
                 connections[topic] = bag.add_connection(topic, typ.__msgtype__, typestore=m.ts)
             for t, _, topic, _, build in plan:
                 bag.write(connections[topic], t, m.cdr(build()))
@@ -326,6 +343,7 @@ def main():
                         help='X_BC: the optical frame in base_link, metres and a unit quaternion')
     parser.add_argument('--depth-encoding', choices=['16UC1', '32FC1'], default='16UC1')
     parser.add_argument('--color-encoding', choices=['rgb8', 'bgr8', 'mono8'], default='rgb8')
+    parser.add_argument('--odometry', action='store_true', help='also write the body\'s poses on /odom')
     parser.add_argument('--faults', action='store_true', help='add one message of each refusal (see above)')
     args = parser.parse_args()
     try:

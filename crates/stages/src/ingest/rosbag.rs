@@ -7,7 +7,7 @@
 //! fails is refused under its reason and counted (`rejected_ros` in ingest's report, never
 //! misread), colour and depth are paired by stamp (approximate time within
 //! `max_difference_ms`), and the body's pose is taken from `/tf` (the `world_frame` →
-//! `body_frame` transform). The replay streams the bag again and copies each pair's pixels once,
+//! `body_frame` transform) or from a `nav_msgs/msg/Odometry` topic. The replay streams the bag again and copies each pair's pixels once,
 //! into the loaned shared memory; only the pairs' images not yet delivered are held.
 //!
 //! Time: a bag's stamps are wall-clock (ns since the Unix epoch); the pipeline runs on
@@ -27,7 +27,7 @@
 //! color_topic = "/camera/color/image_raw"  # rgb8, bgr8 or mono8
 //! depth_topic = "/camera/aligned_depth_to_color/image_raw"   # 16UC1 (mm) or 32FC1 (m)
 //! camera_info_topic = "/camera/color/camera_info"
-//! tf_topic = "/tf"
+//! tf_topic = "/tf"                        # or odometry_topic = "/odom" (nav_msgs/msg/Odometry)
 //! world_frame = "world"                    # the parent of the body's transform on /tf
 //! body_frame = "base_link"                 # its child
 //! max_difference_ms = 20.0                 # colour-depth pairing window
@@ -44,7 +44,7 @@ use reachline_camera::Camera;
 use reachline_config::ConfigError;
 use reachline_ros2::bag::{Bag, BagMessage};
 use reachline_ros2::check::{self, ColorEncoding, DepthEncoding, Refusal};
-use reachline_ros2::msg::{CameraInfo, Image, TfMessage};
+use reachline_ros2::msg::{CameraInfo, Image, Odometry, TfMessage, TransformStamped};
 use reachline_ros2::pixels;
 use reachline_wire::service::{DETECTIONS, OBSERVATIONS, TRUTH};
 use reachline_wire::{FrameName, Header};
@@ -69,7 +69,24 @@ pub struct Topics {
     /// The colour camera's calibration.
     pub camera_info: String,
     /// The body's pose.
-    pub tf: String,
+    pub pose: PoseTopic,
+}
+
+/// Where the body's pose comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PoseTopic {
+    /// The `world_frame` → `body_frame` edge of a `tf2_msgs/msg/TFMessage` topic.
+    Tf(String),
+    /// A `nav_msgs/msg/Odometry` topic (its frame id `world_frame`, child `body_frame`).
+    Odometry(String),
+}
+
+impl PoseTopic {
+    fn name(&self) -> &str {
+        match self {
+            PoseTopic::Tf(t) | PoseTopic::Odometry(t) => t,
+        }
+    }
 }
 
 /// A colour image and the depth image paired with it, by their positions in the bag.
@@ -121,6 +138,7 @@ struct Doc {
     depth_topic: Option<String>,
     camera_info_topic: Option<String>,
     tf_topic: Option<String>,
+    odometry_topic: Option<String>,
     world_frame: Option<String>,
     body_frame: Option<String>,
     max_difference_ms: Option<f64>,
@@ -169,7 +187,13 @@ impl Config {
             color: doc.color_topic.unwrap_or_else(|| "/camera/color/image_raw".into()),
             depth: doc.depth_topic.unwrap_or_else(|| "/camera/aligned_depth_to_color/image_raw".into()),
             camera_info: doc.camera_info_topic.unwrap_or_else(|| "/camera/color/camera_info".into()),
-            tf: doc.tf_topic.unwrap_or_else(|| "/tf".into()),
+            pose: match (doc.tf_topic, doc.odometry_topic) {
+                (Some(_), Some(_)) => {
+                    return Err(bad("odometry_topic", "the body's pose comes from one topic: remove tf_topic".into()));
+                }
+                (None, Some(odom)) => PoseTopic::Odometry(odom),
+                (tf, None) => PoseTopic::Tf(tf.unwrap_or_else(|| "/tf".into())),
+            },
         };
         let world_frame = doc.world_frame.unwrap_or_else(|| "world".into());
         let body_frame = doc.body_frame.unwrap_or_else(|| "base_link".into());
@@ -187,7 +211,10 @@ impl Config {
             ("color_topic", &topics.color, Image::TYPE),
             ("depth_topic", &topics.depth, Image::TYPE),
             ("camera_info_topic", &topics.camera_info, CameraInfo::TYPE),
-            ("tf_topic", &topics.tf, TfMessage::TYPE),
+            match &topics.pose {
+                PoseTopic::Tf(t) => ("tf_topic", t, TfMessage::TYPE),
+                PoseTopic::Odometry(t) => ("odometry_topic", t, Odometry::TYPE),
+            },
         ] {
             match bag.topic(topic) {
                 Some(t) if t.msgtype == msgtype => {}
@@ -239,7 +266,30 @@ impl Config {
                     }
                     Err(r) => index.refuse(&r),
                 }
-            } else if topic == topics.tf {
+            } else if matches!(&topics.pose, PoseTopic::Odometry(t) if t == topic) {
+                match Odometry::decode(&message.data) {
+                    Ok(o) if o.header.frame_id != world_frame || o.child_frame_id != body_frame => {
+                        index.count("odometry_other_frames");
+                    }
+                    Ok(o) => {
+                        let (p, q) = (&o.pose.pose.position, &o.pose.pose.orientation);
+                        // Checked as the transform it is, so it is refused for what a /tf edge would be.
+                        let edge = TransformStamped {
+                            header: o.header,
+                            child_frame_id: o.child_frame_id,
+                            translation: [p.x, p.y, p.z],
+                            rotation_xyzw: [q.x, q.y, q.z, q.w],
+                        };
+                        match check::transform(&edge)
+                            .and_then(|X_WB| edge.header.stamp.to_nanos().map(|s| (s, X_WB)).map_err(Refusal::from))
+                        {
+                            Ok(pose) => index.poses.push(pose),
+                            Err(r) => index.refuse(&r),
+                        }
+                    }
+                    Err(e) => index.refuse(&Refusal::from(e)),
+                }
+            } else if matches!(&topics.pose, PoseTopic::Tf(t) if t == topic) {
                 match TfMessage::decode(&message.data) {
                     Ok(tf) => {
                         for t in tf
@@ -263,9 +313,12 @@ impl Config {
             return Err(bad("camera_info_topic", format!("{}: no valid camera info in the bag", topics.camera_info)));
         }
         if index.poses.is_empty() {
-            let m =
-                format!("no {world_frame} -> {body_frame} transform on {}: set world_frame and body_frame", topics.tf);
-            return Err(bad("tf_topic", m));
+            let m = format!(
+                "no {world_frame} -> {body_frame} pose on {}: set world_frame and body_frame",
+                topics.pose.name()
+            );
+            let key = if matches!(topics.pose, PoseTopic::Tf(_)) { "tf_topic" } else { "odometry_topic" };
+            return Err(bad(key, m));
         }
         index.color.sort_unstable();
         index.depth.sort_unstable();
