@@ -169,12 +169,25 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         // tum.toml replays a folder a clean clone does not have: tests/tum.rs validates and runs
         // it against a fresh export, and checks the message when the folder is missing.
         .filter(|p| !p.ends_with("tum.toml"))
+        // Likewise rosbag.toml and its bag (tests/rosbag.rs).
+        .filter(|p| !p.ends_with("rosbag.toml"))
+        // ros2.toml's bridge needs the `dds` feature; without it, validate says so.
+        .filter(|p| cfg!(feature = "dds") || !p.ends_with("ros2.toml"))
         .collect();
     shipped.sort();
     assert!(shipped.len() >= 2, "{shipped:?}");
     let out = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("validate").args(&shipped).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
     assert_eq!(String::from_utf8_lossy(&out.stdout).matches(": ok").count(), shipped.len());
+    if !cfg!(feature = "dds") {
+        let out = Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .arg("validate")
+            .arg(root().join("pipelines/ros2.toml"))
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(!out.status.success() && text.contains("--features dds"), "{text}");
+    }
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad-pipelines");
     std::fs::create_dir_all(&dir).unwrap();
     let good = std::fs::read_to_string(root().join("pipelines/default.toml"))

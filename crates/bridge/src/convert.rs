@@ -25,6 +25,16 @@ pub enum ConvertError {
     },
 }
 
+impl ConvertError {
+    /// A snake_case label to count it under.
+    pub fn label(&self) -> &'static str {
+        match self {
+            ConvertError::Wire(e) => e.label(),
+            ConvertError::Stamp { .. } => "stamp_out_of_range",
+        }
+    }
+}
+
 fn header(clock: &StampClock, capture_ns: i64, frame_id: &str) -> Result<Header, ConvertError> {
     let stamp = clock.stamp(capture_ns).ok_or(ConvertError::Stamp { capture_ns })?;
     Ok(Header { stamp, frame_id: frame_id.to_owned() })

@@ -42,5 +42,10 @@ pub const PUBLISH: StagePorts = StagePorts {
     any_input: false,
 };
 
+/// The ports of a bridge stage: the targets, and what it can show beside them (every verdict's
+/// fate as markers, the body's pose as `/tf`, the extrinsic as `/tf_static`); nothing out.
+pub const BRIDGE: StagePorts =
+    StagePorts { inputs: &[needs(TARGETS), may(GATED), may(STATE), may(EXTRINSIC)], outputs: &[], any_input: false };
+
 /// The ports of a record stage: any boundary in, nothing out (no stage waits for it).
 pub const RECORD: StagePorts = StagePorts { inputs: &[], outputs: &[], any_input: true };

@@ -61,12 +61,22 @@ pub enum Kind {
     Publish,
     /// The MCAP recorder of the boundaries it subscribes to.
     Record,
+    /// The ROS 2 bridge: targets, verdicts, the body's pose and the extrinsic to DDS.
+    Bridge,
 }
 
 impl Kind {
     /// Every kind, in the order the data flows.
-    pub const ALL: [Kind; 7] =
-        [Kind::Ingest, Kind::Detect, Kind::Backproject, Kind::Refine, Kind::Reach, Kind::Publish, Kind::Record];
+    pub const ALL: [Kind; 8] = [
+        Kind::Ingest,
+        Kind::Detect,
+        Kind::Backproject,
+        Kind::Refine,
+        Kind::Reach,
+        Kind::Publish,
+        Kind::Record,
+        Kind::Bridge,
+    ];
 
     /// The kind's name in pipeline files.
     pub fn as_str(self) -> &'static str {
@@ -78,6 +88,7 @@ impl Kind {
             Kind::Reach => "reach",
             Kind::Publish => "publish",
             Kind::Record => "record",
+            Kind::Bridge => "bridge",
         }
     }
 
@@ -96,6 +107,7 @@ impl Kind {
             Kind::Reach => &kinds::REACH,
             Kind::Publish => &kinds::PUBLISH,
             Kind::Record => &kinds::RECORD,
+            Kind::Bridge => &kinds::BRIDGE,
         }
     }
 }

@@ -48,6 +48,12 @@ names! {
         Observations = "observations",
         Pairs = "pairs",
         Published = "published",
+        RosCameraInfo = "ros_camera_info",
+        RosMarkerArrays = "ros_marker_arrays",
+        RosTargetArrays = "ros_target_arrays",
+        RosTargets = "ros_targets",
+        RosTf = "ros_tf",
+        RosTfStatic = "ros_tf_static",
         Solves = "solves",
         States = "states",
         Truth = "truth",
@@ -77,6 +83,7 @@ names! {
         RejectedObservations = "rejected_observations",
         RejectedPoints = "rejected_points",
         RejectedRos = "rejected_ros",
+        RosIncompatibleQos = "ros_incompatible_qos",
         RejectedState = "rejected_state",
         RejectedStates = "rejected_states",
         RejectedTruth = "rejected_truth",
@@ -93,6 +100,7 @@ names! {
 names! {
     /// A series of one value a message, measured on its own.
     Measure {
+        BridgeUs = "bridge_us",
         CopyAheadMs = "copy_ahead_ms",
         DecodeMs = "decode_ms",
         E2eUs = "e2e_us",
@@ -101,7 +109,8 @@ names! {
         PipelineUs = "pipeline_us",
         RenderMs = "render_ms",
         SolveMs = "solve_ms",
-        StampOffsetMs = "stamp_offset_ms",
+        StampOffsetUncertaintyUs = "stamp_offset_uncertainty_us",
+        SubscribersWaitedMs = "subscribers_waited_ms",
         WorldErrorM = "world_error_m",
     }
 }

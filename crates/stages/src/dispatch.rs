@@ -32,6 +32,7 @@ pub fn dispatch<W: WithKind>(kind: Kind, work: W) -> W::Out {
         Kind::Reach => work.with::<crate::reach::Reach>(),
         Kind::Publish => work.with::<crate::publish::Publish>(),
         Kind::Record => work.with::<crate::record::Record>(),
+        Kind::Bridge => work.with::<crate::bridge::Bridge>(),
     }
 }
 

@@ -25,6 +25,23 @@ pub enum StageError {
     /// A recording could not be written, or a recorded message read.
     #[error(transparent)]
     Record(#[from] reachline_record::RecordError),
+    /// A stage kind whose cargo feature this build lacks.
+    #[error(
+        "the {kind} stage needs reachline built with the `{feature}` feature: cargo build --release --features {feature}"
+    )]
+    NotBuilt {
+        /// The kind.
+        kind: &'static str,
+        /// The feature.
+        feature: &'static str,
+    },
+    /// A message could not be converted to its ROS 2 form.
+    #[error(transparent)]
+    Convert(#[from] reachline_bridge::convert::ConvertError),
+    /// The DDS participant, a writer or a write failed.
+    #[cfg(feature = "dds")]
+    #[error(transparent)]
+    Dds(#[from] reachline_bridge::dds::DdsError),
     /// A ROS 2 bag could not be read.
     #[error(transparent)]
     Bag(#[from] reachline_ros2::bag::BagError),

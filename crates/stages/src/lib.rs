@@ -24,6 +24,7 @@
 #![allow(non_snake_case)] // monogram names (X_WB, p_C) are the point
 
 pub mod backproject;
+pub mod bridge;
 pub mod detect;
 mod dispatch;
 mod error;

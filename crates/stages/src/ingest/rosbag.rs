@@ -13,7 +13,7 @@
 //! Time: a bag's stamps are wall-clock (ns since the Unix epoch); the pipeline runs on
 //! `CLOCK_MONOTONIC`. Stamp `t` is replayed at `anchor + (t - t_0) / speed`, one offset for the
 //! whole bag (`t_0` the first pair's colour stamp); ingest's report records it as
-//! `stamp_offset_ms` (monotonic minus stamp, at speed 1).
+//! `extra.stamp_offset_ns` (monotonic minus stamp, at speed 1).
 //!
 //! The bag's camera info must be the camera file's (backproject reads the file): a bag whose
 //! camera differs is refused when the config loads, naming the value.
@@ -446,7 +446,8 @@ impl Replay {
         let messages = Box::new(bag.messages()?);
         let t0 = config.pairs[0].stamp_ns;
         let anchor = cx.clock.now_ns() + start_delay_ns;
-        stats.sample(Measure::StampOffsetMs, (anchor - t0) as f64 * 1e-6);
+        // Far beyond a histogram's range (a wall-clock epoch): the report's extra values.
+        stats.extra.insert("stamp_offset_ns".into(), (anchor - t0).into());
         let t_first_pose = t0 - 1_000_000_000;
         let next_pose = config.poses.partition_point(|&(t, _)| t < t_first_pose);
         let replay = Replay {

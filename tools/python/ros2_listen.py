@@ -1,0 +1,295 @@
+#!/usr/bin/env python3
+"""Listen to reachline's ROS 2 bridge as a ROS 2 node would, with Cyclone DDS (PyPI `cyclonedds`,
+an implementation independent of reachline's rustdds) and the ROS 2 message types declared as
+its IDL classes. No ROS install.
+
+Subscribes to <ns>/target (geometry_msgs/PoseStamped), <ns>/targets (PoseArray), <ns>/markers
+(visualization_msgs/MarkerArray), <ns>/camera_info (sensor_msgs/CameraInfo), /tf and /tf_static
+(tf2_msgs/TFMessage, /tf_static transient local), with the QoS ROS 2 nodes use, until no target
+has come for --quiet-s seconds after the first (or --timeout-s passes). Prints one JSON object:
+
+    {"targets": [[x, y, z, stamp_ns, received_unix_ns], ...], "arrays": N, "array_poses": N,
+     "markers": {"<ns>": count, ...}, "marker_texts": [...], "tf": N, "tf_static": [transform...],
+     "camera_info": {"count": N, "width":..., "k": [...], ...}, "incompatible_qos": [...]}
+
+Discovery stays on 127.0.0.1 without multicast when CYCLONEDDS_URI names a file such as:
+    <CycloneDDS xmlns="https://cdds.io/config"><Domain Id="any"><General><Interfaces>
+    <NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast>
+    </General><Discovery><Peers><Peer address="127.0.0.1"/></Peers>
+    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
+    </Discovery></Domain></CycloneDDS>
+(--write-config FILE writes exactly that and exits.)
+
+    python3 tools/python/ros2_listen.py --domain 0 --namespace /reachline
+"""
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass
+
+CONFIG = ('<CycloneDDS xmlns="https://cdds.io/config"><Domain Id="any"><General><Interfaces>'
+          '<NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast>'
+          '</General><Discovery><Peers><Peer address="127.0.0.1"/></Peers>'
+          '<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>'
+          '</Discovery></Domain></CycloneDDS>\n')
+
+
+def types():
+    """The ROS 2 messages as Cyclone IDL classes (ROS 2's DDS names: pkg::msg::dds_::Name_)."""
+    from cyclonedds.idl import IdlStruct
+    from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32
+
+    @dataclass
+    class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+        sec: int32
+        nanosec: uint32
+
+    @dataclass
+    class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+        sec: int32
+        nanosec: uint32
+
+    @dataclass
+    class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+        stamp: Time
+        frame_id: str
+
+    @dataclass
+    class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+        x: float64
+        y: float64
+        z: float64
+
+    @dataclass
+    class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+        x: float64
+        y: float64
+        z: float64
+
+    @dataclass
+    class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+        x: float64
+        y: float64
+        z: float64
+        w: float64
+
+    @dataclass
+    class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+        position: Point
+        orientation: Quaternion
+
+    @dataclass
+    class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+        header: Header
+        pose: Pose
+
+    @dataclass
+    class PoseArray(IdlStruct, typename="geometry_msgs::msg::dds_::PoseArray_"):
+        header: Header
+        poses: sequence[Pose]
+
+    @dataclass
+    class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
+        translation: Vector3
+        rotation: Quaternion
+
+    @dataclass
+    class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
+        header: Header
+        child_frame_id: str
+        transform: Transform
+
+    @dataclass
+    class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
+        transforms: sequence[TransformStamped]
+
+    @dataclass
+    class ColorRGBA(IdlStruct, typename="std_msgs::msg::dds_::ColorRGBA_"):
+        r: float32
+        g: float32
+        b: float32
+        a: float32
+
+    @dataclass
+    class CompressedImage(IdlStruct, typename="sensor_msgs::msg::dds_::CompressedImage_"):
+        header: Header
+        format: str
+        data: sequence[uint8]
+
+    @dataclass
+    class UVCoordinate(IdlStruct, typename="visualization_msgs::msg::dds_::UVCoordinate_"):
+        u: float32
+        v: float32
+
+    @dataclass
+    class MeshFile(IdlStruct, typename="visualization_msgs::msg::dds_::MeshFile_"):
+        filename: str
+        data: sequence[uint8]
+
+    @dataclass
+    class Marker(IdlStruct, typename="visualization_msgs::msg::dds_::Marker_"):
+        header: Header
+        ns: str
+        id: int32
+        type: int32
+        action: int32
+        pose: Pose
+        scale: Vector3
+        color: ColorRGBA
+        lifetime: Duration
+        frame_locked: bool
+        points: sequence[Point]
+        colors: sequence[ColorRGBA]
+        texture_resource: str
+        texture: CompressedImage
+        uv_coordinates: sequence[UVCoordinate]
+        text: str
+        mesh_resource: str
+        mesh_file: MeshFile
+        mesh_use_embedded_materials: bool
+
+    @dataclass
+    class MarkerArray(IdlStruct, typename="visualization_msgs::msg::dds_::MarkerArray_"):
+        markers: sequence[Marker]
+
+    @dataclass
+    class RegionOfInterest(IdlStruct, typename="sensor_msgs::msg::dds_::RegionOfInterest_"):
+        x_offset: uint32
+        y_offset: uint32
+        height: uint32
+        width: uint32
+        do_rectify: bool
+
+    @dataclass
+    class CameraInfo(IdlStruct, typename="sensor_msgs::msg::dds_::CameraInfo_"):
+        header: Header
+        height: uint32
+        width: uint32
+        distortion_model: str
+        d: sequence[float64]
+        k: array[float64, 9]
+        r: array[float64, 9]
+        p: array[float64, 12]
+        binning_x: uint32
+        binning_y: uint32
+        roi: RegionOfInterest
+
+    return locals()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--domain', type=int, default=0)
+    parser.add_argument('--namespace', default='/reachline')
+    parser.add_argument('--quiet-s', type=float, default=2.0, help='stop this long after the last target')
+    parser.add_argument('--timeout-s', type=float, default=60.0, help='give up this long after starting')
+    parser.add_argument('--mismatch', action='store_true',
+                        help='also ask for <ns>/target as transient local, which the bridge does not offer')
+    parser.add_argument('--write-config', metavar='FILE', help='write the loopback-only Cyclone config and exit')
+    args = parser.parse_args()
+    if args.write_config:
+        with open(args.write_config, 'w') as f:
+            f.write(CONFIG)
+        return 0
+
+    from cyclonedds.core import Listener, Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.internal import InvalidSample
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+    t = types()
+
+    reliable = lambda depth: Qos(Policy.Reliability.Reliable(duration(milliseconds=100)),
+                                 Policy.History.KeepLast(depth), Policy.Durability.Volatile)
+    latched = Qos(Policy.Reliability.Reliable(duration(milliseconds=100)), Policy.History.KeepLast(1),
+                  Policy.Durability.TransientLocal)
+    incompatible = []
+
+    class Watch(Listener):
+        def __init__(self, topic):
+            super().__init__()
+            self.topic = topic
+
+        def on_requested_incompatible_qos(self, reader, status):
+            incompatible.append(self.topic)
+
+    dp = DomainParticipant(args.domain)
+    ns = args.namespace.rstrip('/')
+
+    def reader(name, typ, qos):
+        topic = Topic(dp, 'rt' + name, typ, qos=qos)
+        return DataReader(dp, topic, qos=qos, listener=Watch(name))
+
+    readers = {
+        'target': reader(f'{ns}/target', t['PoseStamped'], reliable(10)),
+        'targets': reader(f'{ns}/targets', t['PoseArray'], reliable(10)),
+        'markers': reader(f'{ns}/markers', t['MarkerArray'], reliable(10)),
+        'camera_info': reader(f'{ns}/camera_info', t['CameraInfo'], reliable(10)),
+        'tf': reader('/tf', t['TFMessage'], reliable(100)),
+        'tf_static': reader('/tf_static', t['TFMessage'], latched),
+    }
+    if args.mismatch:
+        topic = Topic(dp, f'rt{ns}/target', t['PoseStamped'], qos=reliable(10))
+        readers['mismatched'] = DataReader(dp, topic, qos=latched, listener=Watch(f'{ns}/target'))
+    print('listening', file=sys.stderr, flush=True)
+    out = {'targets': [], 'arrays': 0, 'array_poses': 0, 'markers': {}, 'marker_texts': [], 'tf': 0,
+           'tf_static': [], 'camera_info': {'count': 0}, 'incompatible_qos': incompatible}
+    start = time.monotonic()
+    last_target = None
+    while time.monotonic() - start < args.timeout_s:
+        if last_target is not None and time.monotonic() - last_target > args.quiet_s:
+            break
+        got = False
+        for s in readers['target'].take(N=100):
+            got = True
+            if isinstance(s, InvalidSample):  # a writer gone: no data
+                continue
+            now = time.time_ns()
+            p = s.pose.position
+            stamp = s.header.stamp.sec * 1_000_000_000 + s.header.stamp.nanosec
+            out['targets'].append([p.x, p.y, p.z, stamp, now, s.header.frame_id])
+            last_target = time.monotonic()
+        for s in readers['targets'].take(N=100):
+            got = True
+            if isinstance(s, InvalidSample):  # a writer gone: no data
+                continue
+            out['arrays'] += 1
+            out['array_poses'] += len(s.poses)
+        for s in readers['markers'].take(N=100):
+            got = True
+            if isinstance(s, InvalidSample):  # a writer gone: no data
+                continue
+            for m in s.markers:
+                out['markers'][m.ns] = out['markers'].get(m.ns, 0) + 1
+                if m.type == 9 and m.text not in out['marker_texts']:
+                    out['marker_texts'].append(m.text)
+        for s in readers['camera_info'].take(N=100):
+            got = True
+            if isinstance(s, InvalidSample):  # a writer gone: no data
+                continue
+            out['camera_info'] = {'count': out['camera_info']['count'] + 1, 'width': s.width, 'height': s.height,
+                                  'distortion_model': s.distortion_model, 'd': list(s.d), 'k': list(s.k)}
+        for s in readers['tf'].take(N=100):
+            got = True
+            if isinstance(s, InvalidSample):  # a writer gone: no data
+                continue
+            out['tf'] += len(s.transforms)
+        for s in readers['tf_static'].take(N=100):
+            got = True
+            if isinstance(s, InvalidSample):  # a writer gone: no data
+                continue
+            for tr in s.transforms:
+                a, q = tr.transform.translation, tr.transform.rotation
+                out['tf_static'].append({'parent': tr.header.frame_id, 'child': tr.child_frame_id,
+                                         'translation': [a.x, a.y, a.z], 'rotation_xyzw': [q.x, q.y, q.z, q.w]})
+        if not got:
+            time.sleep(0.002)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
