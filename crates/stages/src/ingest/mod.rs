@@ -344,6 +344,26 @@ impl CameraOutputs {
     }
 }
 
+/// Refuses the ports a recorded source (`what`) cannot serve: it has no per-pixel ground truth
+/// to answer detections with, and no calibration target.
+pub(crate) fn refuse_truth_ports(spec: &StageSpec, what: &str) -> Result<(), StageError> {
+    for (port, has) in [
+        (TRUTH.id(), spec.has_output(TRUTH)),
+        (OBSERVATIONS.id(), spec.has_output(OBSERVATIONS)),
+        (DETECTIONS.id(), spec.has_input(DETECTIONS)),
+    ] {
+        if has {
+            return Err(StageError::Port {
+                stage: spec.name.clone(),
+                boundary: port,
+                reason: format!("{what} has no ground truth or calibration target"),
+                fix: "remove it from the stage's ports",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Publishes the body's pose `X_WB` at `capture_ns` as robot state sample `seq`.
 pub(crate) fn send_state(
     out: &Output<RobotState>,

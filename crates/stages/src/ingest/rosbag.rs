@@ -46,7 +46,6 @@ use reachline_ros2::bag::{Bag, BagMessage};
 use reachline_ros2::check::{self, ColorEncoding, DepthEncoding, Refusal};
 use reachline_ros2::msg::{CameraInfo, Image, Odometry, TfMessage, TransformStamped};
 use reachline_ros2::pixels;
-use reachline_wire::service::{DETECTIONS, OBSERVATIONS, TRUTH};
 use reachline_wire::{FrameName, Header};
 use serde::Deserialize;
 
@@ -386,21 +385,7 @@ fn same_camera(bag: &Camera, file: &Camera) -> Result<(), String> {
 
 /// Refuses ports this source cannot serve (a bag has no ground truth to answer detections with).
 pub(crate) fn check_ports(spec: &StageSpec) -> Result<(), StageError> {
-    for (port, has) in [
-        (TRUTH.id(), spec.has_output(TRUTH)),
-        (OBSERVATIONS.id(), spec.has_output(OBSERVATIONS)),
-        (DETECTIONS.id(), spec.has_input(DETECTIONS)),
-    ] {
-        if has {
-            return Err(StageError::Port {
-                stage: spec.name.clone(),
-                boundary: port,
-                reason: "the rosbag source has no ground truth or calibration target".into(),
-                fix: "remove it from the stage's ports",
-            });
-        }
-    }
-    Ok(())
+    super::refuse_truth_ports(spec, "the rosbag source")
 }
 
 /// A bag, replaying.

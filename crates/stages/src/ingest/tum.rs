@@ -36,7 +36,6 @@ use std::path::{Path, PathBuf};
 use nalgebra::Isometry3;
 use reachline_config::ConfigError;
 use reachline_tum::{DEPTH_UNITS_PER_M, Sequence, read_depth, read_rgb};
-use reachline_wire::service::{DETECTIONS, OBSERVATIONS, TRUTH};
 use reachline_wire::{FrameName, Header};
 use serde::Deserialize;
 
@@ -155,21 +154,7 @@ impl Config {
 
 /// Refuses ports this source cannot serve (it has no ground truth to answer detections with).
 pub(crate) fn check_ports(spec: &StageSpec) -> Result<(), StageError> {
-    for (port, has) in [
-        (TRUTH.id(), spec.has_output(TRUTH)),
-        (OBSERVATIONS.id(), spec.has_output(OBSERVATIONS)),
-        (DETECTIONS.id(), spec.has_input(DETECTIONS)),
-    ] {
-        if has {
-            return Err(StageError::Port {
-                stage: spec.name.clone(),
-                boundary: port,
-                reason: "the tum source has no ground truth or calibration target".into(),
-                fix: "remove it from the stage's ports",
-            });
-        }
-    }
-    Ok(())
+    super::refuse_truth_ports(spec, "the tum source")
 }
 
 /// A TUM sequence, replaying.
