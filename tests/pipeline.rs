@@ -171,8 +171,9 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         .filter(|p| !p.ends_with("tum.toml"))
         // Likewise rosbag.toml and its bag (tests/rosbag.rs).
         .filter(|p| !p.ends_with("rosbag.toml"))
-        // ros2.toml's bridge needs the `dds` feature; without it, validate says so.
-        .filter(|p| cfg!(feature = "dds") || !p.ends_with("ros2.toml"))
+        // ros2.toml's bridge and ros2_live.toml's source need the `dds` feature; without it,
+        // validate says so.
+        .filter(|p| cfg!(feature = "dds") || !(p.ends_with("ros2.toml") || p.ends_with("ros2_live.toml")))
         .collect();
     shipped.sort();
     assert!(shipped.len() >= 2, "{shipped:?}");
@@ -180,13 +181,17 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
     assert_eq!(String::from_utf8_lossy(&out.stdout).matches(": ok").count(), shipped.len());
     if !cfg!(feature = "dds") {
-        let out = Command::new(env!("CARGO_BIN_EXE_reachline"))
-            .arg("validate")
-            .arg(root().join("pipelines/ros2.toml"))
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&out.stdout);
-        assert!(!out.status.success() && text.contains("--features dds"), "{text}");
+        for (pipeline, what) in
+            [("ros2.toml", "the bridge stage"), ("ros2_live.toml", "the ingest (source = \"ros2\") stage")]
+        {
+            let out = Command::new(env!("CARGO_BIN_EXE_reachline"))
+                .arg("validate")
+                .arg(root().join("pipelines").join(pipeline))
+                .output()
+                .unwrap();
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(!out.status.success() && text.contains(what) && text.contains("--features dds"), "{text}");
+        }
     }
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad-pipelines");
     std::fs::create_dir_all(&dir).unwrap();

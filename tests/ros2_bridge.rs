@@ -13,13 +13,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
 
-use reachline_wire::Target;
-use reachline_wire::service::{TARGETS, service_name};
 use reachline_world::World;
 use serde_json::Value;
-use support::{repo, scratch, start_run, venv_python};
+use support::{every_target, repo, scratch, start_run, venv_python};
 
 /// `pipelines/ros2.toml` for `frames` frames, the bridge on `domain` and waiting for its
 /// subscriber, every path absolute, in `dir`.
@@ -39,33 +36,6 @@ fn pipeline_for(dir: &Path, domain: u16, frames: u32) -> PathBuf {
     let path = dir.join("ros2.toml");
     std::fs::write(&path, pipeline).unwrap();
     path
-}
-
-/// Every target on the run's iceoryx2 service until `done` is set and the queue is empty.
-fn every_target(instance: String, done: Arc<AtomicBool>) -> std::thread::JoinHandle<Vec<Target>> {
-    std::thread::spawn(move || {
-        let node = reachline_wire::create_node(&instance, "test_controller").expect("node");
-        let name = service_name(&instance, TARGETS).unwrap();
-        let give_up = Instant::now() + Duration::from_secs(60);
-        let service = loop {
-            match node.service_builder(&name).publish_subscribe::<Target>().open() {
-                Ok(s) => break s,
-                Err(e) => {
-                    assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
-                    std::thread::sleep(Duration::from_millis(5));
-                }
-            }
-        };
-        let subscriber = service.subscriber_builder().create().expect("subscriber");
-        let mut targets = Vec::new();
-        loop {
-            match subscriber.receive().expect("receive") {
-                Some(sample) => targets.push(*sample.payload()),
-                None if done.load(Ordering::Acquire) => return targets,
-                None => std::thread::sleep(Duration::from_millis(1)),
-            }
-        }
-    })
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {

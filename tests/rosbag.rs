@@ -5,7 +5,6 @@
 //! `/tf_static`), and `pipelines/rosbag.toml` (ingest's `rosbag` source) replays it. The targets
 //! are scored against the world as the TUM test scores them, to the same accuracy; the malformed
 //! messages the script adds are each refused under their reason and counted.
-#![allow(non_snake_case)] // monogram names (X_BC) are the point
 
 mod support;
 
@@ -15,7 +14,10 @@ use std::sync::Mutex;
 
 use reachline_world::World;
 use serde_json::Value;
-use support::{collect_targets, repo, scratch, show, start_run, surface_errors, venv_python};
+use support::{
+    collect_targets, export_tum, mount_args, repo, scratch, show, start_run, surface_errors, venv_python,
+    write_camera_json,
+};
 
 /// One pipeline at a time: two on 2 cores would make each other's targets stale.
 static ONE_PIPELINE: Mutex<()> = Mutex::new(());
@@ -26,36 +28,15 @@ fn world_file() -> PathBuf {
 
 /// Exports `frames` frames of the default world into `dir/seq`.
 fn export(dir: &Path, frames: u64) -> PathBuf {
-    let seq = dir.join("seq");
-    let o = Command::new(env!("CARGO_BIN_EXE_reachline"))
-        .arg("export-tum")
-        .arg(world_file())
-        .args(["--frames", &frames.to_string(), "--out"])
-        .arg(&seq)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "export-tum: {}", show(&o));
-    seq
+    export_tum(&world_file(), dir, frames)
 }
 
 /// `write_rosbag.py SEQ BAG` with the world's camera (its fx scaled by `fx_scale`) and its
-/// configured mount (what refine serves, so `/tf` gives the body the pose that puts the camera
-/// where the export saw from), and `args`.
+/// configured mount, and `args`.
 fn write_bag(seq: &Path, bag: &Path, fx_scale: f64, args: &[&str]) -> Output {
     let world = World::load(&world_file()).unwrap();
-    let camera = world.camera();
-    let k = camera.intrinsics();
-    let d: Vec<f64> = camera.distortion().coefficients().into_iter().map(|(_, c)| c).collect();
-    let json = serde_json::json!({
-        "width": camera.width(), "height": camera.height(),
-        "fx": k.fx * fx_scale, "fy": k.fy, "cx": k.cx, "cy": k.cy,
-        "distortion_model": camera.distortion().name().to_string(), "d": d,
-    });
     let camera_json = bag.with_extension("camera.json");
-    std::fs::write(&camera_json, json.to_string()).unwrap();
-    let X_BC = *world.X_BC_configured().isometry();
-    let (t, q) = (X_BC.translation.vector, X_BC.rotation.quaternion());
-    let mount: Vec<String> = [t.x, t.y, t.z, q.i, q.j, q.k, q.w].iter().map(|v| format!("{v:.17}")).collect();
+    write_camera_json(&world, fx_scale, &camera_json);
     let python = venv_python("venv-rosbags", "requirements-rosbag.txt");
     Command::new(python)
         .arg(repo().join("tools/python/write_rosbag.py"))
@@ -64,7 +45,7 @@ fn write_bag(seq: &Path, bag: &Path, fx_scale: f64, args: &[&str]) -> Output {
         .arg("--camera-json")
         .arg(&camera_json)
         .arg("--mount")
-        .args(&mount)
+        .args(mount_args(&world))
         .args(args)
         .output()
         .expect("run write_rosbag.py")

@@ -187,3 +187,69 @@ pub fn surface_errors(world: &reachline_world::World, targets: &[reachline_wire:
     errors.sort_by(f64::total_cmp);
     errors
 }
+
+/// Exports `frames` frames of `world_file` in the TUM layout into `dir/seq`.
+pub fn export_tum(world_file: &Path, dir: &Path, frames: u64) -> PathBuf {
+    let seq = dir.join("seq");
+    let o = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .arg("export-tum")
+        .arg(world_file)
+        .args(["--frames", &frames.to_string(), "--out"])
+        .arg(&seq)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "export-tum: {}", show(&o));
+    seq
+}
+
+/// The world's camera (its fx scaled by `fx_scale`) as the `--camera-json` file the ROS 2 scripts
+/// (`write_rosbag.py`, `ros2_publish.py`) take, written to `path`.
+pub fn write_camera_json(world: &reachline_world::World, fx_scale: f64, path: &Path) {
+    let camera = world.camera();
+    let k = camera.intrinsics();
+    let d: Vec<f64> = camera.distortion().coefficients().into_iter().map(|(_, c)| c).collect();
+    let json = serde_json::json!({
+        "width": camera.width(), "height": camera.height(),
+        "fx": k.fx * fx_scale, "fy": k.fy, "cx": k.cx, "cy": k.cy,
+        "distortion_model": camera.distortion().name().to_string(), "d": d,
+    });
+    std::fs::write(path, json.to_string()).unwrap();
+}
+
+/// The world's configured mount `X_BC` (what refine serves) as the scripts' `--mount TX TY TZ QX
+/// QY QZ QW`: the body then gets the pose that puts the camera where the export saw from.
+pub fn mount_args(world: &reachline_world::World) -> Vec<String> {
+    let X_BC = *world.X_BC_configured().isometry();
+    let (t, q) = (X_BC.translation.vector, X_BC.rotation.quaternion());
+    [t.x, t.y, t.z, q.i, q.j, q.k, q.w].iter().map(|v| format!("{v:.17}")).collect()
+}
+
+/// Every target on the run's iceoryx2 service until `done` is set and the queue is empty.
+pub fn every_target(
+    instance: String,
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<Vec<reachline_wire::Target>> {
+    std::thread::spawn(move || {
+        let node = reachline_wire::create_node(&instance, "test_controller").expect("node");
+        let name = reachline_wire::service::service_name(&instance, reachline_wire::service::TARGETS).unwrap();
+        let give_up = Instant::now() + Duration::from_secs(60);
+        let service = loop {
+            match node.service_builder(&name).publish_subscribe::<reachline_wire::Target>().open() {
+                Ok(s) => break s,
+                Err(e) => {
+                    assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+            }
+        };
+        let subscriber = service.subscriber_builder().create().expect("subscriber");
+        let mut targets = Vec::new();
+        loop {
+            match subscriber.receive().expect("receive") {
+                Some(sample) => targets.push(*sample.payload()),
+                None if done.load(std::sync::atomic::Ordering::Acquire) => return targets,
+                None => std::thread::sleep(Duration::from_millis(1)),
+            }
+        }
+    })
+}

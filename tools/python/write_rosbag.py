@@ -42,100 +42,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import png
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-WORLD, BODY, OPTICAL = 'world', 'base_link', 'camera_color_optical_frame'
-COLOR_TOPIC = '/camera/color/image_raw'
-DEPTH_TOPIC = '/camera/aligned_depth_to_color/image_raw'
-INFO_TOPIC = '/camera/color/camera_info'
-TUM_UNITS_PER_M = 5000
+from tum_seq import (BODY, COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, OPTICAL, WORLD, X_WB, InputError, camera_matrices,
+                     groundtruth_pose, load_camera, ns, read_color, read_depth, read_folder, unit)
+
 # Order at equal times (see the module docstring).
 TF_STATIC, INFO, TF, COLOR, DEPTH = range(5)
-
-
-class InputError(Exception):
-    """A problem with the input, reported as one line naming the file."""
-
-
-# ---- TUM folder ---------------------------------------------------------------------------
-
-def parse_stamp(text, where):
-    """`1700000000.033333` -> (sec, nanosec), exactly."""
-    whole, _, frac = text.partition('.')
-    if not whole.isdigit() or (frac and not frac.isdigit()) or len(frac) > 9:
-        raise InputError(f'{where}: {text!r} is not a timestamp in decimal seconds')
-    return int(whole), int(frac.ljust(9, '0') or 0)
-
-
-def ns(stamp):
-    return stamp[0] * 1_000_000_000 + stamp[1]
-
-
-def read_list(path, fields):
-    """The non-comment lines of a TUM list, split, each with `fields` fields and a stamp first."""
-    if not path.is_file():
-        raise InputError(f'{path}: missing (not a TUM RGB-D folder?)')
-    rows = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        line = line.strip()
-        if not line or line.startswith('#'):
-            continue
-        parts = line.split()
-        if len(parts) != fields:
-            raise InputError(f'{path}:{n}: expected {fields} fields, found {len(parts)}: {line!r}')
-        rows.append((parse_stamp(parts[0], f'{path}:{n}'), parts[1:]))
-    return rows
-
-
-def read_png(path, planes, bitdepth):
-    if not path.is_file():
-        raise InputError(f'{path}: missing')
-    try:
-        width, height, rows, info = png.Reader(filename=str(path)).asDirect()
-        array = np.vstack([np.asarray(r, dtype=np.uint16 if bitdepth == 16 else np.uint8) for r in rows])
-    except png.Error as e:
-        raise InputError(f'{path}: not a readable PNG: {e}') from e
-    have = info['planes']
-    if info['bitdepth'] != bitdepth or have not in (planes, planes + 1):
-        raise InputError(f'{path}: {info["bitdepth"]}-bit with {have} channels, expected {bitdepth}-bit with {planes}')
-    array = array.reshape(height, width, have)[:, :, :planes]  # an alpha channel is dropped
-    return width, height, array
-
-
-# ---- Poses ---------------------------------------------------------------------------------
-
-def qmul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
-
-
-def qconj(q):
-    return (-q[0], -q[1], -q[2], q[3])
-
-
-def rotate(q, v):
-    x, y, z, _ = qmul(qmul(q, (v[0], v[1], v[2], 0.0)), qconj(q))
-    return (x, y, z)
-
-
-def unit(q, where):
-    norm = math.sqrt(sum(c * c for c in q))
-    if not math.isfinite(norm) or abs(norm - 1.0) > 1e-6:
-        raise InputError(f'{where}: quaternion {q} (x, y, z, w) has norm {norm}, not 1')
-    return tuple(c / norm for c in q)
-
-
-def X_WB(t_WC, q_WC, t_BC, q_BC):
-    """X_WC * X_BC^-1 as (translation, quaternion xyzw)."""
-    q = qmul(q_WC, qconj(q_BC))
-    r = rotate(q, t_BC)
-    return (t_WC[0] - r[0], t_WC[1] - r[1], t_WC[2] - r[2]), unit(q, 'X_WB')
 
 
 # ---- Messages ------------------------------------------------------------------------------
@@ -164,14 +78,12 @@ class Messages:
                           is_bigendian=0, step=step, data=np.frombuffer(bytes(data), dtype=np.uint8))
 
     def camera_info(self, stamp, cam, k=None, model=None):
-        fx, fy, cx, cy = cam['fx'], cam['fy'], cam['cx'], cam['cy']
+        k, r, p = camera_matrices(cam, k)
         return self.CameraInfo(
             header=self.header(stamp, OPTICAL), height=cam['height'], width=cam['width'],
             distortion_model=cam['distortion_model'] if model is None else model,
             d=np.array(cam['d'], dtype=np.float64),
-            k=np.array(k or [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0], dtype=np.float64),
-            r=np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], dtype=np.float64),
-            p=np.array([fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0], dtype=np.float64),
+            k=np.array(k, dtype=np.float64), r=np.array(r, dtype=np.float64), p=np.array(p, dtype=np.float64),
             binning_x=0, binning_y=0,
             roi=self.Roi(x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
 
@@ -194,41 +106,7 @@ class Messages:
         return self.ts.serialize_cdr(msg, msg.__msgtype__)
 
 
-def color_bytes(rgb, encoding):
-    if encoding == 'rgb8':
-        return rgb.tobytes(), 3
-    if encoding == 'bgr8':
-        return rgb[:, :, ::-1].tobytes(), 3
-    # mono8: Rec. 601 luma, rounded.
-    r, g, b = (rgb[:, :, i].astype(np.uint32) for i in range(3))
-    return ((299 * r + 587 * g + 114 * b + 500) // 1000).astype(np.uint8).tobytes(), 1
-
-
-def depth_bytes(tum, encoding):
-    tum = tum[:, :, 0].astype(np.uint32)
-    if encoding == '16UC1':
-        return ((tum + 2) // 5).astype('<u2').tobytes(), 2  # 5000 per metre -> mm, rounded
-    metres = tum.astype(np.float64) / TUM_UNITS_PER_M
-    metres[tum == 0] = np.nan  # REP 118: NaN is no depth
-    return metres.astype('<f4').tobytes(), 4
-
-
 # ---- Main ----------------------------------------------------------------------------------
-
-def load_camera(path):
-    try:
-        cam = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as e:
-        raise InputError(f'{path}: {e}') from e
-    missing = [k for k in ('width', 'height', 'fx', 'fy', 'cx', 'cy', 'distortion_model', 'd') if k not in cam]
-    if missing:
-        raise InputError(f'{path}: missing {", ".join(missing)}')
-    if cam['distortion_model'] == 'none':
-        if any(cam['d']):
-            raise InputError(f'{path}: distortion_model "none" with nonzero coefficients {cam["d"]}')
-        cam['distortion_model'], cam['d'] = '', []
-    return cam
-
 
 def convert(args):
     seq = Path(args.seq_dir)
@@ -240,35 +118,21 @@ def convert(args):
     cam = load_camera(args.camera_json)
     t_BC = tuple(args.mount[:3])
     q_BC = unit(tuple(args.mount[3:]), '--mount')
-    rgb = read_list(seq / 'rgb.txt', 2)
-    depth = read_list(seq / 'depth.txt', 2)
-    poses = read_list(seq / 'groundtruth.txt', 8)
-    if len(rgb) != len(depth):
-        raise InputError(f'{seq}: rgb.txt lists {len(rgb)} frames, depth.txt {len(depth)}: they must pair one to one')
-    if not rgb:
-        raise InputError(f'{seq}/rgb.txt: no frames')
-    if not poses:
-        raise InputError(f'{seq}/groundtruth.txt: no poses (needed for /tf)')
+    rgb, depth, poses = read_folder(seq)
 
     m = Messages()
     w, h = cam['width'], cam['height']
 
     def color_msg(stamp, name):
         def build():
-            width, height, pixels = read_png(seq / name, 3, 8)
-            if (width, height) != (w, h):
-                raise InputError(f'{seq / name}: {width}x{height}, the camera is {w}x{h}')
-            data, bpp = color_bytes(pixels, args.color_encoding)
-            return m.image(stamp, w, h, args.color_encoding, w * bpp, data)
+            data, step = read_color(seq / name, cam, args.color_encoding)
+            return m.image(stamp, w, h, args.color_encoding, step, data)
         return build
 
     def depth_msg(stamp, name):
         def build():
-            width, height, tum = read_png(seq / name, 1, 16)
-            if (width, height) != (w, h):
-                raise InputError(f'{seq / name}: {width}x{height}, the camera is {w}x{h}')
-            data, bpp = depth_bytes(tum, args.depth_encoding)
-            return m.image(stamp, w, h, args.depth_encoding, w * bpp, data)
+            data, step = read_depth(seq / name, cam, args.depth_encoding)
+            return m.image(stamp, w, h, args.depth_encoding, step, data)
         return build
 
     # (time ns, order, topic, type, build)
@@ -278,12 +142,8 @@ def convert(args):
         plan.append((ns(stamp), COLOR, COLOR_TOPIC, m.Image, color_msg(stamp, name)))
         plan.append((ns(dstamp), DEPTH, DEPTH_TOPIC, m.Image, depth_msg(dstamp, dname)))
     for n, (stamp, values) in enumerate(poses, 1):
-        try:
-            tx, ty, tz, qx, qy, qz, qw = map(float, values)
-        except ValueError as e:
-            raise InputError(f'{seq}/groundtruth.txt: pose {n}: {e}') from e
-        q_WC = unit((qx, qy, qz, qw), f'{seq}/groundtruth.txt: pose {n}')
-        t, q = X_WB((tx, ty, tz), q_WC, t_BC, q_BC)
+        t_WC, q_WC = groundtruth_pose(seq, n, values)
+        t, q = X_WB(t_WC, q_WC, t_BC, q_BC)
         plan.append((ns(stamp), TF, '/tf', m.TFMessage, lambda s=stamp, t=t, q=q: m.tf(s, WORLD, BODY, t, q)))
         if args.odometry:
             plan.append((ns(stamp), TF, '/odom', m.Odometry,

@@ -28,6 +28,35 @@ pub struct BadNamespace {
     pub why: &'static str,
 }
 
+/// Why a topic is not an absolute ROS 2 name.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("topic {topic:?}: {why} (e.g. \"/camera/color/image_raw\")")]
+pub struct BadTopic {
+    /// The topic as given.
+    pub topic: String,
+    /// What is wrong.
+    pub why: &'static str,
+}
+
+/// Checks that `topic` is an absolute ROS 2 name: `/` then tokens of letters, digits and
+/// underscores, none empty or starting with a digit.
+pub fn check_topic(topic: &str) -> Result<(), BadTopic> {
+    let bad = |why| BadTopic { topic: topic.to_owned(), why };
+    let Some(rest) = topic.strip_prefix('/') else { return Err(bad("it must be absolute (start with /)")) };
+    for token in rest.split('/') {
+        if token.is_empty() {
+            return Err(bad("it has an empty token"));
+        }
+        if token.starts_with(|c: char| c.is_ascii_digit()) {
+            return Err(bad("a token starts with a digit"));
+        }
+        if !token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(bad("only letters, digits, _ and / are allowed"));
+        }
+    }
+    Ok(())
+}
+
 impl Topics {
     /// The topics under `ns`: absolute, tokens of letters, digits and underscores, none
     /// starting with a digit, no empty token (ROS 2's name rules).
@@ -74,6 +103,10 @@ mod tests {
         assert_eq!(Topics::new("/").unwrap().targets, "/targets");
         for bad in ["reachline", "/a//b", "/1robot", "/re-achline"] {
             assert!(Topics::new(bad).is_err(), "{bad}");
+        }
+        assert_eq!(check_topic("/camera/aligned_depth_to_color/image_raw"), Ok(()));
+        for bad in ["camera/image", "/", "/a//b", "/a/", "/a/1b", "/a-b"] {
+            assert!(check_topic(bad).is_err(), "{bad}");
         }
     }
 }

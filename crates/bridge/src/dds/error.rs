@@ -77,4 +77,11 @@ pub enum DdsError {
         #[source]
         source: ReadError,
     },
+    /// The wait on the readers failed (its epoll could not be made or waited on).
+    #[error("waiting on the DDS readers: {source}")]
+    Wait {
+        /// What the OS says.
+        #[source]
+        source: std::io::Error,
+    },
 }

@@ -6,6 +6,7 @@
 //! - [`Participant`]: one DDS participant on a domain; makes [`Writer`]s and [`Reader`]s.
 //! - [`Writer::write_cdr`] and [`Reader::take_cdr`]: whole CDR messages, header included.
 //! - [`Writer::status`] and [`Reader::status`]: matches and QoS refusals, as discovery sees them.
+//! - [`Waiter`]: sleeps until one of several readers has a sample, with no polling.
 
 mod cdr_body;
 mod error;
@@ -14,6 +15,7 @@ mod participant;
 mod qos;
 mod reader;
 mod status;
+mod waiter;
 mod writer;
 
 pub use error::DdsError;
@@ -22,4 +24,5 @@ pub use participant::{Network, Participant};
 pub use qos::Qos;
 pub use reader::Reader;
 pub use status::{ReaderStatus, WriterStatus};
+pub use waiter::Waiter;
 pub use writer::Writer;

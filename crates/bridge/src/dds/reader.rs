@@ -51,6 +51,12 @@ impl Reader {
         }
     }
 
+    /// Registers the reader with `registry`: it is readable when a sample arrives.
+    pub(crate) fn register(&self, registry: &mio::Registry, token: mio::Token) -> std::io::Result<()> {
+        let mut inner = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
+        registry.register(&mut *inner, token, mio::Interest::READABLE)
+    }
+
     /// The matches and QoS refusals discovery has reported so far (drains rustdds's events).
     pub fn status(&self) -> ReaderStatus {
         let inner = self.inner.lock().unwrap_or_else(PoisonError::into_inner);

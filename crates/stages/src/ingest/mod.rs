@@ -6,6 +6,8 @@
 //!   recorded rate, with the body's trajectory from the sequence's `groundtruth.txt`.
 //! - `rosbag` ([`rosbag`]): a ROS 2 bag in MCAP storage (CDR images, camera info and `/tf`),
 //!   replayed at its recorded pace.
+//! - `ros2` ([`ros2`], `--features dds`): a live ROS 2 camera driver and robot, subscribed
+//!   over DDS.
 //! - `mcap` ([`mcap`]): a run's own recording, played back on its recorded clock
 //!   (`reachline replay`).
 //!
@@ -16,12 +18,17 @@
 //! Config (`config/stages/ingest.toml`; the source's own keys are in its module):
 //!
 //! ```toml
-//! source = "synthetic"               # or "tum", "rosbag", "mcap"
+//! source = "synthetic"               # or "tum", "rosbag", "ros2", "mcap"
 //! camera_latency_ms = 8.0            # capture to delivery, >= 0
 //! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
 //! ```
 
 pub mod mcap;
+// The ros2 source's (`dds`); its tests run in every build.
+#[cfg_attr(not(feature = "dds"), allow(dead_code))]
+mod pairing;
+pub mod ros2;
+mod ros_frames;
 pub mod rosbag;
 pub mod synthetic;
 pub mod tum;
@@ -65,6 +72,8 @@ pub enum Source {
     Tum(tum::Config),
     /// A ROS 2 bag.
     Rosbag(Box<rosbag::Config>),
+    /// A live ROS 2 camera over DDS.
+    Ros2(Box<ros2::Config>),
     /// A run's MCAP recording (`reachline replay`).
     Mcap(Box<mcap::Config>),
 }
@@ -110,12 +119,16 @@ impl Config {
                 let (c, t) = rosbag::Config::load(path, &text)?;
                 (Source::Rosbag(Box::new(c)), t, 0.0)
             }
+            Some("ros2") => {
+                let (c, t) = ros2::Config::load(path, &text)?;
+                (Source::Ros2(Box::new(c)), t, 0.0)
+            }
             Some("mcap") => {
                 let (c, t) = mcap::Config::load(path, &text)?;
                 (Source::Mcap(Box::new(c)), t, 0.0)
             }
             other => {
-                let m = format!("{other:?}: expected \"synthetic\", \"tum\", \"rosbag\" or \"mcap\"");
+                let m = format!("{other:?}: expected \"synthetic\", \"tum\", \"rosbag\", \"ros2\" or \"mcap\"");
                 return Err(ConfigError::value(path, "ingest", "source", m).into());
             }
         };
@@ -139,6 +152,9 @@ impl Source {
             Source::Rosbag(r) => {
                 ((r.width, r.height), format!("the camera file ingest reads {} with", r.bag.display()))
             }
+            Source::Ros2(r) => {
+                (r.frame_size(), format!("the camera file {} the ros2 source checks against", r.camera_file.display()))
+            }
             Source::Mcap(m) => ((m.plan.width, m.plan.height), format!("the frames recorded in {}", m.file.display())),
         }
     }
@@ -152,6 +168,8 @@ pub enum Ingest {
     Tum(Box<tum::Replay>),
     /// A ROS 2 bag, replayed.
     Rosbag(Box<rosbag::Replay>),
+    /// A live ROS 2 camera.
+    Ros2(Box<ros2::Live>),
     /// A run's recording, replayed.
     Mcap(Box<mcap::Replay>),
 }
@@ -187,6 +205,7 @@ impl Checks for Ingest {
         match &config.source {
             Source::Tum(_) => tum::check_ports(spec)?,
             Source::Rosbag(_) => rosbag::check_ports(spec)?,
+            Source::Ros2(_) => ros2::check_ports(spec)?,
             Source::Mcap(m) => mcap::check_ports(spec, &m.plan)?,
             Source::Synthetic(_) => {}
         }
@@ -219,6 +238,10 @@ impl Stage for Ingest {
                 let (replay, io) = rosbag::Replay::open(timing, *r, ports, cx, stats)?;
                 (Ingest::Rosbag(Box::new(replay)), io)
             }
+            Source::Ros2(r) => {
+                let (live, io) = ros2::Live::open(*r, ports, cx, stats)?;
+                (Ingest::Ros2(Box::new(live)), io)
+            }
             Source::Mcap(m) => {
                 let (replay, io) = mcap::Replay::open(timing, *m, ports, cx, stats)?;
                 (Ingest::Mcap(Box::new(replay)), io)
@@ -249,6 +272,7 @@ impl Stage for Ingest {
             Ingest::Synthetic(c) => c.frame(io, cx, stats),
             Ingest::Tum(r) => r.frame(io, cx, stats),
             Ingest::Rosbag(r) => r.frame(io, cx, stats),
+            Ingest::Ros2(r) => r.frame(io, cx, stats),
             Ingest::Mcap(r) => r.frame(io, cx, stats),
         }
     }
@@ -257,6 +281,10 @@ impl Stage for Ingest {
         match self {
             Ingest::Synthetic(c) => c.finish(io, cx, stats),
             Ingest::Tum(_) | Ingest::Rosbag(_) => Ok(()),
+            Ingest::Ros2(r) => {
+                r.finish(io, cx, stats);
+                Ok(())
+            }
             Ingest::Mcap(r) => r.finish(io, cx, stats),
         }
     }
@@ -399,7 +427,10 @@ mod tests {
     #[test]
     fn each_source_takes_only_its_own_keys_and_names_what_is_accepted() {
         let e = load("unknown_source", "source = \"kinect\"\n");
-        assert!(e.contains("key `source`") && e.contains("\"synthetic\", \"tum\", \"rosbag\" or \"mcap\""), "{e}");
+        assert!(
+            e.contains("key `source`") && e.contains("\"synthetic\", \"tum\", \"rosbag\", \"ros2\" or \"mcap\""),
+            "{e}"
+        );
         let e = load("no_source", "world = \"w.toml\"\n");
         assert!(e.contains("key `source`"), "{e}");
         let e =

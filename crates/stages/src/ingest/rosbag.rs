@@ -43,20 +43,16 @@ use nalgebra::Isometry3;
 use reachline_camera::Camera;
 use reachline_config::ConfigError;
 use reachline_ros2::bag::{Bag, BagMessage};
-use reachline_ros2::check::{self, ColorEncoding, DepthEncoding, Refusal};
-use reachline_ros2::msg::{CameraInfo, Image, Odometry, TfMessage, TransformStamped};
-use reachline_ros2::pixels;
+use reachline_ros2::check::{self, Refusal};
+use reachline_ros2::msg::{CameraInfo, Image, Odometry, TfMessage};
 use reachline_wire::{FrameName, Header};
 use serde::Deserialize;
 
+use super::ros_frames::{copy_pair, decode_pair, odometry_pose, same_camera, tf_poses};
 use super::{Io, Timing, non_negative_ms, send_state};
 use crate::metric::{Counter, Group, Measure};
 use crate::stage::{Context, Progress};
 use crate::{Ports, StageError, StageSpec, Stats};
-
-/// Depth units of every frame this source delivers: millimetres, as 16UC1 carries them (a
-/// 32FC1 frame in metres is converted to them).
-const DEPTH_UNITS_PER_M: u16 = 1000;
 
 /// The topics the source reads.
 #[derive(Debug, Clone)]
@@ -266,39 +262,17 @@ impl Config {
                     Err(r) => index.refuse(&r),
                 }
             } else if matches!(&topics.pose, PoseTopic::Odometry(t) if t == topic) {
-                match Odometry::decode(&message.data) {
-                    Ok(o) if o.header.frame_id != world_frame || o.child_frame_id != body_frame => {
-                        index.count("odometry_other_frames");
-                    }
-                    Ok(o) => {
-                        let (p, q) = (&o.pose.pose.position, &o.pose.pose.orientation);
-                        // Checked as the transform it is, so it is refused for what a /tf edge would be.
-                        let edge = TransformStamped {
-                            header: o.header,
-                            child_frame_id: o.child_frame_id,
-                            translation: [p.x, p.y, p.z],
-                            rotation_xyzw: [q.x, q.y, q.z, q.w],
-                        };
-                        match check::transform(&edge)
-                            .and_then(|X_WB| edge.header.stamp.to_nanos().map(|s| (s, X_WB)).map_err(Refusal::from))
-                        {
-                            Ok(pose) => index.poses.push(pose),
-                            Err(r) => index.refuse(&r),
-                        }
-                    }
+                match Odometry::decode(&message.data).map(|o| odometry_pose(o, &world_frame, &body_frame)) {
+                    Ok(None) => index.count("odometry_other_frames"),
+                    Ok(Some(Ok(pose))) => index.poses.push(pose),
+                    Ok(Some(Err(r))) => index.refuse(&r),
                     Err(e) => index.refuse(&Refusal::from(e)),
                 }
             } else if matches!(&topics.pose, PoseTopic::Tf(t) if t == topic) {
                 match TfMessage::decode(&message.data) {
                     Ok(tf) => {
-                        for t in tf
-                            .transforms
-                            .iter()
-                            .filter(|t| t.header.frame_id == world_frame && t.child_frame_id == body_frame)
-                        {
-                            match check::transform(t)
-                                .and_then(|X_WB| t.header.stamp.to_nanos().map(|s| (s, X_WB)).map_err(Refusal::from))
-                            {
+                        for pose in tf_poses(&tf, &world_frame, &body_frame) {
+                            match pose {
                                 Ok(pose) => index.poses.push(pose),
                                 Err(r) => index.refuse(&r),
                             }
@@ -351,36 +325,6 @@ impl Config {
         };
         Ok((config, Timing { camera_latency_ms: doc.camera_latency_ms, start_delay_ms: doc.start_delay_ms }))
     }
-}
-
-/// Whether the bag's camera is the camera file's: the size exactly, the intrinsics and the
-/// distortion to 1e-6 (a YAML file rounds what a driver publishes).
-fn same_camera(bag: &Camera, file: &Camera) -> Result<(), String> {
-    if (bag.width(), bag.height()) != (file.width(), file.height()) {
-        return Err(format!(
-            "{}x{} images, the file says {}x{}",
-            bag.width(),
-            bag.height(),
-            file.width(),
-            file.height()
-        ));
-    }
-    let (kb, kf) = (bag.intrinsics(), file.intrinsics());
-    for (name, b, f) in [("fx", kb.fx, kf.fx), ("fy", kb.fy, kf.fy), ("cx", kb.cx, kf.cx), ("cy", kb.cy, kf.cy)] {
-        if (b - f).abs() > 1e-6 * f.abs().max(1.0) {
-            return Err(format!("{name} {b}, the file says {f}"));
-        }
-    }
-    let (db, df) = (bag.distortion(), file.distortion());
-    if db.name() != df.name() {
-        return Err(format!("distortion {}, the file says {}", db.name(), df.name()));
-    }
-    for ((name, b), (_, f)) in db.coefficients().into_iter().zip(df.coefficients()) {
-        if (b - f).abs() > 1e-6 {
-            return Err(format!("distortion {name} {b}, the file says {f}"));
-        }
-    }
-    Ok(())
 }
 
 /// Refuses ports this source cannot serve (a bag has no ground truth to answer detections with).
@@ -488,26 +432,9 @@ impl Replay {
         let (color, depth) = (self.take(pair.color)?, self.take(pair.depth)?);
         let (w, h) = (self.config.width, self.config.height);
         // Checked when the bag was indexed; checked again, as these are the bytes read now.
-        let color = Image::decode(&color).map_err(Refusal::from)?;
-        let depth = Image::decode(&depth).map_err(Refusal::from)?;
-        let (color_encoding, depth_encoding) = (check::color(&color, w, h)?, check::depth(&depth, w, h)?);
+        let (color, color_encoding, depth, depth_encoding) = decode_pair(&color, &depth, w, h)?;
         let header = Header::new(n as u64, capture_ns, self.optical);
-        let units = f64::from(DEPTH_UNITS_PER_M);
-        // Packed rgb8 and little-endian 16UC1 rows are the loan's layout already: one copy each.
-        let packed = packed_rgb(&color, color_encoding).zip(packed_mm(&depth, depth_encoding));
-        let (mut rgb_loan, mut depth_loan) = match packed {
-            Some((rgb, mm)) => io.camera.loan_copied(header, units, rgb, mm)?,
-            None => io.camera.loan(header, units)?,
-        };
-        let valid = match packed {
-            Some((_, mm)) => mm.chunks_exact(2).filter(|d| d != &[0, 0]).count() as u64,
-            None => {
-                pixels::copy_color(&color, color_encoding, rgb_loan.payload_mut())?;
-                let px: &mut [u16] = bytemuck::try_cast_slice_mut(depth_loan.payload_mut())
-                    .map_err(|cast| StageError::DepthNotAligned { cast })?;
-                pixels::copy_depth(&depth, depth_encoding, DEPTH_UNITS_PER_M, px)?.valid
-            }
-        };
+        let (rgb_loan, depth_loan, valid) = copy_pair(io, header, (&color, color_encoding), (&depth, depth_encoding))?;
         stats.sample(Measure::DecodeMs, (clock.now_ns() - decode_start) as f64 * 1e-6);
         drop(decode);
         stats.count(Counter::ValidDepthPixels, valid);
@@ -534,17 +461,4 @@ impl Replay {
         stats.count(Counter::Frames, 1);
         Ok(Progress::Continue)
     }
-}
-
-/// An rgb8 image's pixels when its rows are packed: the loan's layout.
-fn packed_rgb<'a>(image: &Image<'a>, encoding: ColorEncoding) -> Option<&'a [u8]> {
-    let len = image.width as usize * image.height as usize * 3;
-    (encoding == ColorEncoding::Rgb8 && image.step as usize == image.width as usize * 3).then(|| &image.data[..len])
-}
-
-/// A 16UC1 image's pixels when its rows are packed little-endian millimetres: the loan's layout.
-fn packed_mm<'a>(image: &Image<'a>, encoding: DepthEncoding) -> Option<&'a [u8]> {
-    let len = image.width as usize * image.height as usize * 2;
-    (encoding == DepthEncoding::Mm16 && !image.is_bigendian && image.step as usize == image.width as usize * 2)
-        .then(|| &image.data[..len])
 }
