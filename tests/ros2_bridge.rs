@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use reachline_world::World;
 use serde_json::Value;
-use support::{every_target, repo, scratch, start_run, venv_python};
+use support::{bridge_latency_us, every_target, percentile, repo, scratch, start_run, venv_python};
 
 /// `pipelines/ros2.toml` for `frames` frames, the bridge on `domain` and waiting for its
 /// subscriber, every path absolute, in `dir`.
@@ -36,10 +36,6 @@ fn pipeline_for(dir: &Path, domain: u16, frames: u32) -> PathBuf {
     let path = dir.join("ros2.toml");
     std::fs::write(&path, pipeline).unwrap();
     path
-}
-
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
 #[test]
@@ -152,6 +148,12 @@ fn a_cyclone_dds_peer_receives_every_target_the_extrinsic_and_the_markers() {
     let mut latency_us: Vec<f64> =
         dds.iter().map(|d| (d[4].as_i64().unwrap() - d[3].as_i64().unwrap()) as f64 * 1e-3).collect();
     latency_us.sort_by(f64::total_cmp);
+    let bridge_us = bridge_latency_us(&iox, dds, offset_ns);
+    eprintln!(
+        "iceoryx2 publish -> Cyclone DDS receive (the bridge's cost): p50 {:.0} us, p99 {:.0} us",
+        percentile(&bridge_us, 0.5),
+        percentile(&bridge_us, 0.99)
+    );
     eprintln!(
         "capture -> Cyclone DDS receive: p50 {:.0} us, p99 {:.0} us over {} targets; capture -> iceoryx2 publish p50 {} us, p99 {} us; bridge receive -> DDS write p50 {} us",
         percentile(&latency_us, 0.5),

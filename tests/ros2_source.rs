@@ -25,8 +25,8 @@ use reachline_wire::Target;
 use reachline_world::World;
 use serde_json::Value;
 use support::{
-    every_target, export_tum, mount_args, repo, scratch, show, start_run, surface_errors, venv_python,
-    write_camera_json,
+    bridge_latency_us, every_target, export_tum, mount_args, percentile, repo, scratch, show, start_run,
+    surface_errors, venv_python, write_camera_json,
 };
 
 fn world_file() -> PathBuf {
@@ -60,18 +60,15 @@ fn pipeline_for(dir: &Path, domain: u16, odometry: bool) -> PathBuf {
     path
 }
 
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
-}
-
 /// One pipeline at a time: two on 2 cores would make each other's targets stale.
 static ONE_PIPELINE: Mutex<()> = Mutex::new(());
 
-/// What a live run gave: the run's summary and ingest's report, the targets on iceoryx2, what
+/// What a live run gave: the run's summary, ingest's and the bridge's reports, the targets on iceoryx2, what
 /// the Cyclone listener heard and what the publisher said.
 struct Live {
     summary: Value,
     ingest_report: Value,
+    bridge_report: Value,
     targets: Vec<Target>,
     heard: Value,
     said: Value,
@@ -144,8 +141,11 @@ fn run_live(name: &str, frames: u64, args: &[&str], odometry: bool, domain_offse
     let listener_err = listener_err.join().unwrap();
     let heard: Value =
         serde_json::from_slice(&heard.stdout).unwrap_or_else(|e| panic!("{e}: {}\n{listener_err}", show(&heard)));
-    let ingest_report =
-        serde_json::from_str(&std::fs::read_to_string(run_dir.join("stages/ingest.json")).unwrap()).unwrap();
+    let report = |stage: &str| {
+        let path = run_dir.join("stages").join(format!("{stage}.json"));
+        serde_json::from_str::<Value>(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let (ingest_report, bridge_report) = (report("ingest"), report("bridge"));
 
     // Every frame published went through, in order (a lost frame would shift every later
     // frame's number, and its targets off the surfaces), and every target reached Cyclone.
@@ -174,13 +174,13 @@ fn run_live(name: &str, frames: u64, args: &[&str], odometry: bool, domain_offse
     );
     assert!(p50 < 0.005, "p50 {p50} m");
     let _ = std::fs::remove_dir_all(&dir);
-    Live { summary, ingest_report, targets, heard, said }
+    Live { summary, ingest_report, bridge_report, targets, heard, said }
 }
 
 #[test]
 fn a_cyclone_dds_camera_and_robot_drive_the_pipeline_to_targets_on_the_world_surfaces() {
     const FRAMES: u64 = 60;
-    let Live { summary: s, ingest_report: report, heard, said, .. } =
+    let Live { summary: s, ingest_report: report, bridge_report: bridge, heard, said, targets } =
         run_live("ros2-source", FRAMES, &["--faults"], false, 1);
     let ingest = &s["stages"]["ingest"];
 
@@ -212,20 +212,22 @@ fn a_cyclone_dds_camera_and_robot_drive_the_pipeline_to_targets_on_the_world_sur
         assert!((g - w).abs() < 1e-9, "{got:?}");
     }
 
-    // The input path: the later image of a pair taken from DDS to the frame sent on shared memory.
+    // The input path (the later image of a pair taken from DDS to the frame sent on shared
+    // memory), the pipeline, and the bridge's cost (publish's send to the Cyclone receive).
     let summary = |key: &str| report["samples"][key]["summary"].clone();
-    let mut dds_us: Vec<f64> = heard["targets"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|d| (d[4].as_i64().unwrap() - d[3].as_i64().unwrap()) as f64 * 1e-3)
-        .collect();
-    dds_us.sort_by(f64::total_cmp);
+    let heard_targets = heard["targets"].as_array().unwrap();
+    let bridge_offset_ns = bridge["extra"]["stamp_offset_ns"].as_i64().expect("the bridge's clock offset");
+    let bridge_us = bridge_latency_us(&targets, heard_targets, bridge_offset_ns);
     eprintln!(
-        "input: DDS take -> shared memory {} us; capture stamp -> Cyclone receive of the target p50 {:.0} us p99 {:.0} us",
-        summary("dds_to_shm_us"),
-        percentile(&dds_us, 0.5),
-        percentile(&dds_us, 0.99),
+        "DDS take -> shared memory: p50 {} us, p99 {} us over {} frames; capture -> iceoryx2 publish p50 {} us, p99 {} us; \
+         iceoryx2 publish -> Cyclone receive p50 {:.0} us, p99 {:.0} us",
+        summary("dds_to_shm_us")["p50"],
+        summary("dds_to_shm_us")["p99"],
+        summary("dds_to_shm_us")["n"],
+        s["latency_us"]["e2e"]["p50"],
+        s["latency_us"]["e2e"]["p99"],
+        percentile(&bridge_us, 0.5),
+        percentile(&bridge_us, 0.99),
     );
     assert_eq!(summary("dds_to_shm_us")["n"].as_u64(), Some(FRAMES), "{report:#}");
 }

@@ -253,3 +253,24 @@ pub fn every_target(
         }
     })
 }
+
+/// The `q` quantile of sorted values (nearest rank).
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+/// The bridge's cost per target, µs, sorted: its send on iceoryx2 (publish's hop) to its
+/// receipt by the ROS 2 listener (`ros2_listen.py`'s `[x, y, z, stamp_ns, received_unix_ns,
+/// ..]`, in the same order), on one host's clocks through the bridge's offset `offset_ns`.
+pub fn bridge_latency_us(targets: &[reachline_wire::Target], heard: &[serde_json::Value], offset_ns: i64) -> Vec<f64> {
+    let mut us: Vec<f64> = targets
+        .iter()
+        .zip(heard)
+        .map(|(t, d)| {
+            let sent_unix = t.header.trail.last_send_ns().expect("publish's hop") + offset_ns;
+            (d[4].as_i64().unwrap() - sent_unix) as f64 * 1e-3
+        })
+        .collect();
+    us.sort_by(f64::total_cmp);
+    us
+}
