@@ -8,15 +8,16 @@
 
 mod support;
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use reachline_world::World;
 use serde_json::Value;
-use support::{bridge_latency_us, every_target, percentile, repo, scratch, start_run, venv_python};
+use support::{
+    bridge_latency_us, every_target, percentile, repo, scratch, start_ros2_listener, start_run, venv_python,
+};
 
 /// `pipelines/ros2.toml` for `frames` frames, the bridge on `domain` and waiting for its
 /// subscriber, every path absolute, in `dir`.
@@ -50,17 +51,11 @@ fn a_cyclone_dds_peer_receives_every_target_the_extrinsic_and_the_markers() {
 
     // The ROS 2 side first, as a controller would be; it asks for /reachline/target a second
     // time as transient local, which the bridge does not offer.
-    let mut peer = Command::new(&python)
-        .arg(&listen)
-        .args(["--domain", &domain.to_string(), "--namespace", "/reachline", "--mismatch", "--quiet-s", "3"])
-        .env("CYCLONEDDS_URI", format!("file://{}", cyclone.display()))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start ros2_listen.py");
-    let mut peer_err = BufReader::new(peer.stderr.take().unwrap()).lines();
-    assert!(peer_err.any(|l| l.is_ok_and(|l| l.contains("listening"))), "ros2_listen.py never listened");
-    let peer_err = std::thread::spawn(move || peer_err.map_while(Result::ok).collect::<Vec<_>>().join("\n"));
+    let (peer, peer_err) = start_ros2_listener(
+        &python,
+        &format!("file://{}", cyclone.display()),
+        &["--domain", &domain.to_string(), "--namespace", "/reachline", "--mismatch", "--quiet-s", "3"],
+    );
 
     let instance = format!("t-ros2-{}", std::process::id());
     let run_dir = dir.join("run");

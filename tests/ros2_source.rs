@@ -15,9 +15,8 @@
 mod support;
 
 use std::collections::BTreeSet;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -25,8 +24,8 @@ use reachline_wire::Target;
 use reachline_world::World;
 use serde_json::Value;
 use support::{
-    bridge_latency_us, every_target, export_tum, mount_args, percentile, repo, scratch, show, start_run,
-    surface_errors, venv_python, write_camera_json,
+    bridge_latency_us, every_target, export_tum, mount_args, percentile, repo, scratch, show, start_ros2_listener,
+    start_run, surface_errors, venv_python, write_camera_json,
 };
 
 fn world_file() -> PathBuf {
@@ -94,17 +93,11 @@ fn run_live(name: &str, frames: u64, args: &[&str], odometry: bool, domain_offse
     let _one = ONE_PIPELINE.lock().unwrap_or_else(|p| p.into_inner());
 
     // The controller's side first, listening for the bridge.
-    let mut listener = Command::new(&python)
-        .arg(tools.join("ros2_listen.py"))
-        .args(["--domain", &domain.to_string(), "--namespace", "/reachline", "--quiet-s", "4"])
-        .env("CYCLONEDDS_URI", &cyclone_uri)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start ros2_listen.py");
-    let mut listener_err = BufReader::new(listener.stderr.take().unwrap()).lines();
-    assert!(listener_err.any(|l| l.is_ok_and(|l| l.contains("listening"))), "ros2_listen.py never listened");
-    let listener_err = std::thread::spawn(move || listener_err.map_while(Result::ok).collect::<Vec<_>>().join("\n"));
+    let (listener, listener_err) = start_ros2_listener(
+        &python,
+        &cyclone_uri,
+        &["--domain", &domain.to_string(), "--namespace", "/reachline", "--quiet-s", "4"],
+    );
 
     let instance = format!("t-{name}-{}", std::process::id());
     let run_dir = dir.join("run");

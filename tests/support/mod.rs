@@ -134,35 +134,23 @@ pub fn start_run(instance: &str, out: &Path, pipeline: &Path) -> (Running, Strin
 /// Subscribes to a run's targets once the service exists and collects those of frames before
 /// `until_seq`, then lets go (so the run's files can all be removed when it ends).
 pub fn collect_targets(instance: &str, until_seq: u64) -> Vec<reachline_wire::Target> {
-    use reachline_wire::service::{TARGETS, service_name};
-    let node = reachline_wire::create_node(instance, "test_controller").expect("node");
-    let name = service_name(instance, TARGETS).unwrap();
-    let give_up = Instant::now() + Duration::from_secs(60);
-    let service = loop {
-        match node.service_builder(&name).publish_subscribe::<reachline_wire::Target>().open() {
-            Ok(s) => break s,
-            Err(e) => {
-                assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        }
-    };
-    let subscriber = service.subscriber_builder().create().expect("subscriber");
-    let mut targets = Vec::new();
-    while Instant::now() < give_up {
-        match subscriber.receive().expect("receive") {
-            Some(sample) => {
-                let t = *sample.payload();
-                t.validate().expect("a published target validates");
-                if t.header.seq >= until_seq {
-                    return targets;
+    with_targets(instance, |next| {
+        let give_up = Instant::now() + Duration::from_secs(60);
+        let mut targets = Vec::new();
+        while Instant::now() < give_up {
+            match next() {
+                Some(t) => {
+                    t.validate().expect("a published target validates");
+                    if t.header.seq >= until_seq {
+                        return targets;
+                    }
+                    targets.push(t);
                 }
-                targets.push(t);
+                None => std::thread::sleep(Duration::from_millis(2)),
             }
-            None => std::thread::sleep(Duration::from_millis(2)),
         }
-    }
-    panic!("no target of frame {until_seq} or later within 60 s ({} collected)", targets.len());
+        panic!("no target of frame {until_seq} or later within 60 s ({} collected)", targets.len());
+    })
 }
 
 /// Each target's distance to the world's surface along the ray the true camera sees it on, at
@@ -230,28 +218,37 @@ pub fn every_target(
     done: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> std::thread::JoinHandle<Vec<reachline_wire::Target>> {
     std::thread::spawn(move || {
-        let node = reachline_wire::create_node(&instance, "test_controller").expect("node");
-        let name = reachline_wire::service::service_name(&instance, reachline_wire::service::TARGETS).unwrap();
-        let give_up = Instant::now() + Duration::from_secs(60);
-        let service = loop {
-            match node.service_builder(&name).publish_subscribe::<reachline_wire::Target>().open() {
-                Ok(s) => break s,
-                Err(e) => {
-                    assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
-                    std::thread::sleep(Duration::from_millis(5));
+        with_targets(&instance, |next| {
+            let mut targets = Vec::new();
+            loop {
+                match next() {
+                    Some(t) => targets.push(t),
+                    None if done.load(std::sync::atomic::Ordering::Acquire) => return targets,
+                    None => std::thread::sleep(Duration::from_millis(1)),
                 }
             }
-        };
-        let subscriber = service.subscriber_builder().create().expect("subscriber");
-        let mut targets = Vec::new();
-        loop {
-            match subscriber.receive().expect("receive") {
-                Some(sample) => targets.push(*sample.payload()),
-                None if done.load(std::sync::atomic::Ordering::Acquire) => return targets,
-                None => std::thread::sleep(Duration::from_millis(1)),
+        })
+    })
+}
+
+/// Calls `f` with the next target of a run (`None`: none queued now), once the targets service
+/// exists (within 60 s).
+fn with_targets<R>(instance: &str, f: impl FnOnce(&dyn Fn() -> Option<reachline_wire::Target>) -> R) -> R {
+    use reachline_wire::service::{TARGETS, service_name};
+    let node = reachline_wire::create_node(instance, "test_controller").expect("node");
+    let name = service_name(instance, TARGETS).unwrap();
+    let give_up = Instant::now() + Duration::from_secs(60);
+    let service = loop {
+        match node.service_builder(&name).publish_subscribe::<reachline_wire::Target>().open() {
+            Ok(s) => break s,
+            Err(e) => {
+                assert!(Instant::now() < give_up, "the targets service never appeared: {e:?}");
+                std::thread::sleep(Duration::from_millis(5));
             }
         }
-    })
+    };
+    let subscriber = service.subscriber_builder().create().expect("subscriber");
+    f(&|| subscriber.receive().expect("receive").map(|sample| *sample.payload()))
 }
 
 /// The `q` quantile of sorted values (nearest rank).
@@ -273,4 +270,25 @@ pub fn bridge_latency_us(targets: &[reachline_wire::Target], heard: &[serde_json
         .collect();
     us.sort_by(f64::total_cmp);
     us
+}
+
+/// `tools/python/ros2_listen.py` with `args`, under `python`, with Cyclone configured by
+/// `cyclone_uri`; returns once it listens, with a thread that collects the rest of its stderr.
+pub fn start_ros2_listener(
+    python: &Path,
+    cyclone_uri: &str,
+    args: &[&str],
+) -> (std::process::Child, std::thread::JoinHandle<String>) {
+    use std::io::{BufRead, BufReader};
+    let mut listener = Command::new(python)
+        .arg(repo().join("tools/python/ros2_listen.py"))
+        .args(args)
+        .env("CYCLONEDDS_URI", cyclone_uri)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start ros2_listen.py");
+    let mut stderr = BufReader::new(listener.stderr.take().unwrap()).lines();
+    assert!(stderr.any(|l| l.is_ok_and(|l| l.contains("listening"))), "ros2_listen.py never listened");
+    (listener, std::thread::spawn(move || stderr.map_while(Result::ok).collect::<Vec<_>>().join("\n")))
 }

@@ -83,16 +83,7 @@ impl Config {
         let bad = |key: &'static str, m: String| StageError::from(ConfigError::value(path, "bridge", key, m));
         let topics = Topics::new(doc.namespace.as_deref().unwrap_or("/reachline"))
             .map_err(|e| bad("namespace", e.to_string()))?;
-        let domain_id = doc.domain_id.unwrap_or(0);
-        // ROS 2's range: DDS's port mapping leaves room for 233 domains.
-        if domain_id > 232 {
-            return Err(bad("domain_id", format!("{domain_id}: expected 0 to 232 (ROS_DOMAIN_ID)")));
-        }
-        let loopback_only = match doc.network.as_deref() {
-            None | Some("loopback") => true,
-            Some("all") => false,
-            Some(other) => return Err(bad("network", format!("{other:?}: expected \"loopback\" or \"all\""))),
-        };
+        let (domain_id, loopback_only) = network_keys(path, "bridge", doc.domain_id, doc.network.as_deref())?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let camera = reachline_camera::file::load(&dir.join(&doc.camera), None)?.camera;
         let camera_frame = doc.camera_frame.unwrap_or_else(|| "camera_optical".into());
@@ -107,6 +98,28 @@ impl Config {
         }
         Ok(Config { topics, domain_id, loopback_only, camera, camera_frame, wait_for_subscribers_ns })
     }
+}
+
+/// The `domain_id` (default 0) and `network` (`"loopback"`, the default, or `"all"`) keys of a
+/// stage on DDS, checked: the domain and whether to stay on 127.0.0.1.
+pub(crate) fn network_keys(
+    path: &Path,
+    entry: &str,
+    domain_id: Option<u16>,
+    network: Option<&str>,
+) -> Result<(u16, bool), StageError> {
+    let bad = |key: &'static str, m: String| StageError::from(ConfigError::value(path, entry, key, m));
+    let domain_id = domain_id.unwrap_or(0);
+    // ROS 2's range: DDS's port mapping leaves room for 233 domains.
+    if domain_id > 232 {
+        return Err(bad("domain_id", format!("{domain_id}: expected 0 to 232 (ROS_DOMAIN_ID)")));
+    }
+    let loopback_only = match network {
+        None | Some("loopback") => true,
+        Some("all") => false,
+        Some(other) => return Err(bad("network", format!("{other:?}: expected \"loopback\" or \"all\""))),
+    };
+    Ok((domain_id, loopback_only))
 }
 
 #[cfg(feature = "dds")]

@@ -136,15 +136,8 @@ impl Config {
                 return Err(bad("image_qos", format!("{other:?}: expected \"sensor_data\" or \"reliable\"")));
             }
         };
-        let domain_id = doc.domain_id.unwrap_or(0);
-        if domain_id > 232 {
-            return Err(bad("domain_id", format!("{domain_id}: expected 0 to 232 (ROS_DOMAIN_ID)")));
-        }
-        let loopback_only = match doc.network.as_deref() {
-            None | Some("loopback") => true,
-            Some("all") => false,
-            Some(other) => return Err(bad("network", format!("{other:?}: expected \"loopback\" or \"all\""))),
-        };
+        let (domain_id, loopback_only) =
+            crate::bridge::network_keys(path, "ingest", doc.domain_id, doc.network.as_deref())?;
         let end_after_idle_ns = Some(ms("end_after_idle_ms", doc.end_after_idle_ms, 0.0)?).filter(|&ns| ns > 0);
         let max_age_ns = ms("max_age_ms", doc.max_age_ms, 1000.0)?;
         if max_age_ns == 0 {
