@@ -4,7 +4,6 @@
 //! domain of the test's own. Every target the pipeline published arrives as a PoseStamped at
 //! exactly its position; `/tf_static` carries the configured extrinsic; the markers carry every
 //! verdict under its reason; a subscriber asking for a QoS the bridge does not offer is reported.
-#![allow(non_snake_case)] // monogram names (X_BC) are the point
 
 mod support;
 
@@ -16,7 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use reachline_world::World;
 use serde_json::Value;
 use support::{
-    bridge_latency_us, every_target, percentile, repo, scratch, start_ros2_listener, start_run, venv_python,
+    assert_extrinsic_on_tf_static, bridge_latency_us, every_target, percentile, repo, scratch, start_ros2_listener,
+    start_run, venv_python,
 };
 
 /// `pipelines/ros2.toml` for `frames` frames, the bridge on `domain` and waiting for its
@@ -98,24 +98,7 @@ fn a_cyclone_dds_peer_receives_every_target_the_extrinsic_and_the_markers() {
 
     // The extrinsic the pipeline serves, on /tf_static (a transient-local late joiner gets it).
     let world = World::load(&repo().join("config/worlds/default.toml")).unwrap();
-    let X_BC = *world.X_BC_configured().isometry();
-    let tf_static = said["tf_static"].as_array().unwrap();
-    assert!(!tf_static.is_empty(), "{said:#}");
-    let e = &tf_static[0];
-    assert_eq!((e["parent"].as_str(), e["child"].as_str()), (Some("base_link"), Some("camera_optical")), "{e}");
-    let t = X_BC.translation.vector;
-    let q = X_BC.rotation.quaternion();
-    let got: Vec<f64> = e["translation"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .chain(e["rotation_xyzw"].as_array().unwrap())
-        .map(|v| v.as_f64().unwrap())
-        .collect();
-    let want = [t.x, t.y, t.z, q.i, q.j, q.k, q.w];
-    for (g, w) in got.iter().zip(want) {
-        assert!((g - w).abs() < 1e-9, "{got:?} vs {want:?}");
-    }
+    assert_extrinsic_on_tf_static(&said, &world);
 
     // Every verdict as a sphere and its label, under its reason.
     let markers = said["markers"].as_object().unwrap();

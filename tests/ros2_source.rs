@@ -10,7 +10,6 @@
 //! Every frame published goes through in order; the targets lie on the world's surfaces to the
 //! TUM test's accuracy; `/tf_static` carries the configured extrinsic; each bad message is
 //! refused under its reason and nothing else is.
-#![allow(non_snake_case)] // monogram names (X_BC) are the point
 
 mod support;
 
@@ -24,8 +23,8 @@ use reachline_wire::Target;
 use reachline_world::World;
 use serde_json::Value;
 use support::{
-    bridge_latency_us, every_target, export_tum, mount_args, percentile, repo, scratch, show, start_ros2_listener,
-    start_run, surface_errors, venv_python, write_camera_json,
+    assert_extrinsic_on_tf_static, bridge_latency_us, every_target, export_tum, mount_args, percentile, repo, scratch,
+    show, start_ros2_listener, start_run, surface_errors, venv_python, write_camera_json,
 };
 
 fn world_file() -> PathBuf {
@@ -186,24 +185,8 @@ fn a_cyclone_dds_camera_and_robot_drive_the_pipeline_to_targets_on_the_world_sur
     }
     assert_eq!(refused.as_object().map_or(0, |r| r.len()), faults.len(), "{refused:#}");
 
-    // Back out: /tf_static carries the extrinsic.
-    let world = World::load(&world_file()).unwrap();
-    let X_BC = *world.X_BC_configured().isometry();
-    // The publisher's own /tf_static (its driver's optical frame) is there too.
-    let tf_static = heard["tf_static"].as_array().unwrap();
-    let e = tf_static.iter().find(|e| e["child"] == "camera_optical").unwrap_or_else(|| panic!("{heard:#}"));
-    assert_eq!(e["parent"], "base_link", "{e}");
-    let got: Vec<f64> = e["translation"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .chain(e["rotation_xyzw"].as_array().unwrap())
-        .map(|v| v.as_f64().unwrap())
-        .collect();
-    let (t, q) = (X_BC.translation.vector, X_BC.rotation.quaternion());
-    for (g, w) in got.iter().zip([t.x, t.y, t.z, q.i, q.j, q.k, q.w]) {
-        assert!((g - w).abs() < 1e-9, "{got:?}");
-    }
+    // Back out: /tf_static carries the extrinsic (beside the publisher's own optical frame).
+    assert_extrinsic_on_tf_static(&heard, &World::load(&world_file()).unwrap());
 
     // The input path (the later image of a pair taken from DDS to the frame sent on shared
     // memory), the pipeline, and the bridge's cost (publish's send to the Cyclone receive).

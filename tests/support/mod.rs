@@ -292,3 +292,24 @@ pub fn start_ros2_listener(
     assert!(stderr.any(|l| l.is_ok_and(|l| l.contains("listening"))), "ros2_listen.py never listened");
     (listener, std::thread::spawn(move || stderr.map_while(Result::ok).collect::<Vec<_>>().join("\n")))
 }
+
+/// Checks that the listener's `/tf_static` (`ros2_listen.py`'s `tf_static`) holds `base_link →
+/// camera_optical` at the world's configured extrinsic `X_BC`, to 1e-9.
+pub fn assert_extrinsic_on_tf_static(heard: &serde_json::Value, world: &reachline_world::World) {
+    let tf_static = heard["tf_static"].as_array().unwrap();
+    let e = tf_static.iter().find(|e| e["child"] == "camera_optical").unwrap_or_else(|| panic!("{heard:#}"));
+    assert_eq!(e["parent"], "base_link", "{e}");
+    let got: Vec<f64> = e["translation"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(e["rotation_xyzw"].as_array().unwrap())
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let X_BC = *world.X_BC_configured().isometry();
+    let (t, q) = (X_BC.translation.vector, X_BC.rotation.quaternion());
+    let want = [t.x, t.y, t.z, q.i, q.j, q.k, q.w];
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() < 1e-9, "{got:?} vs {want:?}");
+    }
+}
