@@ -15,6 +15,7 @@
 //! `tracing` spans (`reachline-trace`) into `trace/<stage>.json`, merged into one Chrome/Perfetto
 //! trace, `trace.json`, in the pipeline's stage order.
 
+mod outside;
 mod process;
 pub mod summary;
 

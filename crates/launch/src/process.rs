@@ -17,6 +17,7 @@ use reachline_runtime::live;
 use reachline_summary::{Summary, Trace};
 use reachline_wire::service;
 
+use crate::outside::OutsideWatch;
 use crate::summary::{self, StageExit};
 use crate::{LaunchError, RunOptions, is_source};
 
@@ -24,6 +25,8 @@ const READY_TIMEOUT: Duration = Duration::from_secs(30);
 const DRAIN_TIMEOUT: Duration = Duration::from_secs(15);
 const TERM_TIMEOUT: Duration = Duration::from_secs(5);
 const TICK: Duration = Duration::from_millis(50);
+/// How long processes outside the pipeline have to leave once its stages are gone.
+const OUTSIDE_LEAVE: Duration = Duration::from_secs(2);
 
 struct Running {
     spec: StageSpec,
@@ -241,6 +244,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
             b.hold_service(&node, &instance, if open { b.qos().publishers } else { service::CLOSED_PUBLISHERS })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let mut outside = OutsideWatch::open(pipeline, &node, &instance)?;
     let launch = Launch { pipeline, options, instance: &instance, frames, tx, node };
     let mut running: Vec<Running> = Vec::new();
     let order: Vec<&StageSpec> = pipeline
@@ -298,6 +302,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     loop {
         reap(&mut running);
         heard(&rx, &mut running);
+        outside.hear(ran_from);
         if rss_at.elapsed() >= RSS_EVERY {
             rss_at = Instant::now();
             for r in running.iter_mut().filter(|r| r.exit.is_none() && r.ready) {
@@ -336,7 +341,10 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
         }
         std::thread::sleep(TICK);
     }
-    // Drain: every stage ends once its inputs have; then SIGTERM, then SIGKILL.
+    // Drain: every stage ends once its inputs have (the launcher ends the streams of outside
+    // producers that do not); then SIGTERM, then SIGKILL.
+    let sources_ended = Instant::now();
+    outside.end_streams(ran_from, sources_ended, TICK);
     wait_all(&mut running, DRAIN_TIMEOUT);
     if running.iter().any(|r| r.exit.is_none()) {
         signal_all(&running, Signal::Terminate, |r| r.exit.is_none());
@@ -348,6 +356,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     }
     // Every stage process is gone: read what each incarnation counted, then let go of the
     // launcher's own iceoryx2 resources before removing what iceoryx2 keeps.
+    let heard = outside.report(ran_from, sources_ended);
+    drop(outside);
     let traffic: Vec<Vec<live::Counts>> =
         running.iter().map(|r| r.boards.iter().map(live::Board::read).collect()).collect::<Result<_, _>>()?;
     for r in &mut running {
@@ -355,6 +365,9 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     }
     drop(held);
     drop(launch);
+    if !pipeline.external_inputs.is_empty() {
+        wait_for_outside_nodes(&instance, OUTSIDE_LEAVE)?;
+    }
     service::remove_instance_leftovers(&instance)?;
     let left = service::instance_files(&instance)?;
     let exits: Vec<StageExit> = running
@@ -375,6 +388,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
         })
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
+    summary.outside_producers = summary::outside_producers(heard, &summary.boundaries);
     if options.trace {
         summary.trace = Some(merge_traces(pipeline, options));
     }
@@ -573,6 +587,14 @@ fn signal_all(running: &[Running], signal: Signal, which: impl Fn(&Running) -> b
 }
 
 fn refuse_if_running(instance: &str) -> Result<(), LaunchError> {
+    match live_node(instance)? {
+        Some(node) => Err(LaunchError::Busy { instance: instance.to_string(), node }),
+        None => Ok(()),
+    }
+}
+
+/// The name of a live node of `instance`, if any is alive.
+fn live_node(instance: &str) -> Result<Option<String>, LaunchError> {
     let config = reachline_wire::instance_config(instance)?;
     let mut alive = None;
     Node::<ipc::Service>::list(&config, |state| {
@@ -583,8 +605,22 @@ fn refuse_if_running(instance: &str) -> Result<(), LaunchError> {
         CallbackProgression::Continue
     })
     .map_err(|e| reachline_wire::TransportError::new(format!("list the nodes of {instance}"), e))?;
-    match alive {
-        Some(node) => Err(LaunchError::Busy { instance: instance.to_string(), node }),
-        None => Ok(()),
+    Ok(alive)
+}
+
+/// Once every stage is gone: gives the processes outside the pipeline (an external detector
+/// leaving after its end of stream) `timeout` to drop their nodes, so that their files are
+/// not counted as the run's leftovers. One still alive after it is named on stderr.
+fn wait_for_outside_nodes(instance: &str, timeout: Duration) -> Result<(), LaunchError> {
+    let start = Instant::now();
+    while let Some(node) = live_node(instance)? {
+        if start.elapsed() >= timeout {
+            eprintln!(
+                "reachline run: node {node} of instance {instance} is still alive (a process outside the pipeline)"
+            );
+            break;
+        }
+        std::thread::sleep(TICK);
     }
+    Ok(())
 }

@@ -14,8 +14,8 @@ use reachline_runtime::live::{self, Flow};
 use reachline_runtime::metric::{Counter, Group};
 pub use reachline_summary::Summary;
 use reachline_summary::{
-    Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, Percentiles, Recording,
-    Rss, Scheduling, StageCounts, StageExitSummary,
+    Accuracy, BoundaryTraffic, Calibration, ConsumerTraffic, CpuSeconds, Extrinsic, Latency, OutsideProducer,
+    Percentiles, Recording, Rss, Scheduling, StageCounts, StageExitSummary,
 };
 use reachline_wire::BoundaryId;
 use serde_json::Value;
@@ -150,6 +150,7 @@ pub fn build(
         },
         calibration: calibration(ingest, refine),
         recording,
+        outside_producers: BTreeMap::new(),
         boundaries: traffic,
         stage_exits,
         stages,
@@ -211,6 +212,35 @@ fn boundaries(
     out
 }
 
+/// What the launcher heard of each boundary only outside producers publish, with what its
+/// consumers received and how many of the messages it answers went unanswered.
+pub fn outside_producers(
+    heard: Vec<(BoundaryId, OutsideProducer)>,
+    traffic: &BTreeMap<String, BoundaryTraffic>,
+) -> BTreeMap<String, OutsideProducer> {
+    heard
+        .into_iter()
+        .map(|(boundary, mut p)| {
+            if let Some(t) = traffic.get(boundary.name()) {
+                p.received = t.consumers.values().map(|c| c.received).max().unwrap_or(0);
+                p.publishers_seen = t.publishers_seen;
+            }
+            // The kind that would produce it inside the pipeline, and the input it answers.
+            let answers = Kind::ALL
+                .iter()
+                .filter(|k| k.ports().outputs.iter().any(|o| o.boundary == boundary))
+                .flat_map(|k| k.ports().inputs.iter().filter(|i| i.required))
+                .map(|i| i.boundary.name())
+                .find(|name| traffic.get(*name).is_some_and(|t| !t.producers.is_empty()));
+            if let Some(name) = answers {
+                p.unanswered = Some(traffic[name].sent.saturating_sub(p.received));
+                p.answers = Some(name.to_string());
+            }
+            (boundary.name().to_string(), p)
+        })
+        .collect()
+}
+
 /// Whether `boundary` is one of `ports` (by name, as the stages' reports count them).
 fn on(ports: &[impl std::fmt::Display], boundary: &str) -> bool {
     ports.iter().any(|b| b.to_string() == boundary)
@@ -265,6 +295,25 @@ fn calibration(ingest: Option<&Value>, refine: Option<&Value>) -> Option<Calibra
     Some(Calibration { extrinsics })
 }
 
+/// One outside producer's line of the table: whether it joined, what it missed, how long it was
+/// silent and who ended its stream.
+fn outside_line(p: &OutsideProducer) -> String {
+    let Some(first) = p.first_heard_s else {
+        return format!("nobody joined (stream ended by {})", p.ended_by.as_str());
+    };
+    let missed = match (&p.answers, p.unanswered) {
+        (Some(of), Some(n)) => format!(", {n} {of} unanswered"),
+        _ => String::new(),
+    };
+    format!(
+        "{} received from {} publishers{missed}; first heard at {first:.1} s, longest silence {:.1} s; stream ended by {}",
+        p.received,
+        p.publishers_seen,
+        p.longest_silence_s,
+        p.ended_by.as_str()
+    )
+}
+
 /// The short table `reachline run` prints.
 pub fn table(summary: &Summary) -> String {
     let mut out = String::new();
@@ -294,6 +343,9 @@ pub fn table(summary: &Summary) -> String {
         .collect();
     if !open.is_empty() {
         out += &format!("open to outside producers: {}\n", open.join(", "));
+    }
+    for (name, p) in &summary.outside_producers {
+        out += &format!("{name} from outside: {}\n", outside_line(p));
     }
     let acc = &summary.accuracy.world_error_m;
     if acc.n > 0 {

@@ -17,6 +17,18 @@ pub enum RuntimeError {
         /// An output (else an input).
         output: bool,
     },
+    /// A process joining from outside found no running pipeline.
+    #[error(
+        "no pipeline {instance:?} after {timeout:?}: service {boundary} does not exist (is `reachline run` running with --instance {instance}?)"
+    )]
+    NoPipeline {
+        /// The instance looked for.
+        instance: String,
+        /// The boundary whose service was missing.
+        boundary: BoundaryId,
+        /// How long it looked.
+        timeout: core::time::Duration,
+    },
 }
 
 fn direction(output: &bool) -> &'static str {

@@ -118,6 +118,27 @@ impl Ports {
         })
     }
 
+    /// [`Ports::new`] for a process that joins a running pipeline from outside (an external
+    /// detector): waits, up to `timeout`, until every one of `boundaries` exists (the launcher
+    /// creates them, with the publishers the pipeline file allows) before it creates its node.
+    pub fn join(
+        instance: &str,
+        name: &str,
+        boundaries: &[BoundaryId],
+        timeout: Duration,
+    ) -> Result<Ports, RuntimeError> {
+        let start = std::time::Instant::now();
+        for &boundary in boundaries {
+            while !reachline_wire::service::boundary_exists(instance, boundary)? {
+                if start.elapsed() >= timeout || iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+                    return Err(RuntimeError::NoPipeline { instance: instance.to_string(), boundary, timeout });
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+        Ports::new(instance, name)
+    }
+
     /// The ports of incarnation `incarnation` of the pipeline stage `spec`: it may open only the
     /// boundaries its entry lists, and counts its traffic in the launcher's blackboard too.
     pub fn for_stage(instance: &str, spec: &StageSpec, incarnation: u32) -> Result<Ports, RuntimeError> {

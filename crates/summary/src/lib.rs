@@ -64,6 +64,10 @@ pub struct Summary {
     pub recording: Option<Recording>,
     /// Every boundary's traffic, by boundary name.
     pub boundaries: BTreeMap<String, BoundaryTraffic>,
+    /// The boundaries only producers outside the pipeline publish (an external detector), by
+    /// boundary name: what the launcher heard of them (empty for most pipelines).
+    #[serde(default)]
+    pub outside_producers: BTreeMap<String, OutsideProducer>,
     /// How each stage's last process ended, by stage name.
     pub stage_exits: BTreeMap<String, StageExitSummary>,
     /// Each stage's counters as its report gave them, by stage name (stages that wrote one).
@@ -186,6 +190,57 @@ pub struct Recording {
     pub lost: BTreeMap<String, u64>,
     /// MCAP chunks written.
     pub chunks: u64,
+}
+
+/// A boundary that only producers outside the pipeline publish (listed in `external_inputs`,
+/// produced by none of its stages): when the launcher heard them, and who ended the stream.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutsideProducer {
+    /// When the first send was heard, s after every stage was ready (`None`: nobody joined).
+    pub first_heard_s: Option<f64>,
+    /// When the last send was heard, s after every stage was ready.
+    pub last_heard_s: Option<f64>,
+    /// The longest time without a send, from the start to the sources' end (a producer that
+    /// died early, or stalled, shows here), s; to within the launcher's 50 ms tick.
+    pub longest_silence_s: f64,
+    /// Who ended the stream: `producer` (it sent its end of stream), `launcher` (it did not
+    /// within the grace after the sources ended, so the launcher did), `nobody` (the run failed first).
+    pub ended_by: EndedBy,
+    /// Messages the consumer that received the most got from outside.
+    pub received: u64,
+    /// The boundary each message answers (the input of the stage kind that would produce it
+    /// inside the pipeline: `frames` for `detections`), when the pipeline has it.
+    pub answers: Option<String>,
+    /// Messages of that boundary its producers sent less `received`: the frames the outside
+    /// producer missed (skipped for newer ones, answered too late to matter, or never seen).
+    pub unanswered: Option<u64>,
+    /// Publishers the consumers received samples from (each process's publisher once).
+    pub publishers_seen: u64,
+}
+
+/// Who ended an outside producer's stream ([`OutsideProducer::ended_by`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndedBy {
+    /// The producer sent its end of stream.
+    Producer,
+    /// It did not within the grace after the sources ended, so the launcher did.
+    Launcher,
+    /// Nobody: the run failed before the drain.
+    #[default]
+    Nobody,
+}
+
+impl EndedBy {
+    /// The name in `summary.json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EndedBy::Producer => "producer",
+            EndedBy::Launcher => "launcher",
+            EndedBy::Nobody => "nobody",
+        }
+    }
 }
 
 /// One boundary's traffic: what its producers sent and what each consumer made of it.
@@ -395,6 +450,21 @@ mod tests {
                         .collect(),
                     exact: true,
                     open_to_outside: false,
+                    publishers_seen: 1,
+                },
+            )]
+            .into_iter()
+            .collect(),
+            outside_producers: [(
+                DETECTIONS.name().to_string(),
+                OutsideProducer {
+                    first_heard_s: Some(0.9),
+                    last_heard_s: Some(5.4),
+                    longest_silence_s: 0.2,
+                    ended_by: EndedBy::Producer,
+                    received: 132,
+                    answers: Some(FRAMES.name().into()),
+                    unanswered: Some(18),
                     publishers_seen: 1,
                 },
             )]

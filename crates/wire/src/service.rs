@@ -217,6 +217,19 @@ pub fn open_message_service_raw<T: Debug + ZeroCopySend>(
         .map_err(|e| TransportError::new(format!("open message service {name}"), e))
 }
 
+/// Whether pipeline `instance` has the publish-subscribe service of `boundary` yet: a process
+/// outside the pipeline (an external detector) creates no node before it does, since the
+/// launcher refuses to start beside a live node of its instance and creates every service
+/// itself, with the publishers the pipeline file allows.
+pub fn boundary_exists(instance: &str, boundary: impl Into<BoundaryId>) -> Result<bool, TransportError> {
+    use iceoryx2::prelude::MessagingPattern;
+    use iceoryx2::service::Service;
+    let boundary = boundary.into();
+    let name = service_name(instance, boundary)?;
+    ipc::Service::does_exist(&name, &instance_config(instance)?, MessagingPattern::PublishSubscribe)
+        .map_err(|e| TransportError::new(format!("look for service {name}"), e))
+}
+
 /// Opens (or creates) the event service at `boundary`, whose listener wakes the subscribers of the
 /// publish-subscribe service of the same name: a publisher notifies after each send.
 pub fn open_event_service(

@@ -12,6 +12,7 @@ use iceoryx2::port::subscriber::SubscriberCreateError;
 use iceoryx2::port::writer::WriterCreateError;
 use iceoryx2::port::{LoanError, ReceiveError, SendError};
 use iceoryx2::prelude::SemanticStringError;
+use iceoryx2::service::ServiceDetailsError;
 use iceoryx2::service::builder::blackboard::{BlackboardCreateError, BlackboardOpenError};
 use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError};
@@ -124,6 +125,8 @@ causes! {
     NodeCreate(NodeCreationFailure),
     /// The nodes of an instance could not be listed.
     NodeList(NodeListFailure),
+    /// Whether a service exists could not be found out.
+    ServiceDetails(ServiceDetailsError),
     /// A dead node's resources could not be removed.
     NodeCleanup(NodeCleanupFailure),
     /// A publish-subscribe service could not be opened or created.
