@@ -174,23 +174,32 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         // ros2.toml's bridge and ros2_live.toml's source need the `dds` feature; without it,
         // validate says so.
         .filter(|p| cfg!(feature = "dds") || !(p.ends_with("ros2.toml") || p.ends_with("ros2_live.toml")))
+        // gstreamer.toml's webcam needs the `gstreamer` feature and v4l2src (GStreamer's
+        // plugins-good): tests/gstreamer.rs validates it where it can; without the feature,
+        // validate says so.
+        .filter(|p| !p.ends_with("gstreamer.toml"))
         .collect();
     shipped.sort();
     assert!(shipped.len() >= 2, "{shipped:?}");
     let out = Command::new(env!("CARGO_BIN_EXE_reachline")).arg("validate").args(&shipped).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
     assert_eq!(String::from_utf8_lossy(&out.stdout).matches(": ok").count(), shipped.len());
-    if !cfg!(feature = "dds") {
-        for (pipeline, what) in
-            [("ros2.toml", "the bridge stage"), ("ros2_live.toml", "the ingest (source = \"ros2\") stage")]
-        {
+    // Each with the feature it needs, and whether this build has it.
+    let needs = [
+        ("ros2.toml", "the bridge stage", "dds", cfg!(feature = "dds")),
+        ("ros2_live.toml", "the ingest (source = \"ros2\") stage", "dds", cfg!(feature = "dds")),
+        ("gstreamer.toml", "the ingest (source = \"gstreamer\") stage", "gstreamer", cfg!(feature = "gstreamer")),
+    ];
+    for (pipeline, what, feature, built) in needs {
+        if !built {
             let out = Command::new(env!("CARGO_BIN_EXE_reachline"))
                 .arg("validate")
                 .arg(root().join("pipelines").join(pipeline))
                 .output()
                 .unwrap();
             let text = String::from_utf8_lossy(&out.stdout);
-            assert!(!out.status.success() && text.contains(what) && text.contains("--features dds"), "{text}");
+            let build = format!("--features {feature}");
+            assert!(!out.status.success() && text.contains(what) && text.contains(&build), "{text}");
         }
     }
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bad-pipelines");

@@ -37,7 +37,12 @@ struct Watched {
     last: Option<Instant>,
     longest_silence: Duration,
     ended: Option<EndedBy>,
+    /// Said on stderr that the producer went silent (once per silence).
+    said_silent: bool,
 }
+
+/// A producer silent this long while the run goes on is said to be absent, on stderr.
+pub const SILENCE_SAID: Duration = Duration::from_secs(1);
 
 impl OutsideWatch {
     /// Listens on each boundary of `pipeline` open to outside producers that none of its stages
@@ -66,14 +71,17 @@ impl OutsideWatch {
                 last: None,
                 longest_silence: Duration::ZERO,
                 ended: None,
+                said_silent: false,
             });
         }
         Ok(OutsideWatch { watched })
     }
 
     /// Takes the notifications that came since the last call (the launcher's tick: a send's
-    /// time is known to within it). `since` is when the run began, the start of a first silence.
-    pub(crate) fn hear(&mut self, since: Instant) {
+    /// time is known to within it). `since` is when the run began, the start of a first silence;
+    /// with `say`, a producer that goes silent for [`SILENCE_SAID`] (and one that comes back) is
+    /// said on stderr.
+    pub(crate) fn hear(&mut self, since: Instant, say: bool) {
         let now = Instant::now();
         for w in &mut self.watched {
             let (mut data, mut end) = (false, false);
@@ -83,9 +91,22 @@ impl OutsideWatch {
                 end |= event.id.as_value() == END_OF_STREAM;
             });
             if data {
-                w.longest_silence = w.longest_silence.max(now - w.last.unwrap_or(since));
+                let silence = now - w.last.unwrap_or(since);
+                if w.said_silent && say {
+                    eprintln!(
+                        "reachline run: {} heard from outside again after {:.1} s",
+                        w.boundary,
+                        silence.as_secs_f64()
+                    );
+                }
+                w.said_silent = false;
+                w.longest_silence = w.longest_silence.max(silence);
                 w.first.get_or_insert(now);
                 w.last = Some(now);
+            } else if say && !w.said_silent && w.ended.is_none() && now - w.last.unwrap_or(since) >= SILENCE_SAID {
+                w.said_silent = true;
+                let who = if w.first.is_some() { "its outside producer stalled or died" } else { "nobody has joined" };
+                eprintln!("reachline run: nothing on {} for {:.1} s ({who})", w.boundary, SILENCE_SAID.as_secs_f64());
             }
             if end && w.ended.is_none() {
                 w.ended = Some(EndedBy::Producer);
@@ -98,7 +119,7 @@ impl OutsideWatch {
     pub(crate) fn end_streams(&mut self, since: Instant, sources_ended: Instant, tick: Duration) {
         while self.watched.iter().any(|w| w.ended.is_none()) && sources_ended.elapsed() < END_GRACE {
             std::thread::sleep(tick);
-            self.hear(since);
+            self.hear(since, false);
         }
         for w in self.watched.iter_mut().filter(|w| w.ended.is_none()) {
             match w.notifier.notify_with_custom_event_id(EventId::new(END_OF_STREAM)) {

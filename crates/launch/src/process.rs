@@ -302,7 +302,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     loop {
         reap(&mut running);
         heard(&rx, &mut running);
-        outside.hear(ran_from);
+        outside.hear(ran_from, options.verbose && !stop_sent);
         if rss_at.elapsed() >= RSS_EVERY {
             rss_at = Instant::now();
             for r in running.iter_mut().filter(|r| r.exit.is_none() && r.ready) {

@@ -136,7 +136,9 @@ pub fn build(
             .map(|e| e.counted().then(|| e.total(BoundaryId::Points, Flow::Sent)))
             .sum::<Option<u64>>()
             .unwrap_or_else(|| counter(backproject, Counter::Frames)),
-        detections: counter(detect, Counter::Detections),
+        // The built-in detector's own count; without one (an outside detector), what reached
+        // backproject.
+        detections: counter(detect.or(backproject), Counter::Detections),
         targets_published: counter(publish, Counter::Published),
         rejected: labels(publish, "rejected"),
         accuracy: Accuracy { world_error_m: series(publish, "world_error_m"), by_extrinsic: by.by_extrinsic },

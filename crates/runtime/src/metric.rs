@@ -43,6 +43,7 @@ names! {
         ExtrinsicSent = "extrinsic_sent",
         ExtrinsicUpdates = "extrinsic_updates",
         Frames = "frames",
+        FramesBeforeStart = "frames_before_start",
         FramesWithoutDepth = "frames_without_depth",
         LateFrames = "late_frames",
         Observations = "observations",
@@ -103,6 +104,8 @@ names! {
     /// A series of one value a message, measured on its own.
     Measure {
         BridgeUs = "bridge_us",
+        BufferCopyUs = "buffer_copy_us",
+        CaptureToDeliveryUs = "capture_to_delivery_us",
         CopyAheadMs = "copy_ahead_ms",
         DdsToShmUs = "dds_to_shm_us",
         DecodeMs = "decode_ms",

@@ -288,6 +288,8 @@ fn place_and_send(
     points.header.trail.push_woken_hop(StageId::BACKPROJECT, w.woke_ns, start_ns, clock.now_ns())?;
     io.points_out.send(points)?;
     stats.count(Counter::Frames, 1);
+    // What the detector found, counted where it arrives: an outside detector has no report.
+    stats.count(Counter::Detections, u64::from(w.detections.count));
     Ok(())
 }
 

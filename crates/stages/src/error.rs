@@ -42,6 +42,10 @@ pub enum StageError {
     #[cfg(feature = "dds")]
     #[error(transparent)]
     Dds(#[from] reachline_bridge::dds::DdsError),
+    /// The GStreamer source's pipeline failed (an element's error, caps the camera file asked
+    /// for that it cannot produce, no first frame).
+    #[error(transparent)]
+    Gstreamer(#[from] crate::ingest::gstreamer::GstError),
     /// A ROS 2 bag could not be read.
     #[error(transparent)]
     Bag(#[from] reachline_ros2::bag::BagError),

@@ -47,7 +47,7 @@ pub struct Summary {
     /// Frames backproject turned into points: the points messages its processes sent, all
     /// incarnations together.
     pub frames_processed: u64,
-    /// Detections the detector published.
+    /// Detections the detector published (an outside detector's: those backproject received).
     pub detections: u64,
     /// Reachable, fresh targets sent to controllers.
     pub targets_published: u64,

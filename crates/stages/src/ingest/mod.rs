@@ -8,6 +8,8 @@
 //!   replayed at its recorded pace.
 //! - `ros2` ([`ros2`], `--features dds`): a live ROS 2 camera driver and robot, subscribed
 //!   over DDS.
+//! - `gstreamer` ([`gstreamer`], `--features gstreamer`): any GStreamer pipeline (a webcam, a
+//!   file, a stream) as the camera, its frames pulled from appsinks, the body fixed.
 //! - `mcap` ([`mcap`]): a run's own recording, played back on its recorded clock
 //!   (`reachline replay`).
 //!
@@ -18,11 +20,12 @@
 //! Config (`config/stages/ingest.toml`; the source's own keys are in its module):
 //!
 //! ```toml
-//! source = "synthetic"               # or "tum", "rosbag", "ros2", "mcap"
+//! source = "synthetic"               # or "tum", "rosbag", "ros2", "gstreamer", "mcap"
 //! camera_latency_ms = 8.0            # capture to delivery, >= 0
 //! start_delay_ms = 200.0             # from ready to the first capture (lets subscribers connect)
 //! ```
 
+pub mod gstreamer;
 pub mod mcap;
 // The ros2 source's (`dds`); its tests run in every build.
 #[cfg_attr(not(feature = "dds"), allow(dead_code))]
@@ -74,6 +77,8 @@ pub enum Source {
     Rosbag(Box<rosbag::Config>),
     /// A live ROS 2 camera over DDS.
     Ros2(Box<ros2::Config>),
+    /// A GStreamer pipeline.
+    Gstreamer(Box<gstreamer::Config>),
     /// A run's MCAP recording (`reachline replay`).
     Mcap(Box<mcap::Config>),
 }
@@ -123,12 +128,18 @@ impl Config {
                 let (c, t) = ros2::Config::load(path, &text)?;
                 (Source::Ros2(Box::new(c)), t, 0.0)
             }
+            Some("gstreamer") => {
+                let (c, t) = gstreamer::Config::load(path, &text)?;
+                (Source::Gstreamer(Box::new(c)), t, 0.0)
+            }
             Some("mcap") => {
                 let (c, t) = mcap::Config::load(path, &text)?;
                 (Source::Mcap(Box::new(c)), t, 0.0)
             }
             other => {
-                let m = format!("{other:?}: expected \"synthetic\", \"tum\", \"rosbag\", \"ros2\" or \"mcap\"");
+                let m = format!(
+                    "{other:?}: expected \"synthetic\", \"tum\", \"rosbag\", \"ros2\", \"gstreamer\" or \"mcap\""
+                );
                 return Err(ConfigError::value(path, "ingest", "source", m).into());
             }
         };
@@ -155,6 +166,10 @@ impl Source {
             Source::Ros2(r) => {
                 (r.frame_size(), format!("the camera file {} the ros2 source checks against", r.camera_file.display()))
             }
+            Source::Gstreamer(g) => (
+                g.frame_size(),
+                format!("the camera file {} the gstreamer source asks its pipeline for", g.camera_file.display()),
+            ),
             Source::Mcap(m) => ((m.plan.width, m.plan.height), format!("the frames recorded in {}", m.file.display())),
         }
     }
@@ -170,6 +185,8 @@ pub enum Ingest {
     Rosbag(Box<rosbag::Replay>),
     /// A live ROS 2 camera.
     Ros2(Box<ros2::Live>),
+    /// A GStreamer pipeline, playing.
+    Gstreamer(Box<gstreamer::Live>),
     /// A run's recording, replayed.
     Mcap(Box<mcap::Replay>),
 }
@@ -206,6 +223,7 @@ impl Checks for Ingest {
             Source::Tum(_) => tum::check_ports(spec)?,
             Source::Rosbag(_) => rosbag::check_ports(spec)?,
             Source::Ros2(_) => ros2::check_ports(spec)?,
+            Source::Gstreamer(_) => gstreamer::check_ports(spec)?,
             Source::Mcap(m) => mcap::check_ports(spec, &m.plan)?,
             Source::Synthetic(_) => {}
         }
@@ -242,6 +260,10 @@ impl Stage for Ingest {
                 let (live, io) = ros2::Live::open(*r, ports, cx, stats)?;
                 (Ingest::Ros2(Box::new(live)), io)
             }
+            Source::Gstreamer(g) => {
+                let (live, io) = gstreamer::Live::open(*g, config.start_delay_ns, ports, cx, stats)?;
+                (Ingest::Gstreamer(Box::new(live)), io)
+            }
             Source::Mcap(m) => {
                 let (replay, io) = mcap::Replay::open(timing, *m, ports, cx, stats)?;
                 (Ingest::Mcap(Box::new(replay)), io)
@@ -273,6 +295,7 @@ impl Stage for Ingest {
             Ingest::Tum(r) => r.frame(io, cx, stats),
             Ingest::Rosbag(r) => r.frame(io, cx, stats),
             Ingest::Ros2(r) => r.frame(io, cx, stats),
+            Ingest::Gstreamer(g) => g.frame(io, cx, stats),
             Ingest::Mcap(r) => r.frame(io, cx, stats),
         }
     }
@@ -283,6 +306,10 @@ impl Stage for Ingest {
             Ingest::Tum(_) | Ingest::Rosbag(_) => Ok(()),
             Ingest::Ros2(r) => {
                 r.finish(io, cx, stats);
+                Ok(())
+            }
+            Ingest::Gstreamer(g) => {
+                g.finish(stats);
                 Ok(())
             }
             Ingest::Mcap(r) => r.finish(io, cx, stats),
@@ -336,6 +363,46 @@ impl CameraOutputs {
         Ok(self.with_headers(rgb, depth, header, depth_units_per_m))
     }
 
+    /// Loans the next RGB and depth frames, headers written, pixels copied from rows `stride`
+    /// bytes apart (a GStreamer buffer's rows are padded to 4 bytes): one copy of each frame when
+    /// its rows are packed, as [`CameraOutputs::loan_copied`]; a zeroed loan filled row by row
+    /// when they are not (no single copy fits, and a loan is written only through safe slices).
+    #[cfg_attr(not(feature = "gstreamer"), allow(dead_code))]
+    pub(crate) fn loan_rows(
+        &self,
+        header: Header,
+        depth_units_per_m: f64,
+        rgb: Rows<'_>,
+        depth: Rows<'_>,
+    ) -> Result<(Frame<'_>, Frame<'_>), StageError> {
+        let rgb = self.copy_rows(&self.rgb, rgb, 3, "RGB")?;
+        let depth = self.copy_rows(&self.depth, depth, 2, "depth")?;
+        Ok(self.with_headers(rgb, depth, header, depth_units_per_m))
+    }
+
+    #[cfg_attr(not(feature = "gstreamer"), allow(dead_code))]
+    fn copy_rows<'a>(
+        &self,
+        out: &'a ImageOutput,
+        rows: Rows<'_>,
+        per_px: usize,
+        what: &'static str,
+    ) -> Result<Frame<'a>, StageError> {
+        let (row_len, height) = (self.width as usize * per_px, self.height as usize);
+        let needed = rows.stride * height.saturating_sub(1) + row_len;
+        if rows.stride < row_len || rows.bytes.len() < needed {
+            return Err(StageError::FrameSize { what, len: rows.bytes.len(), width: self.width, height: self.height });
+        }
+        if rows.stride == row_len {
+            return Ok(out.loan_copied(&rows.bytes[..row_len * height])?);
+        }
+        let mut loan = out.loan_zeroed(row_len * height)?;
+        for (to, from) in loan.payload_mut().chunks_exact_mut(row_len).zip(rows.bytes.chunks(rows.stride)) {
+            to.copy_from_slice(&from[..row_len]);
+        }
+        Ok(loan)
+    }
+
     fn with_headers<'a>(
         &self,
         mut rgb: Frame<'a>,
@@ -370,6 +437,15 @@ impl CameraOutputs {
         rgb.send()?;
         Ok(depth.send()?)
     }
+}
+
+/// An image's pixels as rows `stride` bytes apart, each at least a packed row long.
+#[cfg_attr(not(feature = "gstreamer"), allow(dead_code))]
+pub(crate) struct Rows<'a> {
+    /// The pixels, from the first row's first byte.
+    pub bytes: &'a [u8],
+    /// Bytes from one row's start to the next's.
+    pub stride: usize,
 }
 
 /// Refuses the ports a recorded source (`what`) cannot serve: it has no per-pixel ground truth
@@ -428,7 +504,8 @@ mod tests {
     fn each_source_takes_only_its_own_keys_and_names_what_is_accepted() {
         let e = load("unknown_source", "source = \"kinect\"\n");
         assert!(
-            e.contains("key `source`") && e.contains("\"synthetic\", \"tum\", \"rosbag\", \"ros2\" or \"mcap\""),
+            e.contains("key `source`")
+                && e.contains("\"synthetic\", \"tum\", \"rosbag\", \"ros2\", \"gstreamer\" or \"mcap\""),
             "{e}"
         );
         let e = load("no_source", "world = \"w.toml\"\n");
