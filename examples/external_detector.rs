@@ -47,7 +47,9 @@ pub fn detect_until_end(instance: &str, name: &str, config: &Path) -> anyhow::Re
     let clock = MonotonicClock;
     let mut blobs: Vec<Blob> = Vec::with_capacity(Detections::CAPACITY);
     let mut answered = Answered::default();
-    let stop = run_until_end(&clock, &ports, &[&frames], &mut Stats::default(), |woke, _| {
+    // Both ways out (the frames' end, or a signal: the pipeline is going away) mean nothing more
+    // will come, so the stream ends either way.
+    let _stop: Stop = run_until_end(&clock, &ports, &[&frames], &mut Stats::default(), |woke, _| {
         // Newest first, as the built-in detector: behind the camera, the freshest frame is the
         // one a controller can still act on.
         while let Some(sample) = frames.receive_newest()? {
@@ -80,10 +82,7 @@ pub fn detect_until_end(instance: &str, name: &str, config: &Path) -> anyhow::Re
         }
         Ok::<(), anyhow::Error>(())
     })?;
-    // At the frames' end (a signal too: the pipeline is going away), nothing more will come.
-    if matches!(stop, Stop::EndOfStream | Stop::Signal) {
-        detections.end()?;
-    }
+    detections.end()?;
     let mut traffic = Stats::default();
     ports.count_traffic(&mut traffic);
     answered.superseded =

@@ -81,7 +81,6 @@ mod convert;
 pub mod envelope;
 pub mod file;
 mod keep_out;
-pub mod mesh;
 mod obstacle;
 #[cfg(feature = "plot")]
 pub mod plot;
@@ -92,5 +91,6 @@ mod workspace;
 pub use approach::ApproachRule;
 pub use file::WorkspaceFileError;
 pub use mesh::{Mesh, MeshError, MeshProblem, MeshUnits};
+pub use reachline_mesh as mesh;
 pub use verdict::{ApproachHit, Blocker, FailureLabel, InvalidInput, Nearest, Reason, ReasonCode, Verdict};
 pub use workspace::Workspace;
