@@ -77,8 +77,9 @@ fn the_default_pipeline_places_targets_at_the_true_points_and_shuts_down_cleanly
     let sched = |stage: &str| s["stage_exits"][stage]["scheduling"].clone();
     assert_eq!(sched("record"), serde_json::json!({ "policy": "normal", "nice": 10 }), "{:#}", s["stage_exits"]);
     assert_eq!(sched("detect"), serde_json::json!({ "policy": "normal", "nice": 0 }), "{:#}", s["stage_exits"]);
-    // The far side of the lap is out of the arm's reach, and counted as such.
-    assert!(s["rejected"]["outside_envelope"].as_u64().unwrap_or(0) > 0, "{s:#}");
+    // The far side of the lap is out of the arm's reach (the UR10 of config/workspaces/
+    // mobile_ur10.toml has no joint solution there), and counted as such.
+    assert!(s["rejected"]["no_ik_solution"].as_u64().unwrap_or(0) > 0, "{s:#}");
     let acc = &s["accuracy"]["world_error_m"];
     assert!(acc["n"].as_u64().unwrap() >= 3 * 90, "{s:#}");
     // Depth noise is 1 mm + 1 mm/m^2 (about 3 mm at 1.5 m); the median window and edge pixels add a little.

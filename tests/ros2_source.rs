@@ -53,6 +53,17 @@ fn pipeline_for(dir: &Path, domain: u16, odometry: bool) -> PathBuf {
     let pipeline = std::fs::read_to_string(repo().join("pipelines/ros2_live.toml")).unwrap();
     let pipeline = set(pipeline, "\"../config/stages/ingest_ros2.toml\"", &stage("ingest_ros2.toml"));
     let pipeline = set(pipeline, "\"../config/stages/bridge.toml\"", &stage("bridge.toml"));
+    // Every frame's targets are scored against the world here: the shell envelope accepts the
+    // whole near side, where the UR10 refuses what its links cannot reach past the chassis.
+    // Publish re-checks every target against the workspace reach placed it in.
+    let publish = set(
+        read("publish.toml"),
+        "\"reach.toml\"",
+        &format!("{:?}", config.join("stages/reach_envelope.toml").display().to_string()),
+    );
+    std::fs::write(dir.join("publish.toml"), publish).unwrap();
+    let pipeline = set(pipeline, "\"../config/stages/reach.toml\"", "\"../config/stages/reach_envelope.toml\"");
+    let pipeline = set(pipeline, "\"../config/stages/publish.toml\"", &stage("publish.toml"));
     let path = dir.join("ros2_live.toml");
     std::fs::write(&path, pipeline.replace("\"../config", &format!("\"{}", config.display()))).unwrap();
     path

@@ -63,12 +63,22 @@ fn pipeline_for(bag: &Path, dir: &Path, odometry: bool) -> PathBuf {
     assert!(ingest.contains(tf), "{ingest}");
     let ingest = if odometry { ingest.replace(tf, "odometry_topic = \"/odom\"") } else { ingest };
     std::fs::write(dir.join("ingest_rosbag.toml"), ingest).unwrap();
+    // Publish re-checks every target against the workspace reach placed it in.
+    let publish = std::fs::read_to_string(config.join("stages/publish.toml"))
+        .unwrap()
+        .replace("\"reach.toml\"", &format!("{:?}", config.join("stages/reach_envelope.toml").display().to_string()));
+    std::fs::write(dir.join("publish.toml"), publish).unwrap();
     let pipeline = std::fs::read_to_string(repo().join("pipelines/rosbag.toml"))
         .unwrap()
         .replace(
             "\"../config/stages/ingest_rosbag.toml\"",
             &format!("{:?}", dir.join("ingest_rosbag.toml").display().to_string()),
         )
+        // The bag's geometry is what is scored here, on every target of the near side: the shell
+        // envelope accepts all of them, where the UR10 refuses those its links cannot reach past
+        // the chassis.
+        .replace("\"../config/stages/reach.toml\"", "\"../config/stages/reach_envelope.toml\"")
+        .replace("\"../config/stages/publish.toml\"", &format!("{:?}", dir.join("publish.toml").display().to_string()))
         .replace("\"../config", &format!("\"{}", config.display()));
     let path = dir.join("rosbag.toml");
     std::fs::write(&path, pipeline).unwrap();

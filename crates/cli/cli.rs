@@ -79,6 +79,17 @@ enum Command {
     /// `nx,ny,nz` (a surface normal: approach against it) and `t_s` (capture time, with --frames).
     /// With --plot, draws the workspace and a grid of verdicts to a PNG instead (or as well).
     Reach(ReachArgs),
+    /// Build a workspace's capability map: for each voxel of a grid around the arm's base, which
+    /// approach directions the tool reaches its centre along, and a joint solution to seed the
+    /// reach stage's solver with. Written to the file the workspace's `[arm.map]` names.
+    ReachMap {
+        /// Workspace TOML with an `[arm]` and an `[arm.map]`.
+        #[arg(long)]
+        workspace: PathBuf,
+        /// Write here instead of `[arm.map] file`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run a pipeline: start every stage process, run, drain, stop, and write DIR/summary.json.
     ///
     /// Stops after --frames (default: the pipeline's `frames`) or --duration, or on Ctrl-C; exit 1
@@ -347,6 +358,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Reach(args) => reach(args, &mut diag),
+        Command::ReachMap { workspace, out } => reach_map(&workspace, out.as_deref(), &mut diag),
         Command::Run { pipeline, frames, duration, out, instance, quiet, trace } => {
             commands::pipeline::run(&pipeline, frames, duration.map(|d| d.0), out, instance, quiet, trace)
         }
@@ -417,6 +429,56 @@ fn reach(args: ReachArgs, diag: &mut impl Write) -> Result<ExitCode> {
         writeln!(diag, "{}: plot written", png.display())?;
     }
     Ok(code)
+}
+
+fn reach_map(workspace: &Path, out: Option<&Path>, diag: &mut impl Write) -> Result<ExitCode> {
+    let ws = reachline_workspace::file::load_without_map::<reachline_frames::Base>(workspace)?;
+    let arm = ws.arm().with_context(|| format!("{}: no [arm]: a capability map is of an arm", workspace.display()))?;
+    let plan = arm.map_plan().with_context(|| {
+        format!("{}: [arm] has no [arm.map]: say where the map goes (file = ...)", workspace.display())
+    })?;
+    let file = out.unwrap_or(&plan.file);
+    let started = std::time::Instant::now();
+    let mut last = std::time::Instant::now();
+    let mut progress = |done: usize, total: usize| {
+        // One line, rewritten at most a few times a second, with the time left at the rate so far.
+        if done < total && last.elapsed().as_millis() < 250 {
+            return;
+        }
+        last = std::time::Instant::now();
+        let t = started.elapsed().as_secs_f64();
+        let left = if done > 0 { t * (total - done) as f64 / done as f64 } else { 0.0 };
+        let width = 30;
+        let filled = width * done / total.max(1);
+        let _ = write!(
+            diag,
+            "\rreach-map: [{}{}] {done}/{total} voxels, {t:.0} s, about {left:.0} s left ",
+            "#".repeat(filled),
+            " ".repeat(width - filled)
+        );
+        let _ = diag.flush();
+    };
+    let map = reachline_arm::map::CapabilityMap::build(arm.chain(), &plan.spec, &mut progress);
+    writeln!(diag)?;
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    map.save(file, plan.urdf_hash)?;
+    let g = map.grid();
+    writeln!(
+        diag,
+        "{}: {} voxels of {} m ({}x{}x{}), {} with a solution, {} directions; built in {:.1} s",
+        file.display(),
+        g.len(),
+        g.voxel_m,
+        g.dims[0],
+        g.dims[1],
+        g.dims[2],
+        map.reachable_voxels(),
+        map.directions().len(),
+        started.elapsed().as_secs_f64()
+    )?;
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `reachline calibrate` arguments.

@@ -96,6 +96,8 @@ pub struct Failure {
     pub seeds: usize,
     /// Iterations spent.
     pub iterations: usize,
+    /// The first solution the caller's test refused ([`solve_where`]), if any converged.
+    pub refused: Option<Solution>,
 }
 
 /// The error of pose `X` against `goal`: the weighted 6-vector (position, then rotation), the
@@ -169,6 +171,21 @@ pub fn solve(
     seeds: &[Joints],
     options: &IkOptions,
 ) -> Result<Solution, Failure> {
+    solve_where(chain, a_T, goal, seeds, options, &mut |_| true)
+}
+
+/// [`solve`], accepting only a solution `accept` approves (one that does not collide, say):
+/// a solution it refuses sends the solver on to the next seed, and the first refused one is
+/// kept in [`Failure::refused`].
+#[allow(clippy::result_large_err)] // both sides are stack values: no allocation per query
+pub fn solve_where(
+    chain: &Chain,
+    a_T: &Unit<Vector3<f64>>,
+    goal: &Goal,
+    seeds: &[Joints],
+    options: &IkOptions,
+    accept: &mut dyn FnMut(&Joints) -> bool,
+) -> Result<Solution, Failure> {
     let n = chain.dof();
     let limits: [(f64, f64); MAX_CHAIN_JOINTS] = {
         let mut l = [(f64::NEG_INFINITY, f64::INFINITY); MAX_CHAIN_JOINTS];
@@ -183,6 +200,7 @@ pub fn solve(
     let mut J = [Vector6::zeros(); MAX_CHAIN_JOINTS];
     let mut best: Option<(f64, Joints, f64, f64)> = None;
     let mut iterations = 0;
+    let mut refused = None;
     let total = seeds.len() + options.random_seeds;
     for s in 0..total {
         let mut q = if s < seeds.len() { seeds[s] } else { random_configuration(chain, (s - seeds.len()) as u64) };
@@ -205,7 +223,12 @@ pub fn solve(
                 best = Some((norm, q, dp, da));
             }
             if dp <= options.position_tolerance_m && da <= options.angle_tolerance_rad {
-                return Ok(Solution { q, position_error_m: dp, angle_error_rad: da, iterations });
+                let solution = Solution { q, position_error_m: dp, angle_error_rad: da, iterations };
+                if accept(&q) {
+                    return Ok(solution);
+                }
+                refused.get_or_insert(solution);
+                break;
             }
             // A seed that stops improving is abandoned for the next one.
             stalled = if norm > 0.999 * last { stalled + 1 } else { 0 };
@@ -248,5 +271,5 @@ pub fn solve(
         }
     }
     let (_, closest, dp, da) = best.unwrap_or((f64::INFINITY, Joints::zeros(n), f64::INFINITY, f64::INFINITY));
-    Err(Failure { closest, position_error_m: dp, angle_error_rad: da, seeds: total, iterations })
+    Err(Failure { closest, position_error_m: dp, angle_error_rad: da, seeds: total, iterations, refused })
 }

@@ -8,7 +8,8 @@
 //! occupies. A `<mimic>` joint is an independent joint here, as in Pinocchio's default model.
 //!
 //! Refused, with file, line, element and attribute: a `floating` or `planar` joint, any other
-//! geometry (a `capsule`, say), a mesh that is not STL or OBJ, missing or open, a joint naming a
+//! geometry (a `capsule`, say), a mesh that is not STL or OBJ, missing or open (not being
+//! consistently oriented is allowed: a link is checked through its mesh's convex hull), a joint naming a
 //! link that does not exist, a link that is the child of two joints, a cycle, more than one
 //! root, `lower > upper`, a zero axis and any number that is not finite.
 //!
@@ -44,13 +45,30 @@ impl Packages {
 
 /// Reads and checks the URDF at `path`, loading every collision mesh it names.
 pub fn load(path: &Path, packages: &Packages) -> Result<Robot, RobotError> {
+    load_accepting_open(path, packages, &[])
+}
+
+/// [`load`], except that the collision meshes of the links named in `open_links` may be open
+/// (they are used through their convex hulls, which a hole does not change). Real robots' meshes
+/// sometimes are open: the shipped UR10's forearm has 20 edges with one triangle each.
+pub fn load_accepting_open(path: &Path, packages: &Packages, open_links: &[String]) -> Result<Robot, RobotError> {
     let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io { path: path.to_owned(), source })?;
-    parse(&text, path, packages)
+    parse_accepting_open(&text, path, packages, open_links)
 }
 
 /// Parses URDF `text` as if read from `path` (which places relative mesh paths and names the
 /// file in errors).
 pub fn parse(text: &str, path: &Path, packages: &Packages) -> Result<Robot, RobotError> {
+    parse_accepting_open(text, path, packages, &[])
+}
+
+/// [`parse`] with [`load_accepting_open`]'s exception.
+pub fn parse_accepting_open(
+    text: &str,
+    path: &Path,
+    packages: &Packages,
+    open_links: &[String],
+) -> Result<Robot, RobotError> {
     let doc = Document::parse(text).map_err(|e| RobotError::Xml { path: path.to_owned(), message: e.to_string() })?;
     let cx = Cx { doc: &doc, path, packages };
     let robot = doc.root_element();
@@ -68,8 +86,9 @@ pub fn parse(text: &str, path: &Path, packages: &Packages) -> Result<Robot, Robo
             return Err(RobotError::at(cx.place(node, what, Some("name")), "a second link with this name"));
         }
         let mut collisions = Vec::new();
+        let open_ok = open_links.iter().any(|l| l == link_name);
         for c in node.children().filter(|n| n.has_tag_name("collision")) {
-            collisions.push(cx.collision(c, &what)?);
+            collisions.push(cx.collision(c, &what, open_ok)?);
         }
         links.push(Link { name: link_name.to_string(), collisions, parent_joint: None });
     }
@@ -290,7 +309,7 @@ impl<'a, 'd> Cx<'a, 'd> {
         Ok(v)
     }
 
-    fn collision(&self, node: Node, link: &str) -> Result<Collision, RobotError> {
+    fn collision(&self, node: Node, link: &str, open_ok: bool) -> Result<Collision, RobotError> {
         let what = format!("{link} <collision>");
         let X_LG = match self.child(node, "origin") {
             Some(o) => self.origin(o, &format!("{what} <origin>"))?,
@@ -319,7 +338,7 @@ impl<'a, 'd> Cx<'a, 'd> {
                 length_m: self.positive(shape, &what, "length")?,
             },
             "sphere" => Geometry::Sphere { radius_m: self.positive(shape, &what, "radius")? },
-            "mesh" => self.mesh(shape, &what)?,
+            "mesh" => self.mesh(shape, &what, open_ok)?,
             other => {
                 return Err(RobotError::at(
                     self.place(shape, what.clone(), None),
@@ -332,7 +351,7 @@ impl<'a, 'd> Cx<'a, 'd> {
         Ok(Collision { X_LG, geometry })
     }
 
-    fn mesh(&self, node: Node, what: &str) -> Result<Geometry, RobotError> {
+    fn mesh(&self, node: Node, what: &str, open_ok: bool) -> Result<Geometry, RobotError> {
         let place = |attr| self.place(node, what.to_string(), attr);
         let filename = node.attribute("filename").ok_or_else(|| RobotError::at(place(Some("filename")), "missing"))?;
         let file = self.resolve(filename).map_err(|m| RobotError::at(place(Some("filename")), m))?;
@@ -347,9 +366,14 @@ impl<'a, 'd> Cx<'a, 'd> {
         if scale.iter().any(|&s| s <= 0.0) {
             return Err(RobotError::at(place(Some("scale")), "every factor must be above 0"));
         }
-        // A positive scale keeps a closed, outward mesh closed and outward: check before scaling.
-        let mut mesh = Mesh::load(&file, MeshUnits::Metre)
-            .map_err(|e| RobotError::Mesh { place: place(Some("filename")), source: Box::new(e) })?;
+        // Links are checked through their meshes' convex hulls (body.rs), so a mesh need only be
+        // closed; a positive scale keeps it so.
+        let loaded = if open_ok {
+            Mesh::load_unchecked(&file, MeshUnits::Metre)
+        } else {
+            Mesh::load_closed(&file, MeshUnits::Metre)
+        };
+        let mut mesh = loaded.map_err(|e| RobotError::Mesh { place: place(Some("filename")), source: Box::new(e) })?;
         for v in &mut mesh.vertices {
             v.coords.component_mul_assign(&scale);
         }

@@ -66,7 +66,9 @@ pub fn frame_poses(clock: &StampClock, capture_ns: i64, targets: &[Target]) -> R
 pub fn verdict_colour(v: Verdict) -> ColorRgba {
     let (r, g, b) = match v {
         Verdict::Reachable => (0.1, 0.85, 0.2),
-        Verdict::OutsideEnvelope => (0.9, 0.1, 0.1),
+        Verdict::OutsideEnvelope | Verdict::NoIkSolution => (0.9, 0.1, 0.1),
+        Verdict::JointLimit => (0.7, 0.0, 0.3),
+        Verdict::SelfCollision | Verdict::ArmCollision => (1.0, 0.3, 0.3),
         Verdict::InCollision => (1.0, 0.5, 0.0),
         Verdict::KeepOut => (0.85, 0.1, 0.85),
         Verdict::ApproachBlocked => (0.6, 0.3, 0.0),

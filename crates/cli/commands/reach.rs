@@ -13,6 +13,10 @@ use crate::csv_rows::{self, Column, num};
 
 /// The output header.
 pub const HEADER: &str = "x,y,z,reachable,reason,margin_m,clearance_m,obstacle";
+/// The columns added after [`HEADER`] for a workspace with an `[arm]`: what the reason is
+/// about (the joint and its limits, the two links, the link that touches), the manipulability
+/// at the solution and its joint values, base first, space-separated.
+pub const ARM_COLUMNS: &str = "detail,manipulability,joints";
 
 /// Where the input points are expressed.
 pub enum InputFrame<'a> {
@@ -82,7 +86,12 @@ pub fn run(
             step.1
         );
     }
-    writeln!(out, "{HEADER}")?;
+    let with_arm = ws.arm().is_some();
+    if with_arm {
+        writeln!(out, "{HEADER},{ARM_COLUMNS}")?;
+    } else {
+        writeln!(out, "{HEADER}")?;
+    }
     let mut summary = Summary { skipped: rows.skipped, ..Summary::default() };
     let mut points = Vec::with_capacity(rows.rows.len());
     let mut by_code: BTreeMap<ReasonCode, usize> = BTreeMap::new();
@@ -114,7 +123,7 @@ pub fn run(
             }
         }
         let opt = |v: Option<f64>| v.map(num).unwrap_or_default();
-        writeln!(
+        write!(
             out,
             "{},{},{},{},{},{},{},{}",
             num(x),
@@ -126,6 +135,16 @@ pub fn run(
             opt(verdict.clearance_m()),
             verdict.obstacle().unwrap_or(""),
         )?;
+        if with_arm {
+            let (m, q) = match &verdict.arm {
+                Some(a) => {
+                    (num(a.manipulability), a.q.as_slice().iter().map(|v| num(*v)).collect::<Vec<_>>().join(" "))
+                }
+                None => (String::new(), String::new()),
+            };
+            write!(out, ",{},{m},{q}", arm_detail(verdict.reason.as_ref()))?;
+        }
+        writeln!(out)?;
         summary.written += 1;
         summary.ok += verdict.is_reachable() as usize;
     }
@@ -147,6 +166,24 @@ pub fn run(
         writeln!(diag, "{input_name}: ... and {} other invalid_input messages", invalid.len() - 5)?;
     }
     Ok(Outcome { summary, points })
+}
+
+/// What an arm's reason is about, for the `detail` column (no commas).
+fn arm_detail(reason: Option<&Reason<'_, Base>>) -> String {
+    match reason {
+        Some(Reason::JointLimit { joint, value, lower, upper }) => {
+            format!("{joint} = {} outside [{} {}]", num(*value), num(*lower), num(*upper))
+        }
+        Some(Reason::SelfCollision { a, b }) => format!("{a} touches {b}"),
+        Some(Reason::ArmCollision { link, with }) => format!("{link} touches {with}"),
+        Some(Reason::NoIkSolution(miss)) => match miss.decided_by {
+            reachline_workspace::DecidedBy::Solver => {
+                format!("solver: closest {} m {} rad", num(miss.position_error_m), num(miss.angle_error_rad))
+            }
+            other => other.as_str().to_string(),
+        },
+        _ => String::new(),
+    }
 }
 
 /// The point and normal in the workspace frame.

@@ -48,6 +48,58 @@ fn under(root: &Path, path: &Path) -> Option<PathBuf> {
     Some(out)
 }
 
+/// `a/b/../c` as `a/c`.
+fn normalize(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// What a recording cannot hold as text (an arm's URDF package directory, binary STL meshes, a
+/// capability map) is linked into `inputs` from where the recorded configs named it, when it is
+/// still there; when it is not, the stage that needs it says which file is missing.
+fn link_unstored(inputs: &Path, configs: &std::collections::BTreeMap<String, String>) -> Result<()> {
+    fn strings<'a>(v: &'a toml::Value, out: &mut Vec<&'a str>) {
+        match v {
+            toml::Value::String(s) => out.push(s),
+            toml::Value::Array(items) => items.iter().for_each(|i| strings(i, out)),
+            toml::Value::Table(t) => t.values().for_each(|i| strings(i, out)),
+            _ => {}
+        }
+    }
+    let stored: std::collections::BTreeSet<PathBuf> = configs.keys().map(|k| normalize(Path::new(k))).collect();
+    for (path, text) in configs {
+        let Ok(table) = text.parse::<toml::Table>() else { continue };
+        let dir = Path::new(path).parent().unwrap_or(Path::new("."));
+        let value = toml::Value::Table(table);
+        let mut named = Vec::new();
+        strings(&value, &mut named);
+        for s in named {
+            let original = normalize(&dir.join(s));
+            if stored.contains(&original) || !original.exists() {
+                continue;
+            }
+            let Some(to) = under(inputs, &original) else { continue };
+            if to.exists() || std::fs::symlink_metadata(&to).is_ok() {
+                continue;
+            }
+            std::fs::create_dir_all(to.parent().unwrap_or(inputs))?;
+            let from = absolute(&original)?;
+            std::os::unix::fs::symlink(&from, &to)
+                .with_context(|| format!("cannot link {} to {}", to.display(), from.display()))?;
+        }
+    }
+    Ok(())
+}
+
 fn absolute(path: &Path) -> Result<PathBuf> {
     std::fs::canonicalize(path).with_context(|| format!("{}: no such file", path.display()))
 }
@@ -103,6 +155,7 @@ pub fn run(args: ReplayArgs, stdout: &mut impl Write) -> Result<ExitCode> {
                 std::fs::create_dir_all(to.parent().unwrap_or(&inputs))?;
                 std::fs::write(&to, text).with_context(|| format!("cannot write {}", to.display()))?;
             }
+            link_unstored(&inputs, &meta.configs)?;
             place(&meta.pipeline_path)?
         }
     };

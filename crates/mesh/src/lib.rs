@@ -140,6 +140,23 @@ fn fmt_point(p: &Point3<f64>) -> String {
 impl Mesh {
     /// Reads an OBJ or STL file (by extension), scales it to metres and checks it.
     pub fn load(path: &Path, units: MeshUnits) -> Result<Mesh, MeshError> {
+        let mesh = Self::read(path, units)?;
+        mesh.check().map_err(|problem| MeshError::Invalid { path: path.to_owned(), problem })?;
+        Ok(mesh)
+    }
+
+    /// Reads, scales and welds, with no check beyond having triangles: for a mesh the caller has
+    /// decided to use through its convex hull although it is open.
+    pub fn load_unchecked(path: &Path, units: MeshUnits) -> Result<Mesh, MeshError> {
+        let mesh = Self::read(path, units)?;
+        if mesh.triangles.is_empty() {
+            return Err(MeshError::Invalid { path: path.to_owned(), problem: MeshProblem::Empty });
+        }
+        Ok(mesh)
+    }
+
+    /// Reads, scales and welds, without checks.
+    fn read(path: &Path, units: MeshUnits) -> Result<Mesh, MeshError> {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         let bytes = std::fs::read(path).map_err(|source| MeshError::Io { path: path.to_owned(), source })?;
         let mut mesh = match ext.as_deref() {
@@ -152,7 +169,6 @@ impl Mesh {
             mesh.vertices.iter_mut().for_each(|v| *v *= s);
         }
         mesh.weld();
-        mesh.check().map_err(|problem| MeshError::Invalid { path: path.to_owned(), problem })?;
         Ok(mesh)
     }
 
@@ -186,6 +202,36 @@ impl Mesh {
                 a.dot(&b.cross(&c)) / 6.0
             })
             .sum()
+    }
+
+    /// Checks only that the mesh is closed: no edge belongs to a single triangle. This is all a
+    /// mesh used through its convex hull needs (an arm link's collision mesh: the hull ignores
+    /// orientation, and real robots' meshes are often not consistently oriented).
+    pub fn check_closed(&self) -> Result<(), MeshProblem> {
+        if self.triangles.is_empty() {
+            return Err(MeshProblem::Empty);
+        }
+        let mut uses: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.triangles.len() * 3);
+        for t in &self.triangles {
+            for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                *uses.entry((u.min(v), u.max(v))).or_default() += 1;
+            }
+        }
+        let mut open: Vec<_> = uses.iter().filter(|(_, n)| **n == 1).map(|(e, _)| *e).collect();
+        open.sort();
+        let p = |i: u32| fmt_point(&self.vertices[i as usize]);
+        match open.first() {
+            Some(&(a, b)) => Err(MeshProblem::Open { a: p(a), b: p(b), count: open.len() }),
+            None => Ok(()),
+        }
+    }
+
+    /// Reads an OBJ or STL file (by extension), scales it to metres and checks only that it is
+    /// closed ([`check_closed`](Self::check_closed)): for a mesh used through its convex hull.
+    pub fn load_closed(path: &Path, units: MeshUnits) -> Result<Mesh, MeshError> {
+        let mesh = Self::read(path, units)?;
+        mesh.check_closed().map_err(|problem| MeshError::Invalid { path: path.to_owned(), problem })?;
+        Ok(mesh)
     }
 
     /// Checks that the mesh is a closed, consistently and outward oriented,

@@ -113,6 +113,10 @@ pub fn decide(config: &Config, p_B: [f64; 3], cov_B: &[f64; 9]) -> (Verdict, f64
         Some(ReasonCode::InCollision) => Verdict::InCollision,
         Some(ReasonCode::OutsideEnvelope) => Verdict::OutsideEnvelope,
         Some(ReasonCode::ApproachBlocked) => Verdict::ApproachBlocked,
+        Some(ReasonCode::NoIkSolution) => Verdict::NoIkSolution,
+        Some(ReasonCode::JointLimit) => Verdict::JointLimit,
+        Some(ReasonCode::SelfCollision) => Verdict::SelfCollision,
+        Some(ReasonCode::ArmCollision) => Verdict::ArmCollision,
     };
     if v == Verdict::Reachable && clearance < 0.0 {
         v = Verdict::InCollision;

@@ -35,11 +35,19 @@ pub enum Verdict {
     /// Inside the envelope and clear, but not by `k` standard deviations of its position along
     /// the worst direction (reach's `uncertainty_k`).
     Uncertain = 10,
+    /// The arm has no joint solution with the tool on the approach.
+    NoIkSolution = 11,
+    /// The arm reaches the point only beyond a joint's limits.
+    JointLimit = 12,
+    /// At the arm's solution two of its links touch.
+    SelfCollision = 13,
+    /// At the arm's solution one of its links touches an obstacle or a keep-out zone.
+    ArmCollision = 14,
 }
 
 impl Verdict {
     /// Every verdict, in code order.
-    pub const ALL: [Verdict; 10] = [
+    pub const ALL: [Verdict; 14] = [
         Verdict::Reachable,
         Verdict::InvalidInput,
         Verdict::KeepOut,
@@ -50,6 +58,10 @@ impl Verdict {
         Verdict::UnresolvedTransform,
         Verdict::Stale,
         Verdict::Uncertain,
+        Verdict::NoIkSolution,
+        Verdict::JointLimit,
+        Verdict::SelfCollision,
+        Verdict::ArmCollision,
     ];
 
     /// The code stored in [`Target::verdict`].
@@ -77,6 +89,10 @@ impl Verdict {
             Verdict::Uncertain => {
                 "within k standard deviations of its position of the envelope, an obstacle or a keep-out zone"
             }
+            Verdict::NoIkSolution => "the arm has no joint solution with the tool on the approach",
+            Verdict::JointLimit => "the arm would reach it only beyond a joint's limits",
+            Verdict::SelfCollision => "at the arm's solution two of its links touch",
+            Verdict::ArmCollision => "at the arm's solution a link touches an obstacle or a keep-out zone",
         }
     }
 
@@ -93,6 +109,10 @@ impl Verdict {
             Verdict::UnresolvedTransform => "unresolved_transform",
             Verdict::Stale => "stale",
             Verdict::Uncertain => "uncertain",
+            Verdict::NoIkSolution => "no_ik_solution",
+            Verdict::JointLimit => "joint_limit",
+            Verdict::SelfCollision => "self_collision",
+            Verdict::ArmCollision => "arm_collision",
         }
     }
 }

@@ -81,6 +81,14 @@ pub enum WorkspaceFileError {
         /// What is wrong with the mesh (names the mesh file).
         source: Box<MeshError>,
     },
+    /// The `[arm]`'s URDF or SRDF (or a mesh it names) could not be used.
+    #[error("{path}: [arm]: {source}")]
+    Robot {
+        /// The workspace file.
+        path: PathBuf,
+        /// What is wrong (names the URDF, its line, element and attribute).
+        source: Box<reachline_arm::RobotError>,
+    },
 }
 
 #[derive(Deserialize)]
@@ -88,7 +96,8 @@ pub enum WorkspaceFileError {
 struct Doc {
     frame: String,
     min_clearance_m: Option<f64>,
-    envelope: EnvelopeDoc,
+    envelope: Option<EnvelopeDoc>,
+    arm: Option<crate::arm_file::ArmDoc>,
     #[serde(default)]
     obstacle: Vec<ShapeDoc>,
     #[serde(default)]
@@ -165,31 +174,35 @@ struct ApproachDoc {
 }
 
 /// Errors name the file and the entry.
-struct Ctx<'a> {
-    path: &'a Path,
-    entry: String,
+pub(crate) struct Ctx<'a> {
+    pub(crate) path: &'a Path,
+    pub(crate) entry: String,
 }
 
 impl Ctx<'_> {
-    fn err(&self, key: &'static str, message: impl Into<String>) -> WorkspaceFileError {
+    pub(crate) fn err(&self, key: &'static str, message: impl Into<String>) -> WorkspaceFileError {
         reachline_config::ConfigError::value(self.path, self.entry.clone(), key, message).into()
     }
 
-    fn finite<const N: usize>(&self, key: &'static str, v: [f64; N]) -> Result<[f64; N], WorkspaceFileError> {
+    pub(crate) fn finite<const N: usize>(
+        &self,
+        key: &'static str,
+        v: [f64; N],
+    ) -> Result<[f64; N], WorkspaceFileError> {
         if v.iter().all(|x| x.is_finite()) { Ok(v) } else { Err(self.err(key, format!("{v:?} is not finite"))) }
     }
 
-    fn positive(&self, key: &'static str, v: f64) -> Result<f64, WorkspaceFileError> {
+    pub(crate) fn positive(&self, key: &'static str, v: f64) -> Result<f64, WorkspaceFileError> {
         if v.is_finite() && v > 0.0 { Ok(v) } else { Err(self.err(key, format!("{v} must be a finite number > 0"))) }
     }
 
-    fn direction(&self, key: &'static str, v: [f64; 3]) -> Result<Unit<Vector3<f64>>, WorkspaceFileError> {
+    pub(crate) fn direction(&self, key: &'static str, v: [f64; 3]) -> Result<Unit<Vector3<f64>>, WorkspaceFileError> {
         let v = self.finite(key, v)?;
         Unit::try_new(Vector3::from(v), 1e-9)
             .ok_or_else(|| self.err(key, format!("{v:?} has no direction (zero length)")))
     }
 
-    fn pose(
+    pub(crate) fn pose(
         &self,
         translation_m: Option<[f64; 3]>,
         rpy_deg: Option<[f64; 3]>,
@@ -314,9 +327,20 @@ pub fn load_base(path: &Path) -> Result<Workspace<Base>, WorkspaceFileError> {
     load(path)
 }
 
+/// Reads a workspace file without its `[arm.map]` (which may not exist yet): for building the
+/// map ([`Arm::map_plan`](crate::Arm::map_plan) says where it goes and what for).
+pub fn load_without_map<F: Frame>(path: &Path) -> Result<Workspace<F>, WorkspaceFileError> {
+    let text = reachline_config::read(path)?;
+    parse_with(&text, path, false)
+}
+
 /// Parses workspace TOML; `path` names the file in errors and mesh files
 /// are found relative to its directory.
 pub fn parse<F: Frame>(text: &str, path: &Path) -> Result<Workspace<F>, WorkspaceFileError> {
+    parse_with(text, path, true)
+}
+
+fn parse_with<F: Frame>(text: &str, path: &Path, load_map: bool) -> Result<Workspace<F>, WorkspaceFileError> {
     let doc: Doc = reachline_config::from_toml(text, path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let top = Ctx { path, entry: "top level".into() };
@@ -331,7 +355,9 @@ pub fn parse<F: Frame>(text: &str, path: &Path) -> Result<Workspace<F>, Workspac
     }
 
     let mut parts = Vec::new();
-    for (i, s) in doc.envelope.shell.iter().enumerate() {
+    let no_envelope = EnvelopeDoc { shell: Vec::new(), mesh: Vec::new() };
+    let envelope = doc.envelope.as_ref().unwrap_or(&no_envelope);
+    for (i, s) in envelope.shell.iter().enumerate() {
         let name = s.name.clone().unwrap_or_else(|| format!("shell[{i}]"));
         let ctx = Ctx { path, entry: entry_name("envelope.shell", i, s.name.as_deref()) };
         let center = ctx.finite("center_m", s.center_m)?;
@@ -372,7 +398,7 @@ pub fn parse<F: Frame>(text: &str, path: &Path) -> Result<Workspace<F>, Workspac
         };
         parts.push(NamedPart { name, part: Part::Shell(shell) });
     }
-    for (i, m) in doc.envelope.mesh.iter().enumerate() {
+    for (i, m) in envelope.mesh.iter().enumerate() {
         let name = m.name.clone().unwrap_or_else(|| format!("mesh[{i}]"));
         let ctx = Ctx { path, entry: entry_name("envelope.mesh", i, m.name.as_deref()) };
         let units = ctx.units(&m.units)?;
@@ -380,9 +406,27 @@ pub fn parse<F: Frame>(text: &str, path: &Path) -> Result<Workspace<F>, Workspac
         let mesh = ctx.mesh(dir, &m.file, units)?;
         parts.push(NamedPart { name, part: Part::Mesh(Solid::new(&ShapeSpec::Mesh(mesh), &pose)) });
     }
+    let mut arm = match &doc.arm {
+        None => None,
+        Some(a) => Some(crate::arm_file::load(a, path, dir)?),
+    };
+    let envelope_from_arm = arm.is_some() && parts.is_empty();
+    if let Some((arm, _)) = arm.as_ref().filter(|_| envelope_from_arm) {
+        let shell = Shell {
+            center: arm.X_FB * Point3::origin(),
+            inner_radius_m: 0.0,
+            outer_radius_m: arm.reach_m,
+            cuts: Vec::new(),
+            z_min_m: None,
+            z_max_m: None,
+        };
+        parts.push(NamedPart { name: format!("reach of {}", arm.robot_name()), part: Part::Shell(shell) });
+    }
     if parts.is_empty() {
-        return Err(Ctx { path, entry: "envelope".into() }
-            .err("shell", "the envelope needs at least one [[envelope.shell]] or [[envelope.mesh]]"));
+        return Err(Ctx { path, entry: "envelope".into() }.err(
+            "shell",
+            "the envelope needs at least one [[envelope.shell]] or [[envelope.mesh]] (or an [arm], whose reach it then is)",
+        ));
     }
 
     let mut names = HashSet::new();
@@ -427,5 +471,22 @@ pub fn parse<F: Frame>(text: &str, path: &Path) -> Result<Workspace<F>, Workspac
         }
     };
 
-    Ok(Workspace { envelope: Envelope { parts }, obstacles, zones, approach, min_clearance_m, frame: PhantomData })
+    if let (Some((arm, urdf_path)), Some(a_doc)) = (arm.as_mut(), &doc.arm) {
+        let Some(approach) = &approach else {
+            return Err(Ctx { path, entry: "arm".into() }
+                .err("approach", "an [arm] needs an [approach]: the direction the tool travels into a target"));
+        };
+        crate::arm_file::plan_map(arm, a_doc, path, dir, urdf_path, &approach.rule.direction, load_map)?;
+    }
+    let arm = arm.map(|(a, _)| a);
+    Ok(Workspace {
+        envelope: Envelope { parts },
+        obstacles,
+        zones,
+        approach,
+        min_clearance_m,
+        arm,
+        envelope_from_arm,
+        frame: PhantomData,
+    })
 }

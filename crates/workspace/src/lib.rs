@@ -77,6 +77,8 @@
 #![allow(non_snake_case)] // monogram names (X_FS, p_B) are the convention
 
 pub mod approach;
+pub mod arm;
+mod arm_file;
 mod convert;
 pub mod envelope;
 pub mod file;
@@ -89,6 +91,7 @@ pub mod verdict;
 mod workspace;
 
 pub use approach::ApproachRule;
+pub use arm::{Arm, ArmSolution, DecidedBy, IkMiss, MapPlan};
 pub use file::WorkspaceFileError;
 pub use mesh::{Mesh, MeshError, MeshProblem, MeshUnits};
 pub use reachline_mesh as mesh;

@@ -5,6 +5,8 @@ use std::fmt;
 
 use reachline_frames::{Frame, LookupError, Point};
 
+use crate::arm::{ArmSolution, IkMiss};
+
 /// Where in the pipeline a rejected result broke (the project's failure labels, DESIGN.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FailureLabel {
@@ -52,20 +54,32 @@ pub enum ReasonCode {
     OutsideEnvelope,
     /// The gripper's approach to the point is blocked.
     ApproachBlocked,
+    /// The arm has no joint solution with the tool on the approach.
+    NoIkSolution,
+    /// The arm would reach the point only beyond a joint's limits.
+    JointLimit,
+    /// At the solution two of the arm's links touch.
+    SelfCollision,
+    /// At the solution one of the arm's links touches an obstacle or enters a keep-out zone.
+    ArmCollision,
 }
 
 impl ReasonCode {
     /// Every code, in the order the checks are made (the first that applies wins).
-    pub const ALL: [ReasonCode; 5] = [
+    pub const ALL: [ReasonCode; 9] = [
         ReasonCode::InvalidInput,
         ReasonCode::KeepOut,
         ReasonCode::InCollision,
         ReasonCode::OutsideEnvelope,
+        ReasonCode::NoIkSolution,
+        ReasonCode::JointLimit,
+        ReasonCode::SelfCollision,
+        ReasonCode::ArmCollision,
         ReasonCode::ApproachBlocked,
     ];
 
-    /// The snake_case name: `invalid_input`, `keep_out`, `in_collision`,
-    /// `outside_envelope`, `approach_blocked`.
+    /// The snake_case name: `invalid_input`, `keep_out`, `in_collision`, `outside_envelope`,
+    /// `no_ik_solution`, `joint_limit`, `self_collision`, `arm_collision`, `approach_blocked`.
     pub fn as_str(self) -> &'static str {
         match self {
             ReasonCode::InvalidInput => "invalid_input",
@@ -73,6 +87,10 @@ impl ReasonCode {
             ReasonCode::InCollision => "in_collision",
             ReasonCode::OutsideEnvelope => "outside_envelope",
             ReasonCode::ApproachBlocked => "approach_blocked",
+            ReasonCode::NoIkSolution => "no_ik_solution",
+            ReasonCode::JointLimit => "joint_limit",
+            ReasonCode::SelfCollision => "self_collision",
+            ReasonCode::ArmCollision => "arm_collision",
         }
     }
 
@@ -131,6 +149,8 @@ pub enum Blocker<'w> {
     KeepOut(&'w str),
     /// The standoff point itself is outside the reach envelope.
     StandoffOutsideEnvelope,
+    /// The arm has no joint solution at the standoff point.
+    StandoffUnreachable,
 }
 
 impl<'w> Blocker<'w> {
@@ -138,7 +158,7 @@ impl<'w> Blocker<'w> {
     pub fn name(&self) -> Option<&'w str> {
         match *self {
             Blocker::Obstacle(n) | Blocker::KeepOut(n) => Some(n),
-            Blocker::StandoffOutsideEnvelope => None,
+            Blocker::StandoffOutsideEnvelope | Blocker::StandoffUnreachable => None,
         }
     }
 }
@@ -176,6 +196,33 @@ pub enum Reason<'w, F: Frame> {
     OutsideEnvelope,
     /// The gripper cannot get from the standoff point to the target.
     ApproachBlocked(ApproachHit<'w, F>),
+    /// The arm has no joint solution with the tool on the approach.
+    NoIkSolution(IkMiss),
+    /// The arm reaches the point only with `joint` beyond its limits.
+    JointLimit {
+        /// The joint furthest outside its limits in the unlimited solution.
+        joint: &'w str,
+        /// Its value there (radians or metres).
+        value: f64,
+        /// Its lower limit.
+        lower: f64,
+        /// Its upper limit.
+        upper: f64,
+    },
+    /// At the solution links `a` and `b` touch.
+    SelfCollision {
+        /// One link.
+        a: &'w str,
+        /// The other.
+        b: &'w str,
+    },
+    /// At the solution `link` touches the obstacle or keep-out zone `with`.
+    ArmCollision {
+        /// The arm's link.
+        link: &'w str,
+        /// The obstacle or zone.
+        with: &'w str,
+    },
 }
 
 impl<F: Frame> Reason<'_, F> {
@@ -187,6 +234,10 @@ impl<F: Frame> Reason<'_, F> {
             Reason::InCollision { .. } => ReasonCode::InCollision,
             Reason::OutsideEnvelope => ReasonCode::OutsideEnvelope,
             Reason::ApproachBlocked(_) => ReasonCode::ApproachBlocked,
+            Reason::NoIkSolution(_) => ReasonCode::NoIkSolution,
+            Reason::JointLimit { .. } => ReasonCode::JointLimit,
+            Reason::SelfCollision { .. } => ReasonCode::SelfCollision,
+            Reason::ArmCollision { .. } => ReasonCode::ArmCollision,
         }
     }
 
@@ -219,12 +270,15 @@ pub struct Verdict<'w, F: Frame> {
     pub margin_m: Option<f64>,
     /// The nearest obstacle; `None` for invalid input or a workspace without obstacles.
     pub nearest: Option<Nearest<'w>>,
+    /// With an arm: the joint solution the verdict was checked at (also for a collision or a
+    /// blocked approach), `None` when there is none or the workspace has no arm.
+    pub arm: Option<ArmSolution>,
 }
 
 impl<'w, F: Frame> Verdict<'w, F> {
     /// A verdict for input that could not be checked.
     pub fn invalid(why: InvalidInput) -> Self {
-        Verdict { reason: Some(Reason::InvalidInput(why)), margin_m: None, nearest: None }
+        Verdict { reason: Some(Reason::InvalidInput(why)), margin_m: None, nearest: None, arm: None }
     }
 
     /// True when the point is a target the arm can reach.
@@ -254,8 +308,15 @@ impl<'w, F: Frame> Verdict<'w, F> {
             Some(Reason::KeepOut { zone }) => Some(zone),
             Some(Reason::InCollision { obstacle }) => Some(obstacle),
             Some(Reason::ApproachBlocked(hit)) => hit.blocker.name(),
+            Some(Reason::ArmCollision { with, .. }) => Some(with),
             Some(Reason::InvalidInput(_)) => None,
-            Some(Reason::OutsideEnvelope) | None => self.nearest.map(|n| n.obstacle),
+            Some(
+                Reason::OutsideEnvelope
+                | Reason::NoIkSolution(_)
+                | Reason::JointLimit { .. }
+                | Reason::SelfCollision { .. },
+            )
+            | None => self.nearest.map(|n| n.obstacle),
         }
     }
 }
@@ -268,7 +329,20 @@ mod tests {
     #[test]
     fn codes_are_snake_case_and_map_to_labels() {
         let names: Vec<_> = ReasonCode::ALL.iter().map(|c| c.as_str()).collect();
-        assert_eq!(names, ["invalid_input", "keep_out", "in_collision", "outside_envelope", "approach_blocked"]);
+        assert_eq!(
+            names,
+            [
+                "invalid_input",
+                "keep_out",
+                "in_collision",
+                "outside_envelope",
+                "no_ik_solution",
+                "joint_limit",
+                "self_collision",
+                "arm_collision",
+                "approach_blocked"
+            ]
+        );
         for c in ReasonCode::ALL {
             assert_eq!(ReasonCode::parse(c.as_str()), Some(c));
         }

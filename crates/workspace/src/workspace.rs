@@ -7,7 +7,10 @@ use std::marker::PhantomData;
 use nalgebra::{Point3, Unit, Vector3};
 use reachline_frames::{Base, Frame, FrameTree, Point, Stamp, Vector};
 
+use reachline_arm::Joints;
+
 use crate::approach::{Approach, ApproachRule};
+use crate::arm::{Arm, ArmCheck, DecidedBy, IkMiss};
 use crate::convert;
 use crate::envelope::Envelope;
 use crate::keep_out::{self, KeepOut};
@@ -18,13 +21,19 @@ use crate::verdict::{ApproachHit, InvalidInput, Nearest, Reason, Verdict};
 /// reach envelope, obstacles, keep-out zones and the gripper's approach.
 ///
 /// Build one with [`file::load`](crate::file::load). Queries take `&self`,
-/// allocate nothing on the reachable path and can run on many threads.
+/// can run on many threads, and without an arm allocate nothing on the reachable path (an arm's
+/// checks use a few small buffers).
 pub struct Workspace<F: Frame = Base> {
     pub(crate) envelope: Envelope,
     pub(crate) obstacles: Vec<Obstacle>,
     pub(crate) zones: Vec<KeepOut>,
     pub(crate) approach: Option<Approach>,
     pub(crate) min_clearance_m: f64,
+    /// The arm from its URDF, when the file has `[arm]`.
+    pub(crate) arm: Option<Arm>,
+    /// The envelope is the arm's sampled reach ball (the file has `[arm]` and no `[envelope]`):
+    /// outside it the verdict is `no_ik_solution`, not `outside_envelope`.
+    pub(crate) envelope_from_arm: bool,
     pub(crate) frame: PhantomData<F>,
 }
 
@@ -37,6 +46,7 @@ impl<F: Frame> fmt::Debug for Workspace<F> {
             .field("keep_out", &self.keep_out_names().collect::<Vec<_>>())
             .field("approach", &self.approach.as_ref().map(|a| a.rule))
             .field("min_clearance_m", &self.min_clearance_m)
+            .field("arm", &self.arm.as_ref().map(Arm::robot_name))
             .finish()
     }
 }
@@ -65,6 +75,11 @@ impl<F: Frame> Workspace<F> {
     /// Targets closer than this to an obstacle count as in collision, metres.
     pub fn min_clearance_m(&self) -> f64 {
         self.min_clearance_m
+    }
+
+    /// The arm the verdicts come from, when the file describes one with `[arm]`.
+    pub fn arm(&self) -> Option<&Arm> {
+        self.arm.as_ref()
     }
 
     /// How targets are approached, if the workspace has a gripper.
@@ -118,6 +133,8 @@ impl<F: Frame> Workspace<F> {
     /// may enter a zone, whatever else holds), `in_collision` (inside an
     /// obstacle or within `min_clearance_m` of one, surface included),
     /// `outside_envelope` (negative margin; the boundary itself is inside),
+    /// then with an arm `no_ik_solution`, `joint_limit`, `self_collision`,
+    /// `arm_collision` ([`crate::arm`]), and last
     /// `approach_blocked`. Margin and clearance are reported whatever the
     /// reason (except for invalid input); the sweep runs only for a point
     /// that passed every other check.
@@ -136,7 +153,7 @@ impl<F: Frame> Workspace<F> {
         let q = convert::point(&c);
         let nearest = obstacle::nearest(&self.obstacles, q);
         let margin = self.envelope.margin(&c, q);
-        let verdict = |reason| Verdict { reason, margin_m: Some(margin), nearest };
+        let verdict = |reason| Verdict { reason, margin_m: Some(margin), nearest, arm: None };
         if let Some(zone) = keep_out::zone_containing(&self.zones, q) {
             return verdict(Some(Reason::KeepOut { zone }));
         }
@@ -146,15 +163,55 @@ impl<F: Frame> Workspace<F> {
             return verdict(Some(Reason::InCollision { obstacle: n.obstacle }));
         }
         if margin < 0.0 {
+            if self.envelope_from_arm {
+                let dof = self.arm.as_ref().map_or(0, |a| a.chain.dof());
+                let miss = IkMiss::undecided(DecidedBy::BeyondReach, dof);
+                return verdict(Some(Reason::NoIkSolution(miss)));
+            }
             return verdict(Some(Reason::OutsideEnvelope));
         }
-        verdict(self.approach_check(&c, normal.as_ref()).map(Reason::ApproachBlocked))
+        let Some(arm) = &self.arm else {
+            return verdict(self.approach_check(&c, normal.as_ref(), None).map(Reason::ApproachBlocked));
+        };
+        let approach = self.approach.as_ref().expect("a workspace with an arm has an approach (file.rs)");
+        let d = approach.direction(normal.as_ref());
+        let (reason, solution) = match arm.check(&c, &d, &self.obstacles, &self.zones) {
+            ArmCheck::Miss(miss) => (Some(Reason::NoIkSolution(miss)), None),
+            ArmCheck::JointLimit { joint, value, lower, upper, solution } => {
+                (Some(Reason::JointLimit { joint, value, lower, upper }), Some(solution))
+            }
+            ArmCheck::SelfCollision { a, b, solution } => (Some(Reason::SelfCollision { a, b }), Some(solution)),
+            ArmCheck::Collision { link, with, solution } => (Some(Reason::ArmCollision { link, with }), Some(solution)),
+            ArmCheck::Clear(solution) => (
+                self.approach_check(&c, normal.as_ref(), Some(&solution.q)).map(Reason::ApproachBlocked),
+                Some(solution),
+            ),
+        };
+        Verdict { reason, margin_m: Some(margin), nearest, arm: solution }
     }
 
-    fn approach_check(&self, p: &Point3<f64>, n: Option<&Unit<Vector3<f64>>>) -> Option<ApproachHit<'_, F>> {
+    /// The gripper's sweep, and with an arm (`at_target`: its solution at the target) the arm at
+    /// the standoff point.
+    fn approach_check(
+        &self,
+        p: &Point3<f64>,
+        n: Option<&Unit<Vector3<f64>>>,
+        at_target: Option<&Joints>,
+    ) -> Option<ApproachHit<'_, F>> {
         let approach = self.approach.as_ref()?;
         let d = approach.direction(n);
         let standoff = approach.standoff(p, &d);
+        if let (Some(arm), Some(q)) = (&self.arm, at_target)
+            && let Err(blocker) = arm.check_standoff(&standoff, &d, q, &self.obstacles, &self.zones)
+        {
+            let at = Point::from_nalgebra(standoff);
+            let blocker = match blocker {
+                None => crate::verdict::Blocker::StandoffUnreachable,
+                Some(name) if self.zones.iter().any(|z| z.name == name) => crate::verdict::Blocker::KeepOut(name),
+                Some(name) => crate::verdict::Blocker::Obstacle(name),
+            };
+            return Some(ApproachHit { blocker, travelled_m: 0.0, tcp: at, contact: at });
+        }
         if self.envelope.margin(&standoff, convert::point(&standoff)) < 0.0 {
             let at = Point::from_nalgebra(standoff);
             return Some(ApproachHit {

@@ -24,7 +24,9 @@ pub struct VerdictRecord {
     /// The detection's score, 0 to 1.
     pub score: f64,
     /// `reachable`, `invalid_input`, `keep_out`, `in_collision`, `outside_envelope`,
-    /// `approach_blocked`, `invalid_depth`, `unresolved_transform` or `stale`.
+    /// `approach_blocked`, `invalid_depth`, `unresolved_transform`, `stale`, `uncertain`,
+    /// `no_ik_solution`, `joint_limit`, `self_collision` or `arm_collision` (the wire's
+    /// `Verdict::as_str`).
     pub verdict: String,
     /// Position in B, m.
     pub p_BT: [f64; 3],

@@ -153,3 +153,20 @@ pub fn observation(o: &Observation) -> ObservationRecord {
         X_CT: pose(&o.X_CT),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use reachline_record::reachline::VerdictRecord;
+    use reachline_wire::Verdict;
+
+    /// A recording's verdict names are the wire's, every one of them: a verdict the schema does
+    /// not list would make the recording fail its own schema in Foxglove or the PyPI reader.
+    #[test]
+    fn the_recorded_verdict_schema_lists_every_wire_verdict() {
+        let schema: serde_json::Value = serde_json::from_str(VerdictRecord::JSON_SCHEMA).unwrap();
+        let listed: Vec<&str> =
+            schema["properties"]["verdict"]["enum"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        let wire: Vec<&str> = Verdict::ALL.iter().map(|v| v.as_str()).collect();
+        assert_eq!(listed, wire);
+    }
+}

@@ -82,6 +82,10 @@ fn verdict_color(code: Option<ReasonCode>) -> RGBColor {
         Some(ReasonCode::KeepOut) => RGBColor(236, 112, 112),
         Some(ReasonCode::ApproachBlocked) => RGBColor(248, 178, 70),
         Some(ReasonCode::InvalidInput) => RGBColor(150, 90, 200),
+        Some(ReasonCode::NoIkSolution) => RGBColor(200, 200, 215),
+        Some(ReasonCode::JointLimit) => RGBColor(120, 170, 230),
+        Some(ReasonCode::SelfCollision) => RGBColor(190, 140, 90),
+        Some(ReasonCode::ArmCollision) => RGBColor(150, 100, 60),
     }
 }
 
@@ -89,6 +93,7 @@ const ENVELOPE: RGBColor = RGBColor(30, 80, 200);
 const OBSTACLE: RGBColor = RGBColor(20, 20, 20);
 const ZONE: RGBColor = RGBColor(190, 20, 20);
 const SLICE: RGBColor = RGBColor(30, 80, 200);
+const MAP: RGBColor = RGBColor(20, 40, 110);
 
 #[derive(Clone, Copy, PartialEq)]
 enum Axis {
@@ -205,7 +210,7 @@ pub fn render<F: Frame>(ws: &Workspace<F>, options: &PlotOptions) -> Result<Vec<
         let mut counts = HashMap::new();
         draw_view(ws, &left, &top, options, &mut counts)?;
         draw_view(ws, &right, &side, options, &mut counts)?;
-        draw_legend(&legend, &counts)?;
+        draw_legend(&legend, &counts, ws.arm().is_some())?;
         root.present().map_err(draw_err)?;
     }
     Ok(reachline_plot::encode_png(WIDTH, HEIGHT, &buf)?)
@@ -347,6 +352,37 @@ fn draw_view<F: Frame>(
         }
     }
 
+    // The capability map's layer at the slice (top view): a dot per voxel, its area the fraction
+    // of approach directions with a solution. The map is in the base frame: a base standing
+    // upright only shifts it, which the lift below assumes.
+    if view.axis == Axis::Top
+        && let Some(arm) = ws.arm()
+        && let Some(map) = arm.map()
+    {
+        let X_FB = arm.X_FB();
+        let z_B = (X_FB.inverse() * Point3::new(0.0, 0.0, view.slice)).z;
+        if let Some(slice) = map.slice_z(z_B) {
+            let full = (4.0 * map.grid().voxel_m / (r.h1 - r.h0) * options.grid as f64).clamp(2.0, 9.0);
+            let mut dots = Vec::new();
+            for (j, y) in slice.y_m.iter().enumerate() {
+                for (i, x) in slice.x_m.iter().enumerate() {
+                    let f = slice.fraction[j * slice.x_m.len() + i];
+                    if f > 0.0 {
+                        let c = view.project(&(X_FB * Point3::new(*x, *y, slice.z_m)));
+                        if r.h0 <= c.0 && c.0 <= r.h1 && r.v0 <= c.1 && c.1 <= r.v1 {
+                            dots.push(Circle::new(c, (full * f.sqrt()).max(1.0) as i32, MAP.mix(0.8).filled()));
+                        }
+                    }
+                }
+            }
+            chart.draw_series(dots).map_err(draw_err)?;
+            let note =
+                format!("capability map at z = {:.2} m: dot area = share of approach directions solved", slice.z_m);
+            let style = ("sans-serif", 13).into_font().color(&MAP);
+            chart.draw_series([EmptyElement::at((r.h0, r.v0)) + Text::new(note, (4, -18), style)]).map_err(draw_err)?;
+        }
+    }
+
     // The shoulder.
     for part in &ws.envelope.parts {
         if let Part::Shell(s) = &part.part {
@@ -369,17 +405,26 @@ fn draw_view<F: Frame>(
 fn draw_legend(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     counts: &HashMap<Option<ReasonCode>, usize>,
+    with_arm: bool,
 ) -> Result<(), PlotError> {
     let font = ("sans-serif", 16).into_font();
     let mut x = 20;
     let y = 14;
-    let verdicts = [
-        None,
-        Some(ReasonCode::OutsideEnvelope),
-        Some(ReasonCode::InCollision),
-        Some(ReasonCode::KeepOut),
-        Some(ReasonCode::ApproachBlocked),
-    ];
+    // An arm's workspace has nine reasons: only those the grid shows fit on the line.
+    let verdicts: Vec<Option<ReasonCode>> = if with_arm {
+        std::iter::once(None)
+            .chain(ReasonCode::ALL.into_iter().map(Some).filter(|c| counts.get(c).is_some_and(|n| *n > 0)))
+            .collect()
+    } else {
+        vec![
+            None,
+            Some(ReasonCode::OutsideEnvelope),
+            Some(ReasonCode::InCollision),
+            Some(ReasonCode::KeepOut),
+            Some(ReasonCode::ApproachBlocked),
+        ]
+    };
+    let (font, per_char) = if verdicts.len() > 5 { (("sans-serif", 14).into_font(), 7) } else { (font, 9) };
     area.draw(&Text::new("grid cells:", (x, y + 2), font.clone())).map_err(draw_err)?;
     x += 95;
     for code in verdicts {
@@ -388,7 +433,7 @@ fn draw_legend(
         area.draw(&Rectangle::new([(x, y), (x + 22, y + 22)], verdict_color(code).filled())).map_err(draw_err)?;
         area.draw(&Rectangle::new([(x, y), (x + 22, y + 22)], BLACK.stroke_width(1))).map_err(draw_err)?;
         area.draw(&Text::new(label.clone(), (x + 30, y + 3), font.clone())).map_err(draw_err)?;
-        x += 30 + 9 * label.len() as i32 + 30;
+        x += 30 + per_char * label.len() as i32 + 24;
     }
     let y = 56;
     let mut x = 20;
