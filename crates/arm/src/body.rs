@@ -16,6 +16,7 @@
 
 use nalgebra::Isometry3;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Shape, SharedShape};
@@ -31,6 +32,18 @@ pub struct Piece {
     pub X_LS: Pose,
     /// The convex shape.
     pub shape: SharedShape,
+    /// Its bounding box in its own frame: moved with the piece (8 corners, O(1)) it prefilters
+    /// every test, where the placed shape's own box would cost a pass over a hull's vertices.
+    pub local_aabb: Aabb,
+}
+
+/// A piece placed: its pose and a box that holds it.
+#[derive(Debug, Clone, Copy)]
+pub struct Placed {
+    /// The shape's pose.
+    pub pose: Pose,
+    /// A box around it (the local box moved, so a little larger than the tightest).
+    pub aabb: Aabb,
 }
 
 /// Why a body could not be built.
@@ -92,7 +105,8 @@ impl Body {
                         (hull, X_LG)
                     }
                 };
-                pieces.push(Piece { link: l, X_LS, shape });
+                let local_aabb = shape.compute_local_aabb();
+                pieces.push(Piece { link: l, X_LS, shape, local_aabb });
             }
         }
         // A link moves with the chain when a chain joint lies on its path from the root.
@@ -146,31 +160,27 @@ impl Body {
         Ok(Body { pieces, moving, pairs })
     }
 
-    /// Each piece's pose in the frame the link poses `X_FL` are in.
-    pub fn place(&self, X_FL: &[Isometry3<f64>], out: &mut Vec<Pose>) {
+    /// Each piece placed in the frame the link poses `X_FL` are in.
+    pub fn place(&self, X_FL: &[Isometry3<f64>], out: &mut Vec<Placed>) {
         out.clear();
-        out.extend(self.pieces.iter().map(|p| pose(&X_FL[p.link]) * p.X_LS));
+        out.extend(self.pieces.iter().map(|p| {
+            let pose = pose(&X_FL[p.link]) * p.X_LS;
+            Placed { pose, aabb: p.local_aabb.transform_by(&pose) }
+        }));
     }
 
     /// The first pair of pieces that touch, by link, with the pieces placed at `placed`.
-    pub fn self_collision(&self, placed: &[Pose]) -> Option<(LinkId, LinkId)> {
+    pub fn self_collision(&self, placed: &[Placed]) -> Option<(LinkId, LinkId)> {
         self.pairs.iter().find_map(|&(i, k)| {
-            touches(&placed[i], &*self.pieces[i].shape, &placed[k], &*self.pieces[k].shape)
+            let (a, b) = (&placed[i], &placed[k]);
+            (a.aabb.intersects(&b.aabb) && touches(&a.pose, &*self.pieces[i].shape, &b.pose, &*self.pieces[k].shape))
                 .then_some((self.pieces[i].link, self.pieces[k].link))
         })
     }
-
-    /// A placed piece's bounding box.
-    pub fn aabb(&self, i: usize, placed: &Pose) -> Aabb {
-        self.pieces[i].shape.compute_aabb(placed)
-    }
 }
 
-/// Whether two placed shapes touch. A pair parry cannot test counts as touching: an unknown is
-/// never called clear.
+/// Whether two placed shapes touch (callers prefilter with bounding boxes). A pair parry cannot
+/// test counts as touching: an unknown is never called clear.
 pub fn touches(p1: &Pose, s1: &dyn Shape, p2: &Pose, s2: &dyn Shape) -> bool {
-    if !s1.compute_aabb(p1).intersects(&s2.compute_aabb(p2)) {
-        return false;
-    }
     query::intersection_test(p1, s1, p2, s2).map_or(true, |i| i.intersecting)
 }

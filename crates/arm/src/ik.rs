@@ -55,6 +55,9 @@ pub struct IkOptions {
     pub rotation_weight_m: f64,
     /// Keep every joint within its limits (off only to ask whether the limits are why it fails).
     pub respect_limits: bool,
+    /// Solutions the caller's test may refuse ([`solve_where`]) before the solver gives up: a
+    /// target whose solutions all collide would otherwise cost every seed.
+    pub max_refused: usize,
 }
 
 impl Default for IkOptions {
@@ -66,6 +69,7 @@ impl Default for IkOptions {
             angle_tolerance_rad: 1e-3,
             rotation_weight_m: 0.2,
             respect_limits: true,
+            max_refused: 3,
         }
     }
 }
@@ -201,8 +205,12 @@ pub fn solve_where(
     let mut best: Option<(f64, Joints, f64, f64)> = None;
     let mut iterations = 0;
     let mut refused = None;
+    let mut refusals = 0;
     let total = seeds.len() + options.random_seeds;
     for s in 0..total {
+        if refusals >= options.max_refused.max(1) && refused.is_some() {
+            break;
+        }
         let mut q = if s < seeds.len() { seeds[s] } else { random_configuration(chain, (s - seeds.len()) as u64) };
         if q.as_slice().len() != n {
             continue;
@@ -228,6 +236,7 @@ pub fn solve_where(
                     return Ok(solution);
                 }
                 refused.get_or_insert(solution);
+                refusals += 1;
                 break;
             }
             // A seed that stops improving is abandoned for the next one.

@@ -18,7 +18,7 @@ mod robot;
 pub mod srdf;
 pub mod urdf;
 
-pub use body::{Body, BodyError};
+pub use body::{Body, BodyError, Placed};
 pub use chain::{Chain, ChainError, Joints, MAX_CHAIN_JOINTS};
 pub use error::{Place, RobotError};
 pub use ik::{Failure, Goal, IkOptions, Solution};

@@ -17,6 +17,7 @@
 //! the gripper covers the part that moves along the approach line.
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::math::Pose;
 use parry3d_f64::query::PointQuery;
 use reachline_arm::ik::{self, Goal, IkOptions};
@@ -329,12 +330,13 @@ impl Arm {
         }
         for &i in &self.body.moving {
             let piece = &self.body.pieces[i];
+            let at = &placed[i];
             let solids = obstacles
                 .iter()
                 .map(|o| (o.name.as_str(), &o.solid))
                 .chain(zones.iter().map(|z| (z.name.as_str(), &z.solid)));
             for (name, solid) in solids {
-                if piece_meets(&placed[i], &*piece.shape, solid) {
+                if at.aabb.intersects(&solid.aabb) && piece_meets(&at.pose, &*piece.shape, solid) {
                     return Some(Touch::World(&links[piece.link].name, name));
                 }
             }
