@@ -24,6 +24,11 @@ fn packages() -> Packages {
 }
 
 fn check(urdf_rel: &str, seed: u64) {
+    check_accepting_open(urdf_rel, seed, &[]);
+}
+
+/// [`check`] for a URDF some of whose links' meshes are open (accepted through their hulls).
+fn check_accepting_open(urdf_rel: &str, seed: u64, open: &[&str]) {
     let python = venv_python("venv-pin", "requirements-pinocchio.txt");
     let dir = scratch(&format!("pinocchio-{seed}"));
     let out = dir.join("fk.json");
@@ -37,7 +42,8 @@ fn check(urdf_rel: &str, seed: u64) {
         .expect("run pinocchio_fk.py");
     assert!(o.status.success(), "pinocchio_fk.py failed: {}", show(&o));
     let doc: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    let robot = urdf::load(&urdf_path, &packages()).unwrap_or_else(|e| panic!("{e}"));
+    let open: Vec<String> = open.iter().map(|s| s.to_string()).collect();
+    let robot = urdf::load_accepting_open(&urdf_path, &packages(), &open).unwrap_or_else(|e| panic!("{e}"));
     let samples = doc["samples"].as_array().unwrap();
     assert_eq!(samples.len(), SAMPLES);
     let (mut worst_m, mut worst_rad, mut compared) = (0.0_f64, 0.0_f64, 0usize);
@@ -94,4 +100,15 @@ fn ur5_forward_kinematics_matches_pinocchio() {
 #[test]
 fn joint_limited_ur5_forward_kinematics_matches_pinocchio() {
     check("config/robots/example-robot-data/robots/ur_description/urdf/ur5_joint_limited_robot.urdf", 13);
+}
+
+#[test]
+fn ur10_forward_kinematics_matches_pinocchio() {
+    // Its forearm's collision mesh is open (config/workspaces/mobile_ur10.toml says why that is
+    // accepted); kinematics do not depend on it.
+    check_accepting_open(
+        "config/robots/example-robot-data/robots/ur_description/urdf/ur10_robot.urdf",
+        14,
+        &["forearm_link"],
+    );
 }
