@@ -15,6 +15,7 @@ use std::path::{Component, Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
+use reachline_stages::record::normalize;
 
 /// What `reachline replay` was given.
 pub struct ReplayArgs {
@@ -46,21 +47,6 @@ fn under(root: &Path, path: &Path) -> Option<PathBuf> {
         }
     }
     Some(out)
-}
-
-/// `a/b/../c` as `a/c`.
-fn normalize(path: &Path) -> PathBuf {
-    let mut out = PathBuf::new();
-    for c in path.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
-                out.pop();
-            }
-            other => out.push(other),
-        }
-    }
-    out
 }
 
 /// What a recording cannot hold as text (an arm's URDF package directory, binary STL meshes, a

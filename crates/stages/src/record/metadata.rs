@@ -26,7 +26,7 @@ pub fn run_metadata(path: &Path) -> Result<RunMetadata, StageError> {
 }
 
 /// `a/b/../c` as `a/c`, so a file named from two places is stored once, under a readable key.
-fn normalize(path: &Path) -> PathBuf {
+pub fn normalize(path: &Path) -> PathBuf {
     let mut out = PathBuf::new();
     for c in path.components() {
         match c {

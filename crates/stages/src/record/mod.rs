@@ -78,7 +78,7 @@ use reachline_wire::{
 };
 use serde::Deserialize;
 
-pub use metadata::run_metadata;
+pub use metadata::{normalize, run_metadata};
 
 use crate::metric::{Counter, Group, Measure};
 use crate::ports::{ImageInput, Input, Wake};
