@@ -2,7 +2,7 @@
 //! types inside. Both are `f64`, so these conversions copy and never round.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::math::{Pose, Vector};
 
 /// A nalgebra point as a parry vector.
 #[inline]
@@ -22,10 +22,9 @@ pub(crate) fn to_point(v: Vector) -> Point3<f64> {
     Point3::new(v.x, v.y, v.z)
 }
 
-/// A nalgebra isometry as a parry pose.
+/// A nalgebra isometry as a parry pose (the arm's bodies use the same conversion).
 pub(crate) fn pose(iso: &Isometry3<f64>) -> Pose {
-    let q = iso.rotation.coords; // [i, j, k, w]
-    Pose::from_parts(vector(&iso.translation.vector), Rotation::from_xyzw(q.x, q.y, q.z, q.w))
+    reachline_arm::body::pose(iso)
 }
 
 #[cfg(test)]
