@@ -119,6 +119,7 @@ fn a_cyclone_dds_peer_receives_every_target_the_extrinsic_and_the_markers() {
 
     // The subscriber that asked for what the bridge does not offer is told, and so is the bridge.
     assert!(said["incompatible_qos"].as_array().unwrap().iter().any(|t| t == "/reachline/target"), "{said:#}");
+    assert!(bridge["labelled"].get("ros_unacknowledged").is_none(), "the peer acknowledged all: {bridge:#}");
     let reported = &bridge["labelled"]["ros_incompatible_qos"];
     assert!(reported["/reachline/target"].as_u64().unwrap_or(0) >= 1, "{bridge:#}");
 

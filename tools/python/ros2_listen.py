@@ -75,16 +75,18 @@ def main():
         topic = Topic(dp, 'rt' + name, typ, qos=qos)
         return DataReader(dp, topic, qos=qos, listener=Watch(name))
 
+    # Deep histories: the counts must be the bridge's, not what a stalled Python loop let
+    # keep-last overwrite.
     readers = {
-        'target': reader(f'{ns}/target', t['PoseStamped'], reliable(10)),
-        'targets': reader(f'{ns}/targets', t['PoseArray'], reliable(10)),
-        'markers': reader(f'{ns}/markers', t['MarkerArray'], reliable(10)),
-        'camera_info': reader(f'{ns}/camera_info', t['CameraInfo'], reliable(10)),
-        'tf': reader('/tf', t['TFMessage'], reliable(100)),
+        'target': reader(f'{ns}/target', t['PoseStamped'], reliable(1000)),
+        'targets': reader(f'{ns}/targets', t['PoseArray'], reliable(1000)),
+        'markers': reader(f'{ns}/markers', t['MarkerArray'], reliable(1000)),
+        'camera_info': reader(f'{ns}/camera_info', t['CameraInfo'], reliable(1000)),
+        'tf': reader('/tf', t['TFMessage'], reliable(1000)),
         'tf_static': reader('/tf_static', t['TFMessage'], latched),
     }
     if args.mismatch:
-        topic = Topic(dp, f'rt{ns}/target', t['PoseStamped'], qos=reliable(10))
+        topic = Topic(dp, f'rt{ns}/target', t['PoseStamped'], qos=reliable(1000))
         readers['mismatched'] = DataReader(dp, topic, qos=latched, listener=Watch(f'{ns}/target'))
     print('listening', file=sys.stderr, flush=True)
     out = {'targets': [], 'arrays': 0, 'array_poses': 0, 'markers': {}, 'marker_texts': [], 'tf': 0,

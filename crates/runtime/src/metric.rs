@@ -87,6 +87,7 @@ names! {
         RejectedPoints = "rejected_points",
         RejectedRos = "rejected_ros",
         RosIncompatibleQos = "ros_incompatible_qos",
+        RosUnacknowledged = "ros_unacknowledged",
         RejectedState = "rejected_state",
         RejectedStates = "rejected_states",
         RejectedTruth = "rejected_truth",

@@ -182,6 +182,9 @@ mod running {
     use crate::metric::{Counter, Group, Measure};
     use crate::ports::Input;
 
+    /// How long the bridge waits at the end for its readers to acknowledge the last samples.
+    const LINGER_NS: i64 = 2_000_000_000;
+
     /// The bridge stage, running: its DDS participant and writers.
     pub struct Bridge {
         config: Config,
@@ -363,8 +366,17 @@ mod running {
             Ok(())
         }
 
-        fn finish(mut self, _: &Io, _: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
-            self.send_frames(stats)
+        fn finish(mut self, _: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
+            self.send_frames(stats)?;
+            // The last samples may still be in repair; the process ends after this.
+            let until = cx.clock.now_ns() + LINGER_NS;
+            for (topic, w) in self.writers() {
+                let left = until.saturating_sub(cx.clock.now_ns()).max(0);
+                if !w.wait_acknowledged(core::time::Duration::from_nanos(left as u64)) {
+                    stats.add(Group::RosUnacknowledged, topic, 1);
+                }
+            }
+            Ok(())
         }
     }
 

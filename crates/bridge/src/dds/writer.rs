@@ -51,6 +51,13 @@ impl Writer {
         self.inner.write(body, None).map_err(|e| DdsError::Write { topic: self.topic.clone(), source: e.forget_data() })
     }
 
+    /// Waits up to `max_wait` until every matched reliable reader has acknowledged all that was
+    /// written; false if one has not. A process that exits right after its last write would
+    /// otherwise take the samples still being repaired with it.
+    pub fn wait_acknowledged(&self, max_wait: std::time::Duration) -> bool {
+        self.inner.wait_for_acknowledgments(max_wait).unwrap_or(false)
+    }
+
     /// The matches and QoS refusals discovery has reported so far (drains rustdds's events).
     pub fn status(&self) -> WriterStatus {
         let mut status = self.status.lock().unwrap_or_else(PoisonError::into_inner);
