@@ -230,6 +230,34 @@ enum Command {
         #[arg(long)]
         heartbeat: bool,
     },
+    /// Run the stages a pipeline composes into one process (`process = NAME`), on one thread
+    /// (the launcher does this; docs/composition.md).
+    Process {
+        /// The process's name in the pipeline.
+        name: String,
+        /// Pipeline TOML the process belongs to.
+        #[arg(long)]
+        pipeline: PathBuf,
+        /// Instance name instead of the pipeline's.
+        #[arg(long)]
+        instance: Option<String>,
+        /// Frames to capture; 0: until a signal (default: the pipeline's `frames`).
+        #[arg(long)]
+        frames: Option<u64>,
+        /// The run directory: each stage's report goes to stages/<stage>.json in it (default:
+        /// the current directory).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
+        /// Record the process's tracing spans and write them here as a Chrome trace when it stops.
+        #[arg(long)]
+        trace: Option<PathBuf>,
+        /// Which restart of the process this is (the launcher passes it; 0 or absent: the first start).
+        #[arg(long)]
+        incarnation: Option<u32>,
+        /// Print ALIVE on stdout from the process's main loop (the launcher watches for hung ones).
+        #[arg(long)]
+        heartbeat: bool,
+    },
 }
 
 /// `reachline reach`: points against a workspace file, or its picture.
@@ -390,6 +418,19 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 heartbeat,
             };
             commands::pipeline::stage(args)
+        }
+        Command::Process { name, pipeline, instance, frames, out_dir, trace, incarnation, heartbeat } => {
+            let args = commands::pipeline::ProcessArgs {
+                name,
+                pipeline,
+                instance,
+                frames,
+                out_dir,
+                trace,
+                incarnation,
+                heartbeat,
+            };
+            commands::pipeline::process(args)
         }
     }
 }

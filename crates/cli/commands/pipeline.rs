@@ -1,4 +1,5 @@
-//! `reachline run`, `reachline validate` and `reachline stage`: the process graph's edge.
+//! `reachline run`, `reachline validate`, `reachline stage` and `reachline process`: the process
+//! graph's edge.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -131,7 +132,96 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
         );
     }
     let instance = instance.unwrap_or_else(|| p.instance.clone());
-    let limits = RunLimits {
+    let limits = run_limits(&p, pipeline, frames, out_dir, incarnation.unwrap_or(0), report.clone());
+    let mut run = ProcessRun::start(trace.as_deref())?;
+    let result = reachline_stages::run_stage(spec, &instance, &limits, &MonotonicClock, &mut || run.ready());
+    // The spans are written even when the stage failed: they show what it was doing.
+    run.write_trace(trace.as_deref(), &spec.name)?;
+    let mut stats = result.with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
+    run.add_process_figures(&mut stats);
+    if let Some(path) = report {
+        write_report(&path, &stats)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What `reachline process` was given on its command line.
+pub struct ProcessArgs {
+    /// The process's name in the pipeline (a `process = ...` of its stages).
+    pub name: String,
+    /// The pipeline file.
+    pub pipeline: PathBuf,
+    /// The instance, instead of the pipeline's.
+    pub instance: Option<String>,
+    /// Frames to capture.
+    pub frames: Option<u64>,
+    /// The run directory: each stage's report goes to `stages/<stage>.json` in it.
+    pub out_dir: Option<PathBuf>,
+    /// Where to write the spans.
+    pub trace: Option<PathBuf>,
+    /// Which restart of the process this is (the launcher passes it).
+    pub incarnation: Option<u32>,
+    /// Print heartbeats for the launcher.
+    pub heartbeat: bool,
+}
+
+/// `reachline process NAME`: the stages a pipeline file composes into process NAME, on one
+/// thread, as the launcher starts them. A stage that fails or panics ends the process: the
+/// line `FAILED <stage>` on stdout tells the launcher which.
+pub fn process(args: ProcessArgs) -> Result<ExitCode> {
+    let ProcessArgs { name, pipeline, instance, frames, out_dir, trace, incarnation, heartbeat } = args;
+    if heartbeat {
+        reachline_stages::heartbeat::enable();
+    }
+    let p = Pipeline::load(&pipeline)?;
+    let process = p.processes.iter().find(|q| q.name == name).with_context(|| {
+        let names: Vec<&str> = p.processes.iter().map(|q| q.name.as_str()).collect();
+        format!("{}: no process named {name:?} (processes: {})", pipeline.display(), names.join(", "))
+    })?;
+    let instance = instance.unwrap_or_else(|| p.instance.clone());
+    let out = out_dir.unwrap_or_else(|| PathBuf::from("."));
+    let incarnation = incarnation.unwrap_or(0);
+    let limits: Vec<RunLimits> = process
+        .stages
+        .iter()
+        .map(|s| {
+            let report = reachline_launch::report_path(&out, &s.name, incarnation as usize);
+            run_limits(&p, &pipeline, frames, Some(out.clone()), incarnation, Some(report))
+        })
+        .collect();
+    let mut run = ProcessRun::start(trace.as_deref())?;
+    let result =
+        reachline_stages::run_process(process, &instance, limits.clone(), &MonotonicClock, &mut || run.ready());
+    run.write_trace(trace.as_deref(), &process.name)?;
+    let reports = match result {
+        Ok(reports) => reports,
+        Err(fault) => {
+            let stage = fault.stage.as_deref().unwrap_or("(the process's wait loop)");
+            println!("FAILED {stage}");
+            let _ = std::io::stdout().flush();
+            return Err(anyhow::Error::new(fault.error)
+                .context(format!("process {name}: stage {stage} failed, and the process with it")));
+        }
+    };
+    for (mut stats, limits) in reports.into_iter().zip(&limits) {
+        run.add_process_figures(&mut stats);
+        stats.extra.insert("process".into(), name.clone().into());
+        if let Some(path) = &limits.report {
+            write_report(path, &stats)?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_limits(
+    p: &Pipeline,
+    pipeline: &Path,
+    frames: Option<u64>,
+    out_dir: Option<PathBuf>,
+    incarnation: u32,
+    report: Option<PathBuf>,
+) -> RunLimits {
+    RunLimits {
         // 0: until a signal (the launcher's --duration runs), absent: the pipeline's `frames`.
         frames: match frames {
             Some(0) => None,
@@ -141,46 +231,64 @@ pub fn stage(args: StageArgs) -> Result<ExitCode> {
         latency_budget_ns: p.latency_budget_ns,
         pipeline: pipeline.to_path_buf(),
         out_dir: out_dir.unwrap_or_else(|| PathBuf::from(".")),
-        incarnation: incarnation.unwrap_or(0),
-        report: report.clone(),
-    };
-    // CPU time at READY, so a run's CPU per frame leaves out loading the configs (the ray table).
-    let mut at_ready = None;
-    let mut ready = || {
-        at_ready = main_thread_cpu_seconds();
+        incarnation,
+        report,
+    }
+}
+
+fn write_report(path: &Path, stats: &reachline_stages::Stats) -> Result<()> {
+    let text = serde_json::to_string(&stats.to_json())?;
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// What a stage process measures of itself: its CPU time from READY on, and its spans.
+struct ProcessRun {
+    at_ready: Option<f64>,
+    recorder: Option<reachline_trace::Recorder>,
+}
+
+impl ProcessRun {
+    fn start(trace: Option<&Path>) -> Result<ProcessRun> {
+        let recorder = match trace {
+            Some(_) => {
+                let r = reachline_trace::Recorder::new(reachline_wire::monotonic_ns, MAX_SPANS);
+                r.install()?;
+                Some(r)
+            }
+            None => None,
+        };
+        Ok(ProcessRun { at_ready: None, recorder })
+    }
+
+    /// Says READY; CPU time from here on, so a run's CPU per frame leaves out loading the
+    /// configs (the ray table).
+    fn ready(&mut self) {
+        self.at_ready = main_thread_cpu_seconds();
         println!("READY");
         let _ = std::io::stdout().flush();
-    };
-    let recorder = match &trace {
-        Some(_) => {
-            let r = reachline_trace::Recorder::new(reachline_wire::monotonic_ns, MAX_SPANS);
-            r.install()?;
-            Some(r)
+    }
+
+    fn write_trace(&self, path: Option<&Path>, name: &str) -> Result<()> {
+        if let (Some(r), Some(path)) = (&self.recorder, path) {
+            r.write_chrome(path, name, std::process::id())?;
         }
-        None => None,
-    };
-    let result = reachline_stages::run_stage(spec, &instance, &limits, &MonotonicClock, &mut ready);
-    // The spans are written even when the stage failed: they show what it was doing.
-    if let (Some(r), Some(path)) = (&recorder, &trace) {
-        r.write_chrome(path, &spec.name, std::process::id())?;
+        Ok(())
     }
-    let mut stats = result.with_context(|| format!("stage {} ({})", spec.name, kind.as_str()))?;
-    if let Some((user, system)) = cpu_seconds() {
-        let main_thread = main_thread_cpu_seconds();
-        let since_ready = main_thread.zip(at_ready).map(|(end, start)| end - start);
-        stats.extra.insert(
-            "cpu_s".into(),
-            serde_json::json!({ "user": user, "system": system, "main_thread": main_thread, "main_thread_since_ready": since_ready }),
-        );
+
+    /// The process's CPU time and scheduling, into a report's `extra`.
+    fn add_process_figures(&self, stats: &mut reachline_stages::Stats) {
+        if let Some((user, system)) = cpu_seconds() {
+            let main_thread = main_thread_cpu_seconds();
+            let since_ready = main_thread.zip(self.at_ready).map(|(end, start)| end - start);
+            stats.extra.insert(
+                "cpu_s".into(),
+                serde_json::json!({ "user": user, "system": system, "main_thread": main_thread, "main_thread_since_ready": since_ready }),
+            );
+        }
+        if let Some((policy, nice)) = scheduling() {
+            stats.extra.insert("scheduling".into(), serde_json::json!({ "policy": policy, "nice": nice }));
+        }
     }
-    if let Some((policy, nice)) = scheduling() {
-        stats.extra.insert("scheduling".into(), serde_json::json!({ "policy": policy, "nice": nice }));
-    }
-    if let Some(path) = report {
-        let text = serde_json::to_string(&stats.to_json())?;
-        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-    }
-    Ok(ExitCode::SUCCESS)
 }
 
 /// The CPU time this process has used so far, user and system, s: fields 14 and 15 of

@@ -25,7 +25,7 @@ use std::time::Duration;
 use reachline_pipeline::Kind;
 use thiserror::Error;
 
-pub use process::run;
+pub use process::{report_path, run};
 
 /// Why a run could not start or failed.
 #[derive(Debug, Error)]
@@ -86,5 +86,5 @@ pub struct RunOptions {
 
 /// True for the stages that start last: the sources.
 pub(crate) fn is_source(kind: Kind) -> bool {
-    kind == Kind::Ingest
+    kind.is_source()
 }

@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::node::{Node, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
-use iceoryx2_bb_posix::process::{Process, ProcessId};
+use iceoryx2_bb_posix::process::{Process as OsProcess, ProcessId};
 use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
-use reachline_pipeline::{Pipeline, Restart, StageSpec};
+use reachline_pipeline::{Pipeline, Process, Restart, StageSpec};
 use reachline_runtime::live;
 use reachline_summary::{Summary, Trace};
 use reachline_wire::service;
@@ -28,8 +28,9 @@ const TICK: Duration = Duration::from_millis(50);
 /// How long processes outside the pipeline have to leave once its stages are gone.
 const OUTSIDE_LEAVE: Duration = Duration::from_secs(2);
 
+/// One process of the run: a stage alone, or the stages the file composes into it.
 struct Running {
-    spec: StageSpec,
+    process: Process,
     /// Its place in the start order (what its READY line reports).
     index: usize,
     child: Child,
@@ -47,8 +48,31 @@ struct Running {
     hung: bool,
     /// Resident memory of its processes, KiB, sampled about once a second once ready.
     rss: Rss,
-    /// The traffic counts of each incarnation, oldest first, in shared memory the launcher owns.
-    boards: Vec<live::Board>,
+    /// The traffic counts of each incarnation, oldest first, one per stage of the process, in
+    /// shared memory the launcher owns.
+    boards: Vec<Vec<live::Board>>,
+    /// The stage a composed process said failed (its `FAILED` line), in this incarnation.
+    failed: Option<String>,
+}
+
+impl Running {
+    /// The stage whose restart policy and priority the process has (its stages agree on them).
+    fn spec(&self) -> &StageSpec {
+        self.process.lead()
+    }
+
+    fn is_source(&self) -> bool {
+        is_source(self.spec().kind)
+    }
+
+    /// How the current incarnation ended, for the summary and the log.
+    fn ended(&self, status: ExitStatus) -> String {
+        let status = if self.hung { Hung(status) } else { Exited(status) };
+        match &self.failed {
+            Some(stage) => format!("{}; stage {stage} failed", String::from(status)),
+            None => status.into(),
+        }
+    }
 }
 
 /// Resident memory samples of one stage: the first and last once ready, and the largest.
@@ -79,12 +103,14 @@ fn resident_kib(pid: u32) -> Option<u64> {
 const RSS_EVERY: Duration = Duration::from_secs(1);
 
 /// A line a stage process printed on stdout, by its place in the start order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 enum Line {
     /// `READY`: every port is open.
     Ready(usize),
     /// `ALIVE`: a heartbeat.
     Alive(usize),
+    /// `FAILED <stage>`: the stage of a composed process that ends it.
+    Failed(usize, String),
 }
 
 /// What every stage process is started with.
@@ -118,24 +144,33 @@ fn wants_restart(spec: &StageSpec, status: ExitStatus, restarts: usize) -> bool 
         }
 }
 
-/// Starts incarnation `restarts` (0: the first) of `spec`; its stderr goes to `log` (appended to
-/// on a restart, after a line saying why).
+/// Starts incarnation `restarts` (0: the first) of `process`; its stderr goes to `log` (appended
+/// to on a restart, after a line saying why).
 fn spawn(
     l: &Launch<'_>,
-    spec: &StageSpec,
+    process: &Process,
     index: usize,
     log: &Path,
     restarts: &[String],
-) -> Result<(Child, live::Board), LaunchError> {
+) -> Result<(Child, Vec<live::Board>), LaunchError> {
     let io = |what: String| move |source| LaunchError::Io { what, source };
-    let board = live::Board::create(&l.node, l.instance, spec, restarts.len() as u32)?;
+    let boards = process
+        .stages
+        .iter()
+        .map(|s| live::Board::create(&l.node, l.instance, s, restarts.len() as u32))
+        .collect::<Result<Vec<_>, _>>()?;
+    let spec = process.lead();
     let stderr = if restarts.is_empty() {
         File::create(log).map_err(io(format!("create {}", log.display())))?
     } else {
         let mut f = OpenOptions::new().append(true).open(log).map_err(io(format!("open {}", log.display())))?;
         let last = restarts.last().map_or("", String::as_str);
-        let _ =
-            writeln!(f, "--- reachline run: restart {} of {} after it exited ({last}) ---", restarts.len(), spec.name);
+        let _ = writeln!(
+            f,
+            "--- reachline run: restart {} of {} after it exited ({last}) ---",
+            restarts.len(),
+            process.name
+        );
         f
     };
     let options = l.options;
@@ -151,17 +186,17 @@ fn spawn(
     } else {
         (Command::new(&options.exe), "")
     };
+    if process.composed {
+        command.arg("process").arg(&process.name);
+    } else {
+        command.arg("stage").arg(spec.kind.as_str()).arg("--name").arg(&spec.name);
+        command.arg("--report").arg(report_path(&options.out, &spec.name, restarts.len()));
+    }
     command
-        .arg("stage")
-        .arg(spec.kind.as_str())
         .arg("--pipeline")
         .arg(&l.pipeline.path)
-        .arg("--name")
-        .arg(&spec.name)
         .arg("--instance")
         .arg(l.instance)
-        .arg("--report")
-        .arg(report_path(options, spec, restarts.len()))
         .arg("--out-dir")
         .arg(&options.out)
         .stdin(Stdio::null())
@@ -171,7 +206,7 @@ fn spawn(
     // 0 tells the stage to run until a signal rather than fall back to the pipeline's `frames`.
     command.arg("--frames").arg(l.frames.unwrap_or(0).to_string());
     if options.trace {
-        command.arg("--trace").arg(trace_path(options, spec));
+        command.arg("--trace").arg(trace_path(options, &process.name));
     }
     if !restarts.is_empty() {
         command.arg("--incarnation").arg(restarts.len().to_string());
@@ -179,7 +214,7 @@ fn spawn(
     if l.pipeline.heartbeat_timeout_ns.is_some() {
         command.arg("--heartbeat");
     }
-    let mut child = command.spawn().map_err(io(format!("start stage {}{through}", spec.name)))?;
+    let mut child = command.spawn().map_err(io(format!("start {}{through}", describe(process))))?;
     let stdout = child.stdout.take().expect("piped");
     let tx = l.tx.clone();
     std::thread::spawn(move || {
@@ -187,7 +222,10 @@ fn spawn(
             let event = match line.trim() {
                 "READY" => Line::Ready(index),
                 "ALIVE" => Line::Alive(index),
-                _ => continue,
+                l => match l.strip_prefix("FAILED ") {
+                    Some(stage) => Line::Failed(index, stage.to_string()),
+                    None => continue,
+                },
             };
             if tx.send(event).is_err() {
                 return;
@@ -195,9 +233,19 @@ fn spawn(
         }
     });
     if options.verbose {
-        eprintln!("reachline run: started {} (pid {})", spec.name, child.id());
+        eprintln!("reachline run: started {} (pid {})", describe(process), child.id());
     }
-    Ok((child, board))
+    Ok((child, boards))
+}
+
+/// "reach", or "perception (detect, backproject, reach, publish)" for a composed process.
+fn describe(process: &Process) -> String {
+    if process.composed {
+        let names: Vec<&str> = process.stages.iter().map(|s| s.name.as_str()).collect();
+        format!("{} ({})", process.name, names.join(", "))
+    } else {
+        process.name.clone()
+    }
 }
 
 /// Runs `pipeline` to completion (or Ctrl-C) and returns the summary written to
@@ -218,9 +266,11 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     }
     for spec in &pipeline.stages {
         for incarnation in 0..=spec.max_restarts as usize {
-            let _ = std::fs::remove_file(report_path(options, spec, incarnation));
+            let _ = std::fs::remove_file(report_path(&options.out, &spec.name, incarnation));
         }
-        let _ = std::fs::remove_file(trace_path(options, spec));
+    }
+    for process in &pipeline.processes {
+        let _ = std::fs::remove_file(trace_path(options, &process.name));
     }
     if options.trace {
         let dir = options.out.join("trace");
@@ -247,28 +297,28 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     let mut outside = OutsideWatch::open(pipeline, &node, &instance)?;
     let launch = Launch { pipeline, options, instance: &instance, frames, tx, node };
     let mut running: Vec<Running> = Vec::new();
-    let order: Vec<&StageSpec> = pipeline
-        .stages
+    let order: Vec<&Process> = pipeline
+        .processes
         .iter()
-        .filter(|s| !is_source(s.kind))
-        .chain(pipeline.stages.iter().filter(|s| is_source(s.kind)))
+        .filter(|p| !is_source(p.lead().kind))
+        .chain(pipeline.processes.iter().filter(|p| is_source(p.lead().kind)))
         .collect();
     let started = Instant::now();
     let mut ready: Vec<bool> = Vec::new();
     let mut failure: Option<LaunchError> = None;
-    for (i, spec) in order.iter().enumerate() {
+    for (i, process) in order.iter().enumerate() {
         // Sources start only once every consumer is ready, so no frame is published to nobody.
-        if is_source(spec.kind)
+        if is_source(process.lead().kind)
             && ready.iter().any(|r| !r)
             && let Err(e) = wait_ready(&rx, &mut ready, &mut running)
         {
             failure = Some(e);
             break;
         }
-        let log = options.out.join("logs").join(format!("{}.log", spec.name));
-        let (child, board) = spawn(&launch, spec, i, &log, &[])?;
+        let log = options.out.join("logs").join(format!("{}.log", process.name));
+        let (child, boards) = spawn(&launch, process, i, &log, &[])?;
         running.push(Running {
-            spec: (*spec).clone(),
+            process: (*process).clone(),
             index: i,
             child,
             exit: None,
@@ -279,7 +329,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
             last_beat: Instant::now(),
             hung: false,
             rss: Rss::default(),
-            boards: vec![board],
+            boards: vec![boards],
+            failed: None,
         });
         ready.push(false);
     }
@@ -290,7 +341,12 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     }
     let ran_from = Instant::now();
     if options.verbose && failure.is_none() {
-        eprintln!("reachline run: all {} stages ready after {:.2} s", running.len(), started.elapsed().as_secs_f64());
+        eprintln!(
+            "reachline run: all {} stages ready ({} processes) after {:.2} s",
+            pipeline.stages.len(),
+            running.len(),
+            started.elapsed().as_secs_f64()
+        );
     }
 
     // Run: until every source has ended, a stage fails, Ctrl-C, or the duration is up.
@@ -315,12 +371,12 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
             kill_hung(pipeline, options, &mut running);
             restart_due(&launch, &mut running)?;
         }
-        if running.iter().filter(|r| is_source(r.spec.kind)).all(|r| r.exit.is_some()) {
+        if running.iter().filter(|r| r.is_source()).all(|r| r.exit.is_some()) {
             break;
         }
         let failed = running
             .iter()
-            .any(|r| r.exit.is_some_and(|s| !s.success() && !wants_restart(&r.spec, s, r.restarts.len())));
+            .any(|r| r.exit.is_some_and(|s| !s.success() && !wants_restart(r.spec(), s, r.restarts.len())));
         let interrupted = SignalHandler::termination_requested();
         let timed_out = options.duration.is_some_and(|d| ran_from.elapsed() >= d);
         if !stop_sent && (failed || interrupted || timed_out) {
@@ -336,7 +392,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
                     }
                 );
             }
-            signal_all(&running, Signal::Terminate, |r| is_source(r.spec.kind));
+            signal_all(&running, Signal::Terminate, Running::is_source);
             stop_sent = true;
         }
         std::thread::sleep(TICK);
@@ -358,8 +414,15 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     // launcher's own iceoryx2 resources before removing what iceoryx2 keeps.
     let heard = outside.report(ran_from, sources_ended);
     drop(outside);
-    let traffic: Vec<Vec<live::Counts>> =
-        running.iter().map(|r| r.boards.iter().map(live::Board::read).collect()).collect::<Result<_, _>>()?;
+    // Per process, per stage of it, per incarnation.
+    let traffic: Vec<Vec<Vec<live::Counts>>> = running
+        .iter()
+        .map(|r| {
+            (0..r.process.stages.len())
+                .map(|k| r.boards.iter().map(|b| b[k].read()).collect::<Result<Vec<_>, _>>())
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
     for r in &mut running {
         r.boards.clear();
     }
@@ -373,18 +436,22 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     let exits: Vec<StageExit> = running
         .iter()
         .zip(traffic)
-        .map(|(r, traffic)| StageExit {
-            traffic,
-            name: r.spec.name.clone(),
-            kind: r.spec.kind,
-            code: r.exit.and_then(|s| s.code()),
-            signal: r.exit.and_then(|s| s.signal()),
-            log: r.log.clone(),
-            report: report_path(options, &r.spec, r.restarts.len()),
-            earlier_reports: (0..r.restarts.len()).map(|n| report_path(options, &r.spec, n)).collect(),
-            restarts: r.restarts.clone(),
-            rss_kib: (r.rss.samples > 0)
-                .then(|| [r.rss.first_kib.unwrap_or(0), r.rss.last_kib.unwrap_or(0), r.rss.max_kib]),
+        .flat_map(|(r, traffic)| {
+            r.process.stages.iter().zip(traffic).map(move |(spec, traffic)| StageExit {
+                traffic,
+                name: spec.name.clone(),
+                kind: spec.kind,
+                process: r.process.composed.then(|| r.process.name.clone()),
+                failed: r.failed.as_ref() == Some(&spec.name),
+                code: r.exit.and_then(|s| s.code()),
+                signal: r.exit.and_then(|s| s.signal()),
+                log: r.log.clone(),
+                report: report_path(&options.out, &spec.name, r.restarts.len()),
+                earlier_reports: (0..r.restarts.len()).map(|n| report_path(&options.out, &spec.name, n)).collect(),
+                restarts: r.restarts.clone(),
+                rss_kib: (r.rss.samples > 0)
+                    .then(|| [r.rss.first_kib.unwrap_or(0), r.rss.last_kib.unwrap_or(0), r.rss.max_kib]),
+            })
         })
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
@@ -420,9 +487,13 @@ impl From<Ended> for String {
 /// Takes every line the stages printed since the last look.
 fn heard(rx: &mpsc::Receiver<Line>, running: &mut [Running]) {
     while let Ok(line) = rx.try_recv() {
-        let (Line::Ready(i) | Line::Alive(i)) = line;
+        let (Line::Ready(i) | Line::Alive(i) | Line::Failed(i, _)) = line;
         if let Some(r) = running.iter_mut().find(|r| r.index == i && r.exit.is_none()) {
-            r.ready |= line == Line::Ready(i);
+            match line {
+                Line::Ready(_) => r.ready = true,
+                Line::Failed(_, stage) => r.failed = Some(stage),
+                Line::Alive(_) => {}
+            }
             r.last_beat = Instant::now();
         }
     }
@@ -439,12 +510,12 @@ fn kill_hung(pipeline: &Pipeline, options: &RunOptions, running: &mut [Running])
             if options.verbose {
                 eprintln!(
                     "reachline run: {} sent no heartbeat for {} ms: killing it as hung",
-                    r.spec.name,
+                    describe(&r.process),
                     silent.as_millis()
                 );
             }
             r.hung = true;
-            let _ = Process::from_pid(ProcessId::new(r.child.id() as i32)).send_signal(Signal::Kill);
+            let _ = OsProcess::from_pid(ProcessId::new(r.child.id() as i32)).send_signal(Signal::Kill);
         }
     }
 }
@@ -454,7 +525,7 @@ fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), Launc
     let now = Instant::now();
     for r in running.iter_mut() {
         let Some(status) = r.exit else { continue };
-        if !wants_restart(&r.spec, status, r.restarts.len()) {
+        if !wants_restart(r.spec(), status, r.restarts.len()) {
             continue;
         }
         match r.restart_at {
@@ -463,21 +534,23 @@ fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), Launc
                 r.restart_at = Some(now + wait);
                 if launch.options.verbose {
                     eprintln!(
-                        "reachline run: {} exited ({status}); restart {} of at most {} in {} ms",
-                        r.spec.name,
+                        "reachline run: {} exited ({}); restart {} of at most {} in {} ms",
+                        describe(&r.process),
+                        r.ended(status),
                         r.restarts.len() + 1,
-                        r.spec.max_restarts,
+                        r.spec().max_restarts,
                         wait.as_millis()
                     );
                 }
             }
             Some(at) if now >= at => {
-                r.restarts.push(if r.hung { Hung(status) } else { Exited(status) }.into());
-                let (child, board) = spawn(launch, &r.spec, r.index, &r.log, &r.restarts)?;
+                r.restarts.push(r.ended(status));
+                let (child, boards) = spawn(launch, &r.process, r.index, &r.log, &r.restarts)?;
                 r.child = child;
-                r.boards.push(board);
+                r.boards.push(boards);
                 r.exit = None;
                 r.restart_at = None;
+                r.failed = None;
                 (r.ready, r.hung) = (false, false);
             }
             Some(_) => {}
@@ -486,24 +559,27 @@ fn restart_due(launch: &Launch<'_>, running: &mut [Running]) -> Result<(), Launc
     Ok(())
 }
 
-/// `stages/<name>.json` for the first process of a stage, `stages/<name>.<n>.json` for its n-th restart.
-fn report_path(options: &RunOptions, spec: &StageSpec, incarnation: usize) -> std::path::PathBuf {
+/// `<out>/stages/<stage>.json` for the first process of a stage, `stages/<stage>.<n>.json` for
+/// its n-th restart.
+pub fn report_path(out: &Path, stage: &str, incarnation: usize) -> std::path::PathBuf {
     let file = match incarnation {
-        0 => format!("{}.json", spec.name),
-        n => format!("{}.{n}.json", spec.name),
+        0 => format!("{stage}.json"),
+        n => format!("{stage}.{n}.json"),
     };
-    options.out.join("stages").join(file)
+    out.join("stages").join(file)
 }
 
-fn trace_path(options: &RunOptions, spec: &StageSpec) -> std::path::PathBuf {
-    options.out.join("trace").join(format!("{}.json", spec.name))
+/// `trace/<process>.json`: one per process (a composed one's holds every stage's spans).
+fn trace_path(options: &RunOptions, process: &str) -> std::path::PathBuf {
+    options.out.join("trace").join(format!("{process}.json"))
 }
 
 /// Merges the stages' trace files (those that wrote one) into `trace.json`, for the summary.
 fn merge_traces(pipeline: &Pipeline, options: &RunOptions) -> Trace {
-    let files: Vec<_> = pipeline.stages.iter().map(|s| trace_path(options, s)).filter(|p| p.is_file()).collect();
+    let path = |p: &Process| trace_path(options, &p.name);
+    let files: Vec<_> = pipeline.processes.iter().map(path).filter(|p| p.is_file()).collect();
     let missing: Vec<String> =
-        pipeline.stages.iter().filter(|s| !trace_path(options, s).is_file()).map(|s| s.name.clone()).collect();
+        pipeline.processes.iter().filter(|p| !path(p).is_file()).map(|p| p.name.clone()).collect();
     let out = options.out.join("trace.json");
     match reachline_trace::merge(&files, &out) {
         Ok(m) => Trace {
@@ -529,6 +605,7 @@ fn wait_ready(rx: &mpsc::Receiver<Line>, ready: &mut Vec<bool>, running: &mut [R
                 running[i].last_beat = Instant::now();
             }
             Ok(Line::Alive(i)) => running[i].last_beat = Instant::now(),
+            Ok(Line::Failed(i, stage)) => running[i].failed = Some(stage),
             Err(_) if SignalHandler::termination_requested() => {
                 return Err(LaunchError::Io {
                     what: "wait for the stages to become ready".into(),
@@ -541,7 +618,7 @@ fn wait_ready(rx: &mpsc::Receiver<Line>, ready: &mut Vec<bool>, running: &mut [R
         let not_ready = |reason: String| {
             let r = running.iter().zip(ready.iter()).find(|(_, ok)| !**ok).map(|(r, _)| r);
             LaunchError::NotReady {
-                stage: r.map_or_else(String::new, |r| r.spec.name.clone()),
+                stage: r.map_or_else(String::new, |r| describe(&r.process)),
                 reason,
                 log: r.map_or_else(String::new, |r| r.log.display().to_string()),
             }
@@ -549,7 +626,7 @@ fn wait_ready(rx: &mpsc::Receiver<Line>, ready: &mut Vec<bool>, running: &mut [R
         if let Some((r, _)) = running.iter().zip(ready.iter()).find(|(r, ok)| !**ok && r.exit.is_some()) {
             let status = r.exit.expect("checked");
             return Err(LaunchError::NotReady {
-                stage: r.spec.name.clone(),
+                stage: describe(&r.process),
                 reason: format!("exited ({status}) before it was ready"),
                 log: r.log.display().to_string(),
             });
@@ -582,7 +659,7 @@ fn wait_all(running: &mut [Running], timeout: Duration) {
 
 fn signal_all(running: &[Running], signal: Signal, which: impl Fn(&Running) -> bool) {
     for r in running.iter().filter(|r| r.exit.is_none() && which(r)) {
-        let _ = Process::from_pid(ProcessId::new(r.child.id() as i32)).send_signal(signal);
+        let _ = OsProcess::from_pid(ProcessId::new(r.child.id() as i32)).send_signal(signal);
     }
 }
 

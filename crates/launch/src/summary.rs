@@ -27,6 +27,10 @@ pub struct StageExit {
     pub name: String,
     /// Its kind.
     pub kind: Kind,
+    /// The composed process it ran in (`None`: a process of its own).
+    pub process: Option<String>,
+    /// Its failure (an error or a panic) ended its composed process, last time it ran.
+    pub failed: bool,
     /// The exit code (None when killed by a signal or never reaped).
     pub code: Option<i32>,
     /// The signal that ended it.
@@ -106,6 +110,8 @@ pub fn build(
             let report = reports.get(e.name.as_str());
             let exit = StageExitSummary {
                 kind: e.kind.as_str().to_string(),
+                process: e.process.clone(),
+                failed: e.failed,
                 code: e.code,
                 signal: e.signal,
                 log: e.log.clone(),
@@ -404,13 +410,28 @@ pub fn table(summary: &Summary) -> String {
         );
     }
     let or_null = |v: Option<i32>| v.map_or("null".to_string(), |x| x.to_string());
+    let mut told = std::collections::BTreeSet::new();
     for (name, e) in &summary.stage_exits {
+        // A composed process restarts and exits as one: said once, for the process.
+        let who = match &e.process {
+            Some(p) if !told.insert(p.as_str()) => continue,
+            Some(p) => format!("process {p}"),
+            None => format!("stage {name}"),
+        };
         if !e.restarts.is_empty() {
-            out += &format!("stage {name} restarted {} times (after: {})\n", e.restarts.len(), e.restarts.join("; "));
+            out += &format!("{who} restarted {} times (after: {})\n", e.restarts.len(), e.restarts.join("; "));
         }
         if e.code != Some(0) {
+            let culprit = match &e.process {
+                Some(p) => summary
+                    .stage_exits
+                    .iter()
+                    .find(|(_, x)| x.failed && x.process.as_deref() == Some(p))
+                    .map_or(String::new(), |(n, _)| format!(", stage {n} failing")),
+                None => String::new(),
+            };
             out += &format!(
-                "stage {name} failed: code {} signal {} (log {})\n",
+                "{who} failed{culprit}: code {} signal {} (log {})\n",
                 or_null(e.code),
                 or_null(e.signal),
                 e.log.display()

@@ -22,6 +22,10 @@
 //! nice = 10                     # optional, 0 (default) to 19: run the process at this lower CPU
 //!                               # priority (`nice -n`), so it yields the cores to the stages that
 //!                               # carry a frame (the default pipeline's recorder)
+//! process = "perception"        # optional: run it in one process with the other stages that name
+//!                               # it, on one thread, each message handed on with no wake-up
+//!                               # (docs/composition.md); not a source, and the stages must agree
+//!                               # on restart, max_restarts, nice and idle
 //! idle = true                   # optional, default false: run it under SCHED_IDLE (`chrt --idle 0`):
 //!                               # it gets a core only when no other process wants one, so it never
 //!                               # delays a frame, but it falls behind, and a recorder loses frames,
@@ -43,6 +47,9 @@ use reachline_wire::service::{self, Boundary, BoundaryId};
 use serde::Deserialize;
 
 pub mod kinds;
+mod process;
+
+pub use process::Process;
 
 /// A stage kind: which program a stage process runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -95,6 +102,12 @@ impl Kind {
     /// Parses a kind name.
     pub fn parse(s: &str) -> Option<Kind> {
         Kind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
+    /// True for a source (ingest): it paces itself rather than being woken by inputs, starts
+    /// last, is never restarted (its clock and frame numbers would start over) and runs alone.
+    pub fn is_source(self) -> bool {
+        self == Kind::Ingest
     }
 
     /// The ports the kind declares ([`kinds`]); the stage's `run` opens those its entry lists.
@@ -193,6 +206,8 @@ pub struct StageSpec {
     pub nice: u8,
     /// Whether the process runs under the SCHED_IDLE policy (`chrt --idle 0`), below any nice level.
     pub idle: bool,
+    /// The process the file composes it into with other stages (`None`: a process of its own).
+    pub process: Option<String>,
 }
 
 impl StageSpec {
@@ -224,6 +239,9 @@ pub struct Pipeline {
     pub external_inputs: Vec<BoundaryId>,
     /// The stages, in file order.
     pub stages: Vec<StageSpec>,
+    /// The processes the stages run in, in the order of their first stage in the file: each
+    /// stage alone, but for those the file composes (`process = "perception"`).
+    pub processes: Vec<Process>,
     /// A ready stage that prints no heartbeat for this long is treated as crashed (killed, then
     /// its restart policy applies); `None`: not watched.
     pub heartbeat_timeout_ns: Option<i64>,
@@ -257,6 +275,7 @@ struct StageDoc {
     budget_ms: Option<f64>,
     nice: Option<i64>,
     idle: Option<bool>,
+    process: Option<String>,
 }
 
 impl Pipeline {
@@ -402,6 +421,7 @@ impl Pipeline {
                 budget_ns,
                 nice,
                 idle,
+                process: s.process,
             });
         }
         for (i, s) in stages.iter().enumerate() {
@@ -429,7 +449,10 @@ impl Pipeline {
                 return Err(bad("pipeline".into(), "heartbeat_timeout_ms", m));
             }
         };
+        let processes = process::group(&stages)
+            .map_err(|(i, key, message)| bad(format!("stage[{i}] {:?}", stages[i].name), key, message))?;
         Ok(Pipeline {
+            processes,
             heartbeat_timeout_ns,
             path: path.to_owned(),
             instance: doc.instance,
@@ -473,5 +496,61 @@ mod tests {
         let both = text.replace("nice = 10", "idle = true\nnice = 5");
         let e = Pipeline::parse(&both, &path).unwrap_err().to_string();
         assert!(e.contains("stage[6] \"record\"") && e.contains("key `idle`") && e.contains("nice = 5"), "{e}");
+    }
+
+    /// `process = "perception"` composes detect, backproject, reach and publish into one
+    /// process in data-flow order, whatever their order in the file; every other stage stays
+    /// alone. A source, a name a stage has, disagreeing policies and a bad name are refused with
+    /// the stage and the key named.
+    #[test]
+    fn stages_that_name_one_process_run_in_it_in_data_flow_order() {
+        let (text, path) = shipped();
+        let p = Pipeline::parse(&text, &path).unwrap();
+        assert_eq!(p.processes.len(), p.stages.len());
+        assert!(p.processes.iter().all(|q| !q.composed && q.stages.len() == 1));
+        let composed = |text: &str, stages: &[&str]| {
+            let mut out = text.to_string();
+            for s in stages {
+                let at = format!("name = \"{s}\"\n");
+                out = out.replacen(&at, &format!("{at}process = \"perception\"\n"), 1);
+            }
+            out
+        };
+        // publish first in the file: still after reach, which it reads from.
+        let text = text.replacen("[[stage]]\nname = \"publish\"", "[[stage]]\nname = \"publish_\"", 1);
+        let moved = {
+            let start = text.find("[[stage]]\nname = \"publish_\"").unwrap();
+            let end = start + text[start + 1..].find("[[stage]]").unwrap() + 1;
+            let block = text[start..end].replace("publish_", "publish");
+            let at = text.find("[[stage]]\nname = \"detect\"").unwrap();
+            format!("{}{block}{}{}", &text[..at], &text[at..start], &text[end..])
+        };
+        let p = Pipeline::parse(&composed(&moved, &["detect", "backproject", "reach", "publish"]), &path).unwrap();
+        let q = p.processes.iter().find(|q| q.name == "perception").expect("the composed process");
+        let order: Vec<&str> = q.stages.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(order, ["detect", "backproject", "reach", "publish"]);
+        assert!(q.composed);
+        assert_eq!(q.handed(&q.stages[1]), [BoundaryId::Detections], "depth, state and extrinsic come from outside");
+        assert_eq!(p.processes.len(), p.stages.len() - 3);
+
+        let refused = |text: String, stage: &str, key: &str, says: &str| {
+            let e = Pipeline::parse(&text, &path).unwrap_err().to_string();
+            assert!(e.contains(stage) && e.contains(&format!("key `{key}`")) && e.contains(says), "{e}");
+        };
+        let base = shipped().0;
+        refused(composed(&base, &["ingest", "detect"]), "\"ingest\"", "process", "source");
+        refused(
+            composed(&base, &["detect"]).replace("\"perception\"", "\"reach\""),
+            "\"detect\"",
+            "process",
+            "a stage's name",
+        );
+        refused(
+            composed(&base, &["detect"]).replace("\"perception\"", "\"Perception!\""),
+            "\"detect\"",
+            "process",
+            "[a-z0-9_-]",
+        );
+        refused(composed(&base, &["reach", "record"]), "\"record\"", "nice", "differs from stage \"reach\"");
     }
 }

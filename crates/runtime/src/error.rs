@@ -17,6 +17,14 @@ pub enum RuntimeError {
         /// An output (else an input).
         output: bool,
     },
+    /// A stage of a composed process panicked ([`crate::compose`]); the process ends with it.
+    #[error("stage {stage} panicked: {message}")]
+    Panicked {
+        /// The stage.
+        stage: String,
+        /// The panic's message.
+        message: String,
+    },
     /// A process joining from outside found no running pipeline.
     #[error(
         "no pipeline {instance:?} after {timeout:?}: service {boundary} does not exist (is `reachline run` running with --instance {instance}?)"

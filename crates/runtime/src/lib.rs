@@ -3,9 +3,10 @@
 //! loop ([`ports::run_until_end`]), the [`Clock`], the [`heartbeat`], the traffic counts that
 //! outlive the process ([`live`]) and its metrics ([`Stats`], named by the enums of [`metric`]).
 //! The [`Stage`] trait every stage kind implements and the one loop that runs any of them
-//! ([`stage::run`]); the stages themselves are in `reachline-stages`.
+//! ([`stage::run`]), or several of them composed on one thread ([`compose::run`]); the stages themselves are in `reachline-stages`.
 
 mod clock;
+pub mod compose;
 pub mod distribution;
 mod error;
 pub mod heartbeat;

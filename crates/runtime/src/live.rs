@@ -176,6 +176,7 @@ mod tests {
             budget_ns: None,
             nice: 0,
             idle: false,
+            process: None,
         };
         let launcher = reachline_wire::create_node(&instance, "launcher").unwrap();
         let board = Board::create(&launcher, &instance, &spec, 1).unwrap();

@@ -102,6 +102,8 @@ pub struct Ports {
     live: Option<live::LiveWriter>,
     /// Where the stage's report goes, and when a snapshot of it was last written there.
     report: Option<(PathBuf, Cell<i64>)>,
+    /// Inputs a stage of the same process publishes ([`Ports::hand_off`]): no listener.
+    handed: Vec<BoundaryId>,
 }
 
 impl Ports {
@@ -115,6 +117,7 @@ impl Ports {
             listed: None,
             live: None,
             report: None,
+            handed: Vec::new(),
         })
     }
 
@@ -154,6 +157,13 @@ impl Ports {
     pub fn snapshot_to(&mut self, path: PathBuf) {
         // The first one is due a period after the ports opened, not at the first frame.
         self.report = Some((path, Cell::new(reachline_wire::monotonic_ns())));
+    }
+
+    /// Marks `boundaries` as handed on inside the process: a stage composed with their producer
+    /// ([`crate::compose`]) is called right after it, so their inputs get no listener and wake
+    /// nothing; the producer's notification still wakes every other process's subscriber.
+    pub fn hand_off(&mut self, boundaries: &[BoundaryId]) {
+        self.handed = boundaries.to_vec();
     }
 
     /// Whether a snapshot of the report is due at `now_ns`.
@@ -309,13 +319,8 @@ impl Ports {
             .buffer_size(boundary.qos().buffer)
             .create()
             .map_err(|e| TransportError::new(format!("create subscriber on {id}"), e))?;
-        Ok(Input {
-            subscriber,
-            listener: self.listener(id)?,
-            ended: Cell::new(false),
-            boundary: id,
-            traffic: self.traffic(id),
-        })
+        let listener = if self.handed.contains(&id) { None } else { Some(self.listener(id)?) };
+        Ok(Input { subscriber, listener, ended: Cell::new(false), boundary: id, traffic: self.traffic(id) })
     }
 
     /// [`Ports::input`] when the stage's entry lists `boundary`, else `None`.
@@ -496,10 +501,14 @@ impl ImageLoan<'_> {
 
 /// Something a stage waits on: a listener, and whether its producer said it has ended.
 pub trait Wake {
-    /// The listener to attach to the wait set.
-    fn listener(&self) -> &Listener<ipc::Service>;
+    /// The listener to attach to the wait set; `None` for an input handed on in the process.
+    fn listener(&self) -> Option<&Listener<ipc::Service>>;
     /// Consumes pending notifications; remembers an end of stream.
     fn take_events(&self) -> Result<(), RuntimeError>;
+    /// Whether a sample is queued (an error counts as one: the receive will say what it is).
+    fn queued(&self) -> bool;
+    /// Remembers the end of a stream handed on in the process: its producer has finished.
+    fn end_handed(&self);
     /// True once the producer has said it ended.
     fn ended(&self) -> bool;
     /// Samples received so far.
@@ -509,12 +518,13 @@ pub trait Wake {
 }
 
 impl<P: Payload + ?Sized> Wake for Input<P> {
-    fn listener(&self) -> &Listener<ipc::Service> {
-        &self.listener
+    fn listener(&self) -> Option<&Listener<ipc::Service>> {
+        self.listener.as_ref()
     }
     fn take_events(&self) -> Result<(), RuntimeError> {
         let ended = &self.ended;
-        self.listener
+        let Some(listener) = &self.listener else { return Ok(()) };
+        listener
             .try_wait(|event| {
                 if event.id.as_value() == END_OF_STREAM {
                     ended.set(true);
@@ -522,6 +532,12 @@ impl<P: Payload + ?Sized> Wake for Input<P> {
             })
             .map_err(|e| TransportError::new(format!("wait on {}", self.boundary), e))?;
         Ok(())
+    }
+    fn queued(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(true)
+    }
+    fn end_handed(&self) {
+        self.ended.set(true);
     }
     fn ended(&self) -> bool {
         self.ended.get()
@@ -537,7 +553,7 @@ impl<P: Payload + ?Sized> Wake for Input<P> {
 /// Receives from a boundary: fixed-size messages, or images ([`ImageInput`]).
 pub struct Input<P: Payload + ?Sized> {
     subscriber: Subscriber<ipc::Service, P, P::Header>,
-    listener: Listener<ipc::Service>,
+    listener: Option<Listener<ipc::Service>>,
     ended: Cell<bool>,
     boundary: BoundaryId,
     traffic: Rc<Traffic>,
@@ -583,6 +599,20 @@ impl<P: Payload + ?Sized> Input<P> {
     /// The boundary.
     pub fn boundary(&self) -> BoundaryId {
         self.boundary
+    }
+
+    /// Sleeps until the input is notified (the events are consumed, an end of stream is not
+    /// remembered) or `timeout` passes, outside the wait loop (a stage's open, or its finish). A
+    /// handed-on input's producer runs on this thread and sent what it had: only sleeps.
+    pub fn wait_for(&self, timeout: Duration) -> Result<(), RuntimeError> {
+        match &self.listener {
+            Some(l) => {
+                l.timed_wait(|_| {}, timeout)
+                    .map_err(|e| TransportError::new(format!("wait on {}", self.boundary), e))?;
+            }
+            None => std::thread::sleep(timeout),
+        }
+        Ok(())
     }
 }
 
@@ -649,7 +679,7 @@ pub fn run_until_end_waking<E: From<RuntimeError>>(
         .map_err(|e| RuntimeError::from(TransportError::new("create wait set", e)))?;
     let guards = inputs
         .iter()
-        .map(|i| waitset.attach_notification(i.listener()))
+        .map(|i| i.listener().map(|l| waitset.attach_notification(l)).transpose())
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| RuntimeError::from(TransportError::new("attach listener to wait set", e)))?;
     let mut fired = vec![false; inputs.len()];
@@ -666,7 +696,7 @@ pub fn run_until_end_waking<E: From<RuntimeError>>(
             .wait_and_process_once_with_timeout(
                 |id| {
                     for (f, g) in fired.iter_mut().zip(&guards) {
-                        *f |= id.has_event_from(g);
+                        *f |= g.as_ref().is_some_and(|g| id.has_event_from(g));
                     }
                     CallbackProgression::Continue
                 },

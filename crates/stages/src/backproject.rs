@@ -205,10 +205,7 @@ impl Stage for Backproject {
         // before saying ready, so the first frames are not all unresolved.
         let deadline = cx.clock.now_ns() + 10_000_000_000;
         while frames.extrinsic_version == 0 && cx.clock.now_ns() < deadline {
-            io.extrinsic_in
-                .listener()
-                .timed_wait(|_| {}, core::time::Duration::from_millis(100))
-                .map_err(|e| reachline_wire::TransportError::new("wait for the first extrinsic", e))?;
+            io.extrinsic_in.wait_for(core::time::Duration::from_millis(100))?;
             while let Some(sample) = io.extrinsic_in.receive()? {
                 frames.apply_extrinsic(sample.payload(), stats)?;
             }

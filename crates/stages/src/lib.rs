@@ -37,7 +37,7 @@ pub mod record;
 pub mod refine;
 mod validate;
 
-pub use dispatch::{Checks, WithKind, dispatch, run_stage};
+pub use dispatch::{Checks, WithKind, dispatch, run_process, run_stage};
 pub use error::StageError;
 pub use pipeline::{Kind, Pipeline, StageSpec};
 /// The pipeline file (its own crate, `reachline-pipeline`), re-exported under its old path.

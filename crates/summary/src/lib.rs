@@ -283,6 +283,13 @@ pub struct ConsumerTraffic {
 pub struct StageExitSummary {
     /// The stage's kind (`ingest`, `detect`, ...).
     pub kind: String,
+    /// The composed process it ran in, with the other stages that name it; absent: a process
+    /// of its own. The exit, the log, the memory and the CPU time are the process's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub process: Option<String>,
+    /// True when this stage's error or panic ended its composed process (its last run).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub failed: bool,
     /// The exit code (`None` when killed by a signal or never reaped).
     pub code: Option<i32>,
     /// The signal that ended it.
@@ -474,6 +481,8 @@ mod tests {
                 "detect".to_string(),
                 StageExitSummary {
                     kind: "detect".into(),
+                    process: None,
+                    failed: false,
                     code: Some(0),
                     signal: None,
                     log: "runs/default/logs/detect.log".into(),

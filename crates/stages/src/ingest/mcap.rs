@@ -32,9 +32,7 @@ use reachline_record::foxglove::{ImageEncoding, RawImage, decode_frame_transform
 use reachline_record::reachline::{DetectionsRecord, ObservationRecord, TruthRecord};
 use reachline_record::{FRAMES_METADATA, RECORDING_METADATA, Recording};
 use reachline_wire::service::{BoundaryId, DETECTIONS, OBSERVATIONS, TRUTH};
-use reachline_wire::{
-    Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TransportError, TruthPoint,
-};
+use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, Pose, RobotState, StageId, TruthPoint};
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 
@@ -426,10 +424,7 @@ impl Replay {
         if let (Some(input), Some(out)) = (&io.detections_in, &io.truth_out) {
             let give_up = clock.now_ns() + 2_000_000_000;
             while self.answered < self.sent_frames as u64 && clock.now_ns() < give_up && !input.ended() {
-                input
-                    .listener()
-                    .timed_wait(|_| {}, core::time::Duration::from_millis(50))
-                    .map_err(|e| TransportError::new("wait for detections", e))?;
+                input.wait_for(core::time::Duration::from_millis(50))?;
                 crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
                 self.answered += answer(&self.config.plan, input, out, clock, stats)?;
             }

@@ -33,7 +33,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use reachline_camera::Pixel;
 use reachline_config::ConfigError;
 use reachline_frames::{CameraOptical, Point, Stamp};
-use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TransportError, TruthPoint};
+use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TruthPoint};
 use reachline_world::{Surface, World};
 use serde::Deserialize;
 
@@ -299,10 +299,7 @@ impl Camera {
         if let (Some(input), Some(out)) = (&io.detections_in, &io.truth_out) {
             let give_up = clock.now_ns() + 2_000_000_000;
             while !self.awaiting.is_empty() && clock.now_ns() < give_up && !input.ended() {
-                input
-                    .listener()
-                    .timed_wait(|_| {}, core::time::Duration::from_millis(50))
-                    .map_err(|e| TransportError::new("wait for detections", e))?;
+                input.wait_for(core::time::Duration::from_millis(50))?;
                 crate::heartbeat::beat(); // this wait can outlast a heartbeat timeout
                 answer(&self.world, self.anchor, input, out, &mut self.awaiting, clock, stats)?;
             }
