@@ -61,6 +61,8 @@ struct Setup {
     /// The detector samples every 2nd pixel of every 2nd row (`stride = 2`) at every frame size
     /// instead of the shipped 320 across: its work grows with the pixels.
     stride_2_detector: bool,
+    /// Detect, backproject, reach and publish composed into one process (docs/composition.md).
+    composed: bool,
 }
 
 /// Writes the default pipeline's files for `setup` into `dir` and returns the pipeline file.
@@ -122,6 +124,12 @@ fn pipeline_for(dir: &Path, setup: &Setup) -> PathBuf {
     if setup.record.is_none() {
         let at = pipeline.find("[[stage]]\nname = \"record\"").expect("the default pipeline records");
         pipeline.truncate(at);
+    }
+    if setup.composed {
+        for stage in HOPS {
+            let at = format!("name = \"{stage}\"\n");
+            pipeline = replace(pipeline, &at, &format!("{at}process = \"perception\"\n"));
+        }
     }
     let path = dir.join("pipeline.toml");
     std::fs::write(&path, pipeline).unwrap();
@@ -305,12 +313,16 @@ fn figures(s: &Value) -> Value {
     let frames = num(&s["frames_processed"]).max(1.0);
     let mut cpu = Map::new();
     let mut pipeline_cpu = 0.0;
+    let mut composed = std::collections::BTreeSet::new();
     for (stage, e) in s["stage_exits"].as_object().into_iter().flatten() {
         let since_ready = num(&e["cpu_s"]["main_thread_since_ready"]);
-        if stage != "ingest" {
+        // A composed process's CPU time is in each of its stages' reports: counted once.
+        let process = e["process"].as_str().map(str::to_owned);
+        let first = process.as_ref().is_none_or(|p| composed.insert(p.clone()));
+        if stage != "ingest" && first {
             pipeline_cpu += since_ready;
         }
-        cpu.insert(stage.clone(), json!(since_ready / frames * 1e6));
+        cpu.insert(process.unwrap_or_else(|| stage.clone()), json!(since_ready / frames * 1e6));
     }
     let hop = |stage: &str| {
         json!({
@@ -416,7 +428,16 @@ fn main() {
     results.insert("frames_per_run".into(), json!(frames));
     results.insert("rounds".into(), json!(rounds));
 
-    let setup = |w, h, record: Option<u32>| Setup { w, h, record, balls: None, stride_2_detector: false };
+    let setup =
+        |w, h, record: Option<u32>| Setup { w, h, record, balls: None, stride_2_detector: false, composed: false };
+    if std::env::var("REACHLINE_BENCH_ONLY").as_deref() == Ok("composition") {
+        let recording = record(&out, "640x480", &setup(640, 480, None), frames);
+        results.insert("composition".into(), composition(&out, &recording, rounds));
+        let path = root().join("target/bench/composition.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&Value::Object(results)).unwrap()).unwrap();
+        println!("written: {}", path.display());
+        return;
+    }
     let recordings: Vec<PathBuf> =
         sizes.iter().map(|&(w, h)| record(&out, &format!("{w}x{h}"), &setup(w, h, None), frames)).collect();
     // Per size: without the recorder, with it, and without it with the detector at stride 2.
@@ -497,7 +518,7 @@ fn main() {
     let mut detections = Vec::new();
     for n in [1u32, 10, 30, 100] {
         let name = format!("balls-{n}");
-        let grid = Setup { w: 640, h: 480, record: None, balls: Some(n), stride_2_detector: false };
+        let grid = Setup { w: 640, h: 480, record: None, balls: Some(n), stride_2_detector: false, composed: false };
         let recording = record(&out, &name, &grid, frames.min(60));
         let pipeline = pipeline_for(&out.join("config").join(format!("{name}-replay")), &grid);
         let s = replay(&recording, &pipeline, &out.join(&name), 30.0, 0);
@@ -505,6 +526,8 @@ fn main() {
         detections.push(json!({ "balls": n, "figures": figures(&s) }));
     }
     results.insert("detections".into(), Value::Array(detections));
+
+    results.insert("composition".into(), composition(&out, &recordings[1], rounds));
 
     // Subscribers on the target service.
     let mut subscribers = Vec::new();
@@ -518,4 +541,36 @@ fn main() {
     let path = root().join("target/bench/pipeline.json");
     std::fs::write(&path, serde_json::to_string_pretty(&Value::Object(results)).unwrap()).unwrap();
     println!("written: {}", path.display());
+}
+
+/// Composed beside separate processes: 640x480 at 30 Hz without the recorder, replayed from
+/// `recording` in `rounds` interleaved rounds; each variant's runs and its pooled latencies.
+fn composition(out: &Path, recording: &Path, rounds: u64) -> Value {
+    let variants = [false, true].map(|composed| {
+        let name = if composed { "640x480-30hz-composed" } else { "640x480-30hz-separate" };
+        let setup = Setup { w: 640, h: 480, record: None, balls: None, stride_2_detector: false, composed };
+        (name, pipeline_for(&out.join("config").join(name), &setup))
+    });
+    let mut runs: [Vec<Value>; 2] = Default::default();
+    let mut pooled: [Option<Latencies>; 2] = [None, None];
+    for round in 0..rounds {
+        for (k, (name, pipeline)) in variants.iter().enumerate() {
+            let s = replay(recording, pipeline, &out.join(name), 30.0, 0);
+            eprintln!(
+                "round {}/{rounds}: {name}: pipeline p50 {:.0} us",
+                round + 1,
+                num(&s["latency_us"]["pipeline"]["p50"])
+            );
+            runs[k].push(figures(&s));
+            let latencies = Latencies::of(&s);
+            match &mut pooled[k] {
+                Some(p) => p.merge(&latencies),
+                None => pooled[k] = Some(latencies),
+            }
+        }
+    }
+    let [separate, composed] = [0, 1].map(
+        |k| json!({ "name": variants[k].0, "runs": runs[k], "pooled": pooled[k].as_ref().map(Latencies::figures) }),
+    );
+    json!({ "separate": separate, "composed": composed })
 }
