@@ -2,9 +2,9 @@
 //! operators). The same [`Stage`] code runs as in a process of its own; what changes is the hop
 //! between two stages of the process: the consumer is called right after its producer sent, in
 //! data-flow order, with no wake-up of another process in between. Every boundary is still
-//! published on iceoryx2 (the consumer takes the sample from shared memory as ever, and the
-//! recorder and outside subscribers are woken as before), and each stage appends its hop to the
-//! latency trail as it always does.
+//! published on iceoryx2 (the consumer takes the sample from shared memory as ever; the
+//! recorder and outside subscribers are woken once the pass's stages have run), and each stage
+//! appends its hop to the latency trail as it always does.
 //!
 //! The trade is fault isolation: a stage that fails or panics takes its process down, and with
 //! it the other stages of the process; [`Fault`] names the stage, and the launcher restarts the
@@ -31,8 +31,12 @@ pub trait Composed<E> {
     fn inputs(&self) -> Vec<&dyn Wake>;
     /// [`Stage::wake_within`].
     fn wake_within(&self) -> Option<Duration>;
-    /// One wake-up: [`Stage::process`], then [`Stage::postprocess`].
-    fn step(&self, woke_ns: i64) -> Result<(), E>;
+    /// [`Stage::process`]: everything queued on its inputs.
+    fn process(&self, woke_ns: i64) -> Result<(), E>;
+    /// Wakes the other processes' subscribers to what the stage sent ([`Ports::flush_notifications`]).
+    fn notify(&self) -> Result<(), E>;
+    /// [`Stage::postprocess`], once every stage of the pass has processed.
+    fn postprocess(&self) -> Result<(), E>;
     /// Writes a snapshot of its report when one is due ([`Ports::snapshot`]).
     fn snapshot_if(&self, now_ns: i64, idle: bool);
     /// Whether a snapshot is due.
@@ -65,6 +69,7 @@ pub fn open<'a, S: Stage + 'a>(
     let config = S::load(&spec.config)?;
     let mut ports = Ports::for_stage(instance, spec, limits.incarnation)?;
     ports.hand_off(handed);
+    ports.defer_notifications();
     if let Some(path) = &limits.report {
         ports.snapshot_to(path.clone());
     }
@@ -92,15 +97,23 @@ impl<S: Stage> Composed<S::Error> for Opened<'_, S> {
         self.stage.borrow().as_ref().and_then(S::wake_within)
     }
 
-    fn step(&self, woke_ns: i64) -> Result<(), S::Error> {
+    fn process(&self, woke_ns: i64) -> Result<(), S::Error> {
         let mut stage = self.stage.borrow_mut();
         let Some(stage) = stage.as_mut() else { return Ok(()) };
         let stats = &mut self.stats.borrow_mut();
         let cx = self.cx();
-        tracing::trace_span!("wake", stage = self.spec.name.as_str()).in_scope(|| {
-            stage.process(&self.io, &cx, woke_ns, stats)?;
-            stage.postprocess(&self.io, &cx, stats)
-        })
+        tracing::trace_span!("wake", stage = self.spec.name.as_str())
+            .in_scope(|| stage.process(&self.io, &cx, woke_ns, stats).map(|_| ()))
+    }
+
+    fn notify(&self) -> Result<(), S::Error> {
+        Ok(self.ports.flush_notifications()?)
+    }
+
+    fn postprocess(&self) -> Result<(), S::Error> {
+        let mut stage = self.stage.borrow_mut();
+        let Some(stage) = stage.as_mut() else { return Ok(()) };
+        stage.postprocess(&self.io, &self.cx(), &mut self.stats.borrow_mut())
     }
 
     fn snapshot_due(&self, now_ns: i64) -> Due {
@@ -141,10 +154,15 @@ pub struct Fault<E> {
 /// from: [`reachline_pipeline::Process`]), until every one has ended or a signal came; each
 /// stage's report, in the same order.
 ///
-/// One wait set holds the listeners of every input from outside the process. When it wakes,
-/// each stage is stepped in order if one of its inputs woke it, a handed-on input holds a
-/// sample, or its own period is up ([`Stage::wake_within`]); a stage whose inputs have all
-/// ended is stepped a last time and finished, which ends the handed-on inputs it fed.
+/// One wait set holds the listeners of every input from outside the process. When it wakes, a
+/// pass calls `process` on each stage in order that an input woke, that has a sample queued
+/// (a handed-on one: its producer just sent it) or whose own period is up
+/// ([`Stage::wake_within`]); then `postprocess` on each, so bookkeeping delays no stage after
+/// it. The stages' notifications to other processes are sent between the two (a system call
+/// per subscriber's listener, kept off the path to the next stage of the process). Only then
+/// are the wake-ups' events taken (system calls, kept off the message's path); a
+/// sample that came in meanwhile gets a pass of its own at once. A stage whose inputs have all
+/// ended is processed a last time and finished, which ends the handed-on inputs it fed.
 pub fn run<E: From<RuntimeError>>(clock: &dyn Clock, stages: &[&dyn Composed<E>]) -> Result<Vec<Stats>, Fault<E>> {
     let process = |e: RuntimeError| Fault { stage: None, error: E::from(e) };
     let guarded = |j: usize, f: &mut dyn FnMut() -> Result<(), E>| -> Result<(), Fault<E>> {
@@ -176,76 +194,97 @@ pub fn run<E: From<RuntimeError>>(clock: &dyn Clock, stages: &[&dyn Composed<E>]
     let mut fired: Vec<Vec<bool>> = inputs.iter().map(|l| vec![false; l.len()]).collect();
     let mut last_step = vec![i64::MIN; stages.len()];
     let mut reports: Vec<Option<Stats>> = stages.iter().map(|_| None).collect();
+    let mut stepped = vec![false; stages.len()];
+    // Samples were queued after their events were taken: one pass more before waiting.
+    let mut again = false;
     loop {
         crate::heartbeat::beat();
-        let now = clock.now_ns();
-        let snapshot_due = (0..stages.len()).any(|j| reports[j].is_none() && stages[j].snapshot_due(now) != Due::No);
-        let timeout = if snapshot_due { SNAPSHOT_IDLE.min(max_sleep) } else { max_sleep };
         fired.iter_mut().for_each(|f| f.fill(false));
-        let result = waitset
-            .wait_and_process_once_with_timeout(
-                |id| {
-                    for (j, k, g) in &guards {
-                        fired[*j][*k] |= id.has_event_from(g);
-                    }
-                    CallbackProgression::Continue
-                },
-                timeout,
-            )
-            .map_err(|e| process(TransportError::new("wait", e).into()))?;
-        let woke_ns = clock.now_ns();
-        let timed_out = !fired.iter().flatten().any(|&f| f);
-        let signal = match result {
-            WaitSetRunResult::TerminationRequest => true,
-            WaitSetRunResult::Interrupt => iceoryx2_bb_posix::signal::SignalHandler::termination_requested(),
-            _ => false,
+        let (timed_out, signal) = if again {
+            (false, false)
+        } else {
+            let now = clock.now_ns();
+            let snapshot_due =
+                (0..stages.len()).any(|j| reports[j].is_none() && stages[j].snapshot_due(now) != Due::No);
+            let timeout = if snapshot_due { SNAPSHOT_IDLE.min(max_sleep) } else { max_sleep };
+            let result = waitset
+                .wait_and_process_once_with_timeout(
+                    |id| {
+                        for (j, k, g) in &guards {
+                            fired[*j][*k] |= id.has_event_from(g);
+                        }
+                        CallbackProgression::Continue
+                    },
+                    timeout,
+                )
+                .map_err(|e| process(TransportError::new("wait", e).into()))?;
+            let signal = match result {
+                WaitSetRunResult::TerminationRequest => true,
+                WaitSetRunResult::Interrupt => iceoryx2_bb_posix::signal::SignalHandler::termination_requested(),
+                _ => false,
+            };
+            (!fired.iter().flatten().any(|&f| f), signal)
         };
+        let woke_ns = clock.now_ns();
+        let live = |j: usize, reports: &[Option<Stats>]| reports[j].is_none();
+
+        // The pass: each stage with something to do, in data-flow order.
         let mut first = true;
-        for j in 0..stages.len() {
-            if reports[j].is_some() {
-                continue;
+        stepped.fill(false);
+        for j in (0..stages.len()).filter(|&j| live(j, &reports)) {
+            let period_up =
+                stages[j].wake_within().is_some_and(|d| woke_ns.saturating_sub(last_step[j]) >= d.as_nanos() as i64);
+            if timed_out || signal || period_up || fired[j].contains(&true) || inputs[j].iter().any(|i| i.queued()) {
+                // The first stage woke at the wake-up; each after it when the one before returned.
+                let at = if first { woke_ns } else { clock.now_ns() };
+                first = false;
+                guarded(j, &mut || stages[j].process(at))?;
+                (stepped[j], last_step[j]) = (true, at);
             }
-            for (k, input) in inputs[j].iter().enumerate() {
+        }
+        for j in (0..stages.len()).filter(|&j| stepped[j]) {
+            guarded(j, &mut || stages[j].notify())?;
+        }
+        for j in (0..stages.len()).filter(|&j| stepped[j]) {
+            guarded(j, &mut || stages[j].postprocess())?;
+        }
+        for (j, list) in inputs.iter().enumerate().filter(|&(j, _)| live(j, &reports)) {
+            for (k, input) in list.iter().enumerate() {
                 if fired[j][k] || timed_out {
                     input
                         .take_events()
                         .map_err(|e| Fault { stage: Some(stages[j].spec().name.clone()), error: e.into() })?;
                 }
             }
-            let ended = inputs[j].iter().all(|i| i.ended());
-            let period_up =
-                stages[j].wake_within().is_some_and(|d| woke_ns.saturating_sub(last_step[j]) >= d.as_nanos() as i64);
-            let handed = inputs[j].iter().any(|i| i.listener().is_none() && i.queued());
-            if signal || ended || timed_out || period_up || handed || fired[j].contains(&true) {
-                // The first stage woke at the wake-up; each after it when the one before returned.
-                let at = if first { woke_ns } else { clock.now_ns() };
-                first = false;
-                guarded(j, &mut || stages[j].step(at))?;
-                last_step[j] = at;
+        }
+
+        // Ends: a stage whose inputs have all ended drains them a last time and finishes.
+        for j in 0..stages.len() {
+            if !live(j, &reports) || !(signal || inputs[j].iter().all(|i| i.ended())) {
+                continue;
             }
-            if ended || signal {
-                let mut report = None;
-                guarded(j, &mut || {
-                    report = Some(stages[j].finish()?);
-                    Ok(())
-                })?;
-                reports[j] = report;
-                let outputs = &stages[j].spec().outputs;
-                for input in inputs[j + 1..].iter().flatten() {
-                    if input.listener().is_none() && outputs.contains(&input.boundary_id()) {
-                        input.end_handed();
-                    }
+            let mut report = None;
+            guarded(j, &mut || {
+                stages[j].process(clock.now_ns())?;
+                stages[j].postprocess()?;
+                report = Some(stages[j].finish()?);
+                Ok(())
+            })?;
+            reports[j] = report;
+            let outputs = &stages[j].spec().outputs;
+            for input in inputs[j + 1..].iter().flatten() {
+                if input.listener().is_none() && outputs.contains(&input.boundary_id()) {
+                    input.end_handed();
                 }
             }
         }
-        for (j, s) in stages.iter().enumerate() {
-            if reports[j].is_none() {
-                s.snapshot_if(woke_ns, timed_out);
-            }
+        for (_, s) in stages.iter().enumerate().filter(|&(j, _)| live(j, &reports)) {
+            s.snapshot_if(woke_ns, timed_out);
         }
         if reports.iter().all(Option::is_some) {
             return Ok(reports.into_iter().flatten().collect());
         }
+        again = !again && (0..stages.len()).any(|j| live(j, &reports) && inputs[j].iter().any(|i| i.queued()));
     }
 }
 

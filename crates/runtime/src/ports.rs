@@ -104,6 +104,22 @@ pub struct Ports {
     report: Option<(PathBuf, Cell<i64>)>,
     /// Inputs a stage of the same process publishes ([`Ports::hand_off`]): no listener.
     handed: Vec<BoundaryId>,
+    /// In a composed process, the outputs' notifications wait for [`Ports::flush_notifications`].
+    deferred: Option<RefCell<Vec<Rc<Deferred>>>>,
+}
+
+/// An output's notifier and whether a notification is owed.
+struct Deferred {
+    notifier: Notifier<ipc::Service>,
+    owed: Cell<bool>,
+    boundary: BoundaryId,
+}
+
+impl Deferred {
+    fn notify(&self) -> Result<(), RuntimeError> {
+        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
+        Ok(())
+    }
 }
 
 impl Ports {
@@ -118,6 +134,7 @@ impl Ports {
             live: None,
             report: None,
             handed: Vec::new(),
+            deferred: None,
         })
     }
 
@@ -164,6 +181,24 @@ impl Ports {
     /// nothing; the producer's notification still wakes every other process's subscriber.
     pub fn hand_off(&mut self, boundaries: &[BoundaryId]) {
         self.handed = boundaries.to_vec();
+    }
+
+    /// Makes every output opened from here on owe its notifications until
+    /// [`Ports::flush_notifications`]: in a composed process the stage after a producer takes
+    /// the sample without one, and the system calls that wake the other processes' subscribers
+    /// (the recorder, ingest's truth, the bridge) wait until the pass's stages have run.
+    pub fn defer_notifications(&mut self) {
+        self.deferred = Some(RefCell::default());
+    }
+
+    /// Sends the notifications the outputs owe (see [`Ports::defer_notifications`]).
+    pub fn flush_notifications(&self) -> Result<(), RuntimeError> {
+        for d in self.deferred.iter().flat_map(|d| d.borrow().clone()) {
+            if d.owed.replace(false) {
+                d.notify()?;
+            }
+        }
+        Ok(())
     }
 
     /// Whether a snapshot of the report is due at `now_ns`.
@@ -306,7 +341,15 @@ impl Ports {
         let publisher = settings(service.publisher_builder())
             .create()
             .map_err(|e| TransportError::new(format!("create publisher on {id}"), e))?;
-        Ok(Output { publisher, notifier: self.notifier(id)?, boundary: id, traffic: self.traffic(id) })
+        let notifier = Rc::new(Deferred { notifier: self.notifier(id)?, owed: Cell::new(false), boundary: id });
+        let defer = match &self.deferred {
+            Some(list) => {
+                list.borrow_mut().push(notifier.clone());
+                true
+            }
+            None => false,
+        };
+        Ok(Output { publisher, notifier, defer, boundary: id, traffic: self.traffic(id) })
     }
 
     /// A subscriber of `boundary`: fixed-size messages, or images ([`ImageInput`]).
@@ -391,7 +434,9 @@ impl Payload for [u8] {
 /// Publishes on a boundary and wakes its subscribers; every send is counted.
 pub struct Output<P: Payload + ?Sized> {
     publisher: Publisher<ipc::Service, P, P::Header>,
-    notifier: Notifier<ipc::Service>,
+    notifier: Rc<Deferred>,
+    /// Notifications wait for [`Ports::flush_notifications`] (a composed process).
+    defer: bool,
     boundary: BoundaryId,
     traffic: Rc<Traffic>,
 }
@@ -400,15 +445,23 @@ pub struct Output<P: Payload + ?Sized> {
 pub type ImageOutput = Output<[u8]>;
 
 impl<P: Payload + ?Sized> Output<P> {
-    /// Wakes the subscribers to what was sent.
+    /// Wakes the subscribers to what was sent (in a composed process, once the pass is over:
+    /// [`Ports::defer_notifications`]).
     pub fn notify(&self) -> Result<(), RuntimeError> {
-        self.notifier.notify().map_err(|e| TransportError::new(format!("notify on {}", self.boundary), e))?;
-        Ok(())
+        if self.defer {
+            self.notifier.owed.set(true);
+            return Ok(());
+        }
+        self.notifier.notify()
     }
 
-    /// Tells the subscribers nothing more will come.
+    /// Tells the subscribers nothing more will come (after any notification still owed).
     pub fn end(&self) -> Result<(), RuntimeError> {
+        if self.notifier.owed.replace(false) {
+            self.notifier.notify()?;
+        }
         self.notifier
+            .notifier
             .notify_with_custom_event_id(EventId::new(END_OF_STREAM))
             .map_err(|e| TransportError::new(format!("notify end of stream on {}", self.boundary), e))?;
         Ok(())
