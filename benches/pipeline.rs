@@ -433,6 +433,7 @@ fn main() {
     if std::env::var("REACHLINE_BENCH_ONLY").as_deref() == Ok("composition") {
         let recording = record(&out, "640x480", &setup(640, 480, None), frames);
         results.insert("composition".into(), composition(&out, &recording, rounds));
+        results.insert("main_job".into(), main_job(&out, &recording, frames, rounds));
         let path = root().join("target/bench/composition.json");
         std::fs::write(&path, serde_json::to_string_pretty(&Value::Object(results)).unwrap()).unwrap();
         println!("written: {}", path.display());
@@ -528,6 +529,7 @@ fn main() {
     results.insert("detections".into(), Value::Array(detections));
 
     results.insert("composition".into(), composition(&out, &recordings[1], rounds));
+    results.insert("main_job".into(), main_job(&out, &recordings[1], frames, rounds));
 
     // Subscribers on the target service.
     let mut subscribers = Vec::new();
@@ -573,4 +575,58 @@ fn composition(out: &Path, recording: &Path, rounds: u64) -> Value {
         |k| json!({ "name": variants[k].0, "runs": runs[k], "pooled": pooled[k].as_ref().map(Latencies::figures) }),
     );
     json!({ "separate": separate, "composed": composed })
+}
+
+/// The main job's tail: `reachline run pipelines/default.toml` live (the synthetic camera
+/// rendering beside the stages, its render threads at the shipped nice 10, and at 0 as before),
+/// beside a replay of 640x480 frames through the same pipeline at 30 Hz, in interleaved rounds.
+fn main_job(out: &Path, recording: &Path, frames: u64, rounds: u64) -> Value {
+    let shipped = root().join("pipelines/default.toml");
+    let dir = out.join("config").join("main-job-render-nice-0");
+    std::fs::create_dir_all(&dir).unwrap();
+    let ingest = std::fs::read_to_string(root().join("config/stages/ingest.toml")).unwrap().replace(
+        "\"../worlds/default.toml\"",
+        &format!("{:?}\nrender_nice = 0", root().join("config/worlds/default.toml")),
+    );
+    std::fs::write(dir.join("ingest.toml"), ingest).unwrap();
+    let nice_0 = std::fs::read_to_string(&shipped)
+        .unwrap()
+        .replace("\"../config/stages/ingest.toml\"", &format!("{:?}", dir.join("ingest.toml")))
+        .replace("\"../config", &format!("\"{}", root().join("config").display()));
+    let nice_0_path = dir.join("pipeline.toml");
+    std::fs::write(&nice_0_path, nice_0).unwrap();
+    let live = |pipeline: &Path, name: &str| {
+        let run_dir = out.join(name);
+        let _ = std::fs::remove_dir_all(&run_dir);
+        let status = Command::new(exe())
+            .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", "bench-main-job", "--out"])
+            .arg(&run_dir)
+            .arg(pipeline)
+            .stdout(Stdio::null())
+            .status()
+            .expect("start reachline run");
+        let s = read_json(&run_dir.join("summary.json"));
+        assert!(status.success() && s["ok"] == json!(true), "{name} failed: see {}", run_dir.display());
+        s
+    };
+    let names = ["live-render-nice-10", "live-render-nice-0", "replay"];
+    let mut runs: [Vec<Value>; 3] = Default::default();
+    for round in 0..rounds {
+        for (k, name) in names.iter().enumerate() {
+            let s = match k {
+                0 => live(&shipped, &format!("main-job-{name}")),
+                1 => live(&nice_0_path, &format!("main-job-{name}")),
+                _ => replay(recording, &shipped, &out.join("main-job-replay"), 30.0, 0),
+            };
+            let p = &s["latency_us"]["pipeline"];
+            eprintln!(
+                "round {}/{rounds}: main job, {name}: pipeline p50 {:.0} us, p99 {:.0} us",
+                round + 1,
+                num(&p["p50"]),
+                num(&p["p99"])
+            );
+            runs[k].push(figures(&s));
+        }
+    }
+    Value::Object(names.iter().zip(runs).map(|(n, r)| (n.to_string(), Value::Array(r))).collect())
 }

@@ -516,4 +516,19 @@ mod tests {
         let e = load("synthetic_with_tum_key", "source = \"synthetic\"\nworld = \"w.toml\"\nspeed = 2.0\n");
         assert!(e.contains("unknown field `speed`"), "{e}");
     }
+
+    /// The render threads may only be lowered, to at most nice 19; the key is named.
+    #[test]
+    fn render_nice_is_0_to_19() {
+        let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/worlds/default.toml");
+        let text =
+            |n: i64| format!("source = \"synthetic\"\nworld = {:?}\nrender_nice = {n}\n", world.display().to_string());
+        for n in [0, 10, 19] {
+            assert_eq!(load(&format!("nice_{n}"), &text(n)), "", "render_nice = {n}");
+        }
+        for n in [-1, 20] {
+            let e = load(&format!("nice_bad_{}", n + 1), &text(n));
+            assert!(e.contains("key `render_nice`") && e.contains("0 to 19"), "{e}");
+        }
+    }
 }

@@ -18,6 +18,8 @@
 //! world = "../worlds/default.toml"   # relative to this file
 //! render_threads = 2                 # the synthetic camera's ray casting, in bands of rows
 //! render_quiet_ms = 3.0              # after sending a frame, wait this long before rendering the next
+//! render_nice = 10                   # the render threads' lowered priority (0 to 19): a stage woken
+//!                                    # by a frame takes the core from them at once
 //! [marker]                           # optional: a calibration target fixed in the world
 //! translation_m = [0.0, 0.0, 0.5]    # X_WT
 //! rpy_deg = [0.0, 0.0, 0.0]
@@ -55,6 +57,8 @@ pub struct Config {
     pub render_threads: usize,
     /// How long after sending a frame the next one starts rendering, ns.
     pub render_quiet_ns: i64,
+    /// The render threads' nice level (0 to 19; ingest's own thread stays at its own).
+    pub render_nice: u8,
     /// The world camera's image size, which every frame has.
     pub frame_size: (u32, u32),
 }
@@ -82,6 +86,7 @@ struct Doc {
     start_delay_ms: Option<f64>,
     render_threads: Option<usize>,
     render_quiet_ms: Option<f64>,
+    render_nice: Option<i64>,
     marker: Option<MarkerDoc>,
 }
 
@@ -151,6 +156,13 @@ impl Config {
                 }
             },
             render_quiet_ns: non_negative_ms(path, "ingest", "render_quiet_ms", doc.render_quiet_ms.unwrap_or(3.0))?,
+            render_nice: match doc.render_nice.unwrap_or(10) {
+                n @ 0..=19 => n as u8,
+                n => {
+                    let m = format!("{n}: expected 0 to 19 (the render threads may only be lowered)");
+                    return Err(ConfigError::value(path, "ingest", "render_nice", m).into());
+                }
+            },
         };
         Ok((config, Timing { camera_latency_ms: doc.camera_latency_ms, start_delay_ms: doc.start_delay_ms }))
     }
@@ -236,7 +248,8 @@ impl Camera {
             bytemuck::try_cast_slice_mut(depth.payload_mut()).map_err(|cast| StageError::DepthNotAligned { cast })?;
         let render = tracing::info_span!("render", seq = n).entered();
         let render_start = clock.now_ns();
-        let valid = render_bands(&self.world, t, self.config.render_threads, rgb.payload_mut(), depth_px)?;
+        let (threads, nice) = (self.config.render_threads, self.config.render_nice);
+        let valid = render_bands(&self.world, t, threads, nice, rgb.payload_mut(), depth_px)?;
         last_render_ns = clock.now_ns() - render_start;
         drop(render);
         stats.sample(Measure::RenderMs, last_render_ns as f64 * 1e-6);
@@ -312,11 +325,22 @@ impl Camera {
     }
 }
 
-/// Renders frame `t` in `threads` bands of rows at once; returns the pixels with depth.
+/// Lowers the calling thread to nice level `nice` (on Linux a thread has its own). The synthetic
+/// camera's CPU is work a real camera's hardware does: a stage woken by the previous frame must
+/// not wait for it. Best effort: a refusal leaves the thread as it was.
+fn lower_this_thread(nice: u8) {
+    if nice > 0 {
+        let _ = rustix::process::setpriority_process(Some(rustix::thread::gettid()), i32::from(nice));
+    }
+}
+
+/// Renders frame `t` in `threads` bands of rows at once, on threads at nice level `nice`;
+/// returns the pixels with depth.
 fn render_bands(
     world: &World,
     t: Stamp,
     threads: usize,
+    nice: u8,
     rgb: &mut [u8],
     depth: &mut [u16],
 ) -> Result<usize, StageError> {
@@ -329,7 +353,12 @@ fn render_bands(
                 .chunks_mut(band * width * 3)
                 .zip(depth.chunks_mut(band * width))
                 .enumerate()
-                .map(|(k, (rgb, depth))| scope.spawn(move || world.render_rows(t, (k * band) as u32, rgb, depth)))
+                .map(|(k, (rgb, depth))| {
+                    scope.spawn(move || {
+                        lower_this_thread(nice);
+                        world.render_rows(t, (k * band) as u32, rgb, depth)
+                    })
+                })
                 .collect();
             jobs.into_iter().map(|j| j.join().expect("a render thread panicked")).collect()
         });
