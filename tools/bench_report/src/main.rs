@@ -425,11 +425,14 @@ fn section(results: &Path, transport: &Value, pipeline: &Value, plots: &str) -> 
         }
     }
 
+    let aims_composed = composition(&mut md, transport, pipeline)?;
+
     // The aims.
     writeln!(md, "\n**The aims, measured in this run:**\n")?;
     writeln!(md, "| aim | measured | met |")?;
     writeln!(md, "|---|---|---|")?;
     let yes = |ok: bool| if ok { "yes" } else { "no" };
+    md += &aims_composed;
     if let Some(e) = at(640.0, 30.0, false) {
         let ratios: Vec<f64> = HOPS
             .iter()
@@ -544,6 +547,98 @@ fn section(results: &Path, transport: &Value, pipeline: &Value, plots: &str) -> 
     )?;
 
     Ok(md)
+}
+
+/// dora-rs's bare five-hop relay at 1.5 MB, p50 µs: measured on this machine in an earlier
+/// round (docs/performance.md's comparison), not by `tools/bench`.
+const DORA_RELAY_P50_US: f64 = 3600.0;
+
+/// The composed-stages and main-job tables (`composition` and `main_job` in `pipeline.json`,
+/// docs/composition.md) into `md`; their rows of the aims table, returned.
+fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<String> {
+    let mut aims = String::new();
+    let c = &pipeline["composition"];
+    if c.is_object() {
+        writeln!(
+            md,
+            "\n**Composed stages** (`process = \"perception\"` on detect, backproject, reach and publish; 640x480 replayed at 30 Hz, no recorder; docs/composition.md), µs:\n"
+        )?;
+        writeln!(
+            md,
+            "| variant | pipeline p50 | pipeline p99 | into backproject | into reach | into publish | CPU per frame |"
+        )?;
+        writeln!(md, "|---|---|---|---|---|---|---|")?;
+        for (name, key) in [("separate processes", "separate"), ("composed", "composed")] {
+            let e = &c[key];
+            let hop = |st: &str| us(over_runs(e, |r| num(&r["hops"][st]["p50"])).0);
+            writeln!(
+                md,
+                "| {name} | {} | {} | {} | {} | {} | {} |",
+                pooled_with_rounds(e, "p50"),
+                pooled_with_rounds(e, "p99"),
+                hop("backproject"),
+                hop("reach"),
+                hop("publish"),
+                us(over_runs(e, |r| num(&r["cpu_us_per_frame"]["pipeline"])).0),
+            )?;
+        }
+        let composed = &c["composed"];
+        let work: f64 = HOPS.iter().map(|st| over_runs(composed, |r| num(&r["hops"][st]["work_p50"])).0).sum();
+        let paced = floor(transport, PACED, hop_bytes(640.0, 480.0)[0]);
+        let p50 = pooled(composed, "p50");
+        let ratio = p50 / (paced + work);
+        writeln!(
+            aims,
+            "| composed p50 within 1.2x of one paced wake-up plus the stages' work (640x480, 30 Hz) | {} µs against {} + {} µs: {ratio:.2}x | {} |",
+            us(p50),
+            us(paced),
+            us(work),
+            if ratio <= 1.2 { "yes" } else { "no" }
+        )?;
+        writeln!(
+            aims,
+            "| composed p50 10x below dora-rs's bare five-hop relay at 1.5 MB ({} µs, an earlier measurement) | {:.1}x | {} |",
+            us(DORA_RELAY_P50_US),
+            DORA_RELAY_P50_US / p50,
+            if DORA_RELAY_P50_US / p50 >= 10.0 { "yes" } else { "no" }
+        )?;
+    }
+    let m = &pipeline["main_job"];
+    if m.is_object() {
+        writeln!(
+            md,
+            "\n**The main job live** (`reachline run pipelines/default.toml`, the synthetic camera rendering beside the stages) against the same frames replayed through it at 30 Hz, µs by round:\n"
+        )?;
+        writeln!(md, "| variant | pipeline p50 | pipeline p99 |")?;
+        writeln!(md, "|---|---|---|")?;
+        let by_round = |runs: &Value, q: &str| -> Vec<f64> {
+            runs.as_array().into_iter().flatten().map(|r| num(&r["pipeline_us"][q])).collect()
+        };
+        let list = |v: &[f64]| v.iter().map(|x| us(*x)).collect::<Vec<_>>().join(", ");
+        for (name, key) in [
+            ("live, render threads at nice 10 (shipped)", "live-render-nice-10"),
+            ("live, render threads at nice 0", "live-render-nice-0"),
+            ("replay", "replay"),
+        ] {
+            writeln!(md, "| {name} | {} | {} |", list(&by_round(&m[key], "p50")), list(&by_round(&m[key], "p99")))?;
+        }
+        let ratios: Vec<f64> = by_round(&m["live-render-nice-10"], "p99")
+            .iter()
+            .zip(by_round(&m["replay"], "p99"))
+            .map(|(live, replay)| live / replay)
+            .collect();
+        if !ratios.is_empty() {
+            let worst = ratios.iter().copied().fold(0.0, f64::max);
+            let text: Vec<String> = ratios.iter().map(|r| format!("{r:.2}x")).collect();
+            writeln!(
+                aims,
+                "| the live main job's p99 within 1.5x of a replay's (each round) | {} | {} |",
+                text.join(", "),
+                if worst <= 1.5 { "yes" } else { "no" }
+            )?;
+        }
+    }
+    Ok(aims)
 }
 
 /// `to` as a relative link from the folder `from`, ending in `/` (empty when they are the same).
