@@ -157,12 +157,11 @@ pub struct Fault<E> {
 /// One wait set holds the listeners of every input from outside the process. When it wakes, a
 /// pass calls `process` on each stage in order that an input woke, that has a sample queued
 /// (a handed-on one: its producer just sent it) or whose own period is up
-/// ([`Stage::wake_within`]); then `postprocess` on each, so bookkeeping delays no stage after
-/// it. The stages' notifications to other processes are sent between the two (a system call
-/// per subscriber's listener, kept off the path to the next stage of the process). Only then
-/// are the wake-ups' events taken (system calls, kept off the message's path); a
-/// sample that came in meanwhile gets a pass of its own at once. A stage whose inputs have all
-/// ended is processed a last time and finished, which ends the handed-on inputs it fed.
+/// ([`Stage::wake_within`]). Then, so that no system call or bookkeeping delays the next stage
+/// of the process: the notifications to other processes, every `postprocess`, and the taking
+/// of the wake-ups' events; a sample that came in meanwhile gets a pass of its own at once. A
+/// stage whose inputs have all ended is processed a last time and finished, which ends the
+/// handed-on inputs it fed.
 pub fn run<E: From<RuntimeError>>(clock: &dyn Clock, stages: &[&dyn Composed<E>]) -> Result<Vec<Stats>, Fault<E>> {
     let process = |e: RuntimeError| Fault { stage: None, error: E::from(e) };
     let guarded = |j: usize, f: &mut dyn FnMut() -> Result<(), E>| -> Result<(), Fault<E>> {
@@ -278,8 +277,8 @@ pub fn run<E: From<RuntimeError>>(clock: &dyn Clock, stages: &[&dyn Composed<E>]
                 }
             }
         }
-        for (_, s) in stages.iter().enumerate().filter(|&(j, _)| live(j, &reports)) {
-            s.snapshot_if(woke_ns, timed_out);
+        for j in (0..stages.len()).filter(|&j| live(j, &reports)) {
+            stages[j].snapshot_if(woke_ns, timed_out);
         }
         if reports.iter().all(Option::is_some) {
             return Ok(reports.into_iter().flatten().collect());
