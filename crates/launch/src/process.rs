@@ -488,13 +488,14 @@ impl From<Ended> for String {
 fn heard(rx: &mpsc::Receiver<Line>, running: &mut [Running]) {
     while let Ok(line) = rx.try_recv() {
         let (Line::Ready(i) | Line::Alive(i) | Line::Failed(i, _)) = line;
-        if let Some(r) = running.iter_mut().find(|r| r.index == i && r.exit.is_none()) {
-            match line {
-                Line::Ready(_) => r.ready = true,
-                Line::Failed(_, stage) => r.failed = Some(stage),
-                Line::Alive(_) => {}
-            }
-            r.last_beat = Instant::now();
+        let Some(r) = running.iter_mut().find(|r| r.index == i) else { continue };
+        match line {
+            // Printed just before the process exits: it may have been reaped already (its
+            // restart, at least a backoff later, clears it).
+            Line::Failed(_, stage) => r.failed = Some(stage),
+            _ if r.exit.is_some() => {}
+            Line::Ready(_) => (r.ready, r.last_beat) = (true, Instant::now()),
+            Line::Alive(_) => r.last_beat = Instant::now(),
         }
     }
 }
