@@ -181,6 +181,8 @@ pub fn process(args: ProcessArgs) -> Result<ExitCode> {
     let instance = instance.unwrap_or_else(|| p.instance.clone());
     let out = out_dir.unwrap_or_else(|| PathBuf::from("."));
     let incarnation = incarnation.unwrap_or(0);
+    let reports_dir = out.join("stages");
+    std::fs::create_dir_all(&reports_dir).with_context(|| format!("cannot create {}", reports_dir.display()))?;
     let limits: Vec<RunLimits> = process
         .stages
         .iter()
