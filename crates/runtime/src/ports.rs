@@ -193,7 +193,8 @@ impl Ports {
 
     /// Sends the notifications the outputs owe (see [`Ports::defer_notifications`]).
     pub fn flush_notifications(&self) -> Result<(), RuntimeError> {
-        for d in self.deferred.iter().flat_map(|d| d.borrow().clone()) {
+        let Some(deferred) = &self.deferred else { return Ok(()) };
+        for d in deferred.borrow().iter() {
             if d.owed.replace(false) {
                 d.notify()?;
             }
