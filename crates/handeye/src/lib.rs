@@ -32,29 +32,40 @@
 #![allow(non_snake_case)] // monogram names (X_GC, X_BT) are the point
 
 mod baseline;
+pub mod board;
 mod bundle;
 mod convex;
 mod diagnostics;
 mod error;
+mod images;
 pub mod io;
 mod linalg;
 mod linear;
 mod model;
 mod pair;
 pub mod panel;
+mod pnp;
 mod refine;
+mod reprojection;
 pub mod rng;
 mod robust;
 mod rotation;
 mod solve;
 pub mod synthetic;
+pub mod views;
 
+pub use board::{Board, Layout};
 pub use convex::{HUBER_M, TranslationPrior};
 pub use diagnostics::Diagnostics;
 pub use error::HandEyeError;
+pub use images::{
+    ImageCalibration, ImageOptions, PointResidual, RobotNoise, RobotPoses, ViewResidual, calibrate_images,
+};
 pub use pair::{PosePair, Setup};
+pub use reprojection::{CHI2_2_999, HUBER_SIGMAS};
 pub use robust::CHI2_6_999;
 pub use solve::{Calibration, Method, Options, PairResidual, Uncertainty, calibrate, pose_error};
+pub use views::{Corner, SkippedView, View};
 
 /// Progress of long stages (robust sampling, convex refinement), for a
 /// terminal progress bar; the library never prints.

@@ -110,3 +110,97 @@ pub fn generate(scenario: &Scenario, seed: u64) -> Dataset {
         .collect();
     Dataset { pairs, X_true, Z_true, outliers }
 }
+
+/// What to generate for an image-based calibration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewScenario {
+    /// Number of views.
+    pub views: usize,
+    /// Pixel noise per axis on every detected point, pixels.
+    pub pixel_sigma_px: f64,
+    /// The robot's rotation noise per axis, degrees.
+    pub robot_rot_deg: f64,
+    /// The robot's translation noise per axis, metres.
+    pub robot_trans_m: f64,
+}
+
+/// Generated views and the truth.
+#[derive(Debug, Clone)]
+pub struct ViewDataset {
+    /// The views, ids "0", "1", ...
+    pub views: Vec<crate::View>,
+    /// The true `X_GC`.
+    pub X_true: Isometry3<f64>,
+    /// The true `X_BT`.
+    pub Z_true: Isometry3<f64>,
+    /// The true `X_CT` of every view.
+    pub X_CT_true: Vec<Isometry3<f64>>,
+}
+
+/// The rotation whose z axis points along `dir`, turned `roll` about it.
+fn look_along(dir: &Vector3<f64>, roll: f64) -> UnitQuaternion<f64> {
+    let z = dir.normalize();
+    let helper = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let x = helper.cross(&z).normalize();
+    let y = z.cross(&x);
+    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
+    UnitQuaternion::from_rotation_matrix(&r) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll)
+}
+
+/// Eye-in-hand views of `board` through `camera` from `seed`: the camera 0.4 to 0.65 m from
+/// the board's centre, up to 35° off its normal, looking at it (within 3 cm) at any roll. Only
+/// points that project at least 2 px inside the image are kept, with Gaussian pixel noise.
+pub fn generate_views(
+    scenario: &ViewScenario,
+    board: &crate::Board,
+    camera: &reachline_camera::Camera,
+    seed: u64,
+) -> ViewDataset {
+    let mut rng = SplitMix64::new(seed);
+    let X_true = Isometry3::from_parts(
+        Translation3::new(rng.range(-0.05, 0.05), rng.range(-0.08, 0.08), rng.range(0.05, 0.12)),
+        UnitQuaternion::from_euler_angles(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-3.1, 3.1)),
+    );
+    let Z_true = Isometry3::from_parts(
+        Translation3::new(0.6, rng.range(-0.1, 0.1), 0.0),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, rng.range(-0.5, 0.5)),
+    );
+    let (rs, ts) = (scenario.robot_rot_deg.to_radians(), scenario.robot_trans_m);
+    let centre = board.centre().coords;
+    let (w, h) = (f64::from(camera.width()), f64::from(camera.height()));
+    let mut views = Vec::with_capacity(scenario.views);
+    let mut X_CT_true = Vec::with_capacity(scenario.views);
+    for i in 0..scenario.views {
+        let (polar, azimuth, dist) =
+            (rng.range(0.0, 0.61), rng.range(-std::f64::consts::PI, std::f64::consts::PI), rng.range(0.4, 0.65));
+        let eye = centre + dist * Vector3::new(polar.sin() * azimuth.cos(), polar.sin() * azimuth.sin(), polar.cos());
+        let aim = centre + Vector3::new(rng.range(-0.03, 0.03), rng.range(-0.03, 0.03), 0.0);
+        let X_TC = Isometry3::from_parts(Translation3::from(eye), look_along(&(aim - eye), rng.range(-3.1, 3.1)));
+        let X_CT = X_TC.inverse();
+        let X_BG = Z_true * X_TC * X_true.inverse();
+        let corners = board
+            .points()
+            .iter()
+            .enumerate()
+            .filter_map(|(id, p)| {
+                let q = crate::pnp::project(camera, &X_CT, p)?;
+                let inside = q.u >= 2.0 && q.v >= 2.0 && q.u <= w - 3.0 && q.v <= h - 3.0;
+                inside.then_some((id, q))
+            })
+            .map(|(id, q)| crate::Corner {
+                point: id as u32,
+                px: reachline_camera::Pixel::new(
+                    q.u + rng.normal() * scenario.pixel_sigma_px,
+                    q.v + rng.normal() * scenario.pixel_sigma_px,
+                ),
+            })
+            .collect();
+        views.push(crate::View {
+            id: i.to_string(),
+            X_BG: Transform::from_isometry(X_BG * noise(&mut rng, rs, ts)),
+            corners,
+        });
+        X_CT_true.push(X_CT);
+    }
+    ViewDataset { views, X_true, Z_true, X_CT_true }
+}
