@@ -39,7 +39,7 @@ fn exact_points_give_the_truth() {
     assert!(cal.rms_px < 1e-6 && cal.views.iter().all(|v| v.used), "{}", cal.rms_px);
 }
 
-/// The median error over 15 seeds of the image-based solve and of every pose-pair method on
+/// The median error over 15 seeds (40 where the robot's noise dominates) of the image-based solve and of every pose-pair method on
 /// the PnP poses of the same detections, at 10, 20 and 30 views. Where the detector's noise
 /// dominates the robot's, the image solve must beat the best pose-pair method by a margin;
 /// where the robot's dominates, the table is printed for the record (no method can recover
@@ -55,7 +55,9 @@ fn beats_the_pose_pair_methods_where_the_detector_noise_dominates() {
             let sc = ViewScenario { views: n, pixel_sigma_px: px, robot_rot_deg: rot_deg, robot_trans_m: trans_m };
             let mut image = (vec![], vec![]);
             let mut pairs_err: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); Method::ALL.len()];
-            for seed in 0..15 {
+            // The robot-dominated rows are closer calls: more seeds keep their medians steady.
+            let seeds = if detector_dominated { 15 } else { 40 };
+            for seed in 0..seeds {
                 let d = generate_views(&sc, &board, &cam, seed);
                 let cal = calibrate_images(
                     &d.views,
