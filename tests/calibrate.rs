@@ -151,3 +151,93 @@ fn clear_errors_for_bad_files_and_arguments() {
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("2 pose pairs: hand-eye calibration needs at least 3"), "{}", stderr(&out));
 }
+
+/// Writes synthetic views as the corners and poses CSVs a detector and the robot would.
+fn write_views(dir: &std::path::Path, views: &[reachline_handeye::View]) -> (std::path::PathBuf, std::path::PathBuf) {
+    use std::fmt::Write as _;
+    let (mut corners, mut poses) =
+        (String::from("pose,point,u,v\n"), String::from(reachline_handeye::corners::POSES_HEADER));
+    poses.push('\n');
+    for v in views {
+        for c in &v.corners {
+            let _ = writeln!(corners, "{},{},{:?},{:?}", v.id, c.point, c.px.u, c.px.v);
+        }
+        let t = v.X_BG.isometry().translation.vector;
+        let q = reachline_frames::rotation::to_quaternion_xyzw(&v.X_BG.rotation());
+        let _ = writeln!(poses, "{},{:?},{:?},{:?},{:?},{:?},{:?},{:?}", v.id, t.x, t.y, t.z, q[0], q[1], q[2], q[3]);
+    }
+    let (c, p) = (dir.join("corners.csv"), dir.join("poses.csv"));
+    std::fs::write(&c, corners).unwrap();
+    std::fs::write(&p, poses).unwrap();
+    (c, p)
+}
+
+#[test]
+fn from_image_points_with_json_and_report() {
+    use reachline_handeye::synthetic::{ViewScenario, generate_views};
+    let dir = scratch("calibrate_corners");
+    let camera = repo().join("config/cameras/realsense_d435i_ir_left.yaml");
+    let target = repo().join("config/targets/aprilgrid_6x6_40mm.yaml");
+    let cam = reachline_camera::file::load(&camera, None).unwrap().camera;
+    let board = reachline_handeye::Board::load(&target).unwrap();
+    let sc = ViewScenario { views: 15, pixel_sigma_px: 0.3, robot_rot_deg: 0.002, robot_trans_m: 0.00002 };
+    let data = generate_views(&sc, &board, &cam, 11);
+    let mut views = data.views.clone();
+    views[4].corners[0].point = 5000; // not on a 6x6 grid: the view is skipped, and said so
+    let (corners, poses) = write_views(&dir, &views);
+    let (out_json, report) = (dir.join("cal.json"), dir.join("report"));
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "calibrate",
+            "--corners",
+            corners.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--camera",
+            camera.to_str().unwrap(),
+            "--target",
+            target.to_str().unwrap(),
+            "--setup",
+            "eye-in-hand",
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(str::to_owned).collect::<Vec<_>>()
+    };
+    let a = args(&["--json", out_json.to_str().unwrap(), "--report", report.to_str().unwrap()]);
+    let out = reachline(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    // A skipped view makes the exit status 1, as a skipped pair does.
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("view 4: skipped: point 5000 is not on the target"), "{}", stderr(&out));
+    assert!(stdout(&out).contains("calibration from image points"), "{}", stdout(&out));
+    let j = json(&out_json);
+    assert_eq!(j["method"], "reprojection");
+    assert_eq!(j["views"].as_array().unwrap().len(), 14);
+    assert_eq!(j["skipped_views"][0]["view"], "4");
+    let t: Vec<f64> = j["transform"]["translation"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let q: Vec<f64> =
+        j["transform"]["quaternion_xyzw"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let x_gc = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(t[0], t[1], t[2]),
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
+    );
+    let (r, d) = reachline_handeye::pose_error(&x_gc, &data.X_true);
+    assert!(r < 0.1 && d < 0.002, "{r} deg {d} m from the truth");
+    assert!(j["views"][0]["points"][0]["du"].is_f64() && j["initial"]["method"] == "reachline");
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(md.contains("Reprojection RMS") && md.contains("| 4 | | | | | skipped |"), "{md}");
+    for png in ["reprojection.png", "views/0.png", "views/14.png"] {
+        let bytes = std::fs::read(report.join(png)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{png}");
+    }
+
+    // Bad input: a target file of another kind, and --corners without its companions.
+    let bad = dir.join("circles.yaml");
+    std::fs::write(&bad, "target_type: circlegrid\n").unwrap();
+    let mut a = args(&[]);
+    let k = a.iter().position(|s| s == "--target").unwrap();
+    a[k + 1] = bad.to_str().unwrap().to_owned();
+    let out = reachline(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!out.status.success() && stderr(&out).contains("target_type 'circlegrid'"), "{}", stderr(&out));
+    let out = reachline(&["calibrate", "--corners", corners.to_str().unwrap(), "--setup", "eye-in-hand"]);
+    assert!(!out.status.success() && stderr(&out).contains("--poses"), "{}", stderr(&out));
+}

@@ -526,8 +526,27 @@ fn reach_map(workspace: &Path, out: Option<&Path>, diag: &mut impl Write) -> Res
 #[derive(Debug, clap::Args)]
 struct CalibrateArgs {
     /// Pose pairs: CSV, or camodocal YAML (.yml).
-    #[arg(long)]
-    pairs: PathBuf,
+    #[arg(long, required_unless_present = "corners", conflicts_with = "corners")]
+    pairs: Option<PathBuf>,
+    /// Detected target points, CSV `pose,point,u,v`: solves from the image points instead of pose pairs
+    /// (with --poses, --camera and --target).
+    #[arg(long, requires_all = ["poses", "camera", "target"])]
+    corners: Option<PathBuf>,
+    /// The robot's pose per view, CSV `pose,bg_tx,bg_ty,bg_tz,bg_qx,bg_qy,bg_qz,bg_qw` (with --corners).
+    #[arg(long, requires = "corners")]
+    poses: Option<PathBuf>,
+    /// The camera that saw the corners: ROS camera_info YAML or OpenCV FileStorage YAML (with --corners).
+    #[arg(long, requires = "corners")]
+    camera: Option<PathBuf>,
+    /// The target: Kalibr target YAML, aprilgrid or checkerboard (with --corners).
+    #[arg(long, requires = "corners")]
+    target: Option<PathBuf>,
+    /// The robot's pose noise per axis: degrees,metres (default: estimated from the data; with --corners).
+    #[arg(long, value_delimiter = ',', num_args = 2, requires = "corners", conflicts_with = "hold_robot")]
+    robot_noise: Option<Vec<f64>>,
+    /// Hold the robot poses as measured instead of freeing them with their noise (with --corners).
+    #[arg(long, requires = "corners")]
+    hold_robot: bool,
     /// eye-in-hand (camera on the gripper: solves X_GC) or eye-to-hand (camera fixed: solves X_BC).
     #[arg(long)]
     setup: reachline_handeye::Setup,
@@ -561,11 +580,38 @@ fn calibrate(args: CalibrateArgs, diag: &mut impl Write) -> Result<ExitCode> {
         }
         _ => None,
     };
-    let pairs = reachline_handeye::io::load(&args.pairs)?;
     let options = reachline_handeye::Options { method: args.method, prior, seed: args.seed };
     let outputs = commands::calibrate::Outputs { json: args.json.as_deref(), report: args.report.as_deref() };
-    commands::calibrate::run(&pairs, &args.pairs, args.setup, &options, &outputs, io::stdout().lock(), diag)?;
-    Ok(if pairs.skipped.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    let Some(corners) = &args.corners else {
+        let source = args.pairs.as_deref().context("--pairs or --corners is required")?;
+        let pairs = reachline_handeye::io::load(source)?;
+        commands::calibrate::run(&pairs, source, args.setup, &options, &outputs, io::stdout().lock(), diag)?;
+        return Ok(if pairs.skipped.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE });
+    };
+    let (Some(poses), Some(camera), Some(target)) = (&args.poses, &args.camera, &args.target) else {
+        bail!("--corners needs --poses, --camera and --target");
+    };
+    let robot = match (&args.robot_noise, args.hold_robot) {
+        (_, true) => reachline_handeye::RobotPoses::AsMeasured,
+        (Some(n), false) => {
+            if !n.iter().all(|v| v.is_finite() && *v > 0.0) {
+                bail!("--robot-noise {n:?}: need two positive numbers, degrees and metres");
+            }
+            reachline_handeye::RobotPoses::Free(reachline_handeye::RobotNoise {
+                rotation_deg: n[0],
+                translation_m: n[1],
+            })
+        }
+        (None, false) => reachline_handeye::RobotPoses::FreeEstimated,
+    };
+    let camera = CameraArgs { camera: camera.clone(), model: None }.load(diag)?;
+    let board = reachline_handeye::Board::load(target)?;
+    let views = reachline_handeye::corners::load(corners, poses)?;
+    let image_options = reachline_handeye::ImageOptions { pairs: options, robot };
+    let inputs = commands::calibrate::images::Inputs { views: &views, source: corners, board: &board, camera: &camera };
+    let cal =
+        commands::calibrate::images::run(&inputs, args.setup, &image_options, &outputs, io::stdout().lock(), diag)?;
+    Ok(if views.skipped.is_empty() && cal.skipped.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
 /// Runs the command line: one clear message on stderr and a non-zero exit on error.

@@ -48,6 +48,10 @@ pub struct ImageOptions {
 pub struct PointResidual {
     /// The point's id on the board.
     pub point: u32,
+    /// Where it was detected, pixels.
+    pub u: f64,
+    /// Where it was detected, pixels.
+    pub v: f64,
     /// Projected minus detected, pixels.
     pub du: f64,
     /// Projected minus detected, pixels.
@@ -291,6 +295,8 @@ pub fn calibrate_images(
             .enumerate()
             .map(|(j, ((d, _), w))| PointResidual {
                 point: views[p.index].corners[j].point,
+                u: p.px[j].u,
+                v: p.px[j].v,
                 du: d[0],
                 dv: d[1],
                 outlier: *w == 0.0,

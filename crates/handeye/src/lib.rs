@@ -35,6 +35,7 @@ mod baseline;
 pub mod board;
 mod bundle;
 mod convex;
+pub mod corners;
 mod diagnostics;
 mod error;
 mod images;

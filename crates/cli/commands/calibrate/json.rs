@@ -5,7 +5,7 @@ use reachline_handeye::io::BadRow;
 use reachline_handeye::{Calibration, Setup};
 use serde_json::{Value, json};
 
-fn transform(parent: &str, child: &str, iso: &nalgebra::Isometry3<f64>) -> Value {
+pub(super) fn transform(parent: &str, child: &str, iso: &nalgebra::Isometry3<f64>) -> Value {
     let t = iso.translation.vector;
     json!({
         "parent": parent,
