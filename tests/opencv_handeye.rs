@@ -74,6 +74,9 @@ fn rms(camera: &reachline_camera::Camera, board: &Board, view: &View, X_CT: &Iso
     (sum / view.corners.len() as f64).sqrt()
 }
 
+/// Rotation (degrees) and translation (metres) errors, one per dataset.
+type Errors = (Vec<f64>, Vec<f64>);
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -122,9 +125,8 @@ fn image_solve_against_opencv_pnp_and_calibrate_hand_eye() {
     assert_eq!(datasets.len(), sets.len());
 
     let (mut worst_pnp_m, mut worst_pnp_deg, mut worst_fit) = (0.0_f64, 0.0_f64, f64::MIN);
-    let mut ours: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); cells.len()];
-    let mut theirs: Vec<std::collections::BTreeMap<String, (Vec<f64>, Vec<f64>)>> =
-        vec![Default::default(); cells.len()];
+    let mut ours: Vec<Errors> = vec![(vec![], vec![]); cells.len()];
+    let mut theirs: Vec<std::collections::BTreeMap<String, Errors>> = vec![Default::default(); cells.len()];
     for ((c, _, d), cv) in sets.iter().zip(datasets) {
         let cal =
             calibrate_images(&d.views, &board, &camera, Setup::EyeInHand, &ImageOptions::default(), &mut NoProgress)
