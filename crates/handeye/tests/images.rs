@@ -183,3 +183,69 @@ fn refuses_degenerate_views_naming_what_was_wrong() {
     assert!(matches!(e, HandEyeError::Degenerate(_)), "{e}");
     assert!(e.to_string().contains("axis"), "{e}");
 }
+
+/// Eye-to-hand: the camera fixed in the base, the target on the gripper. Exact points give the
+/// truth, so the setup's `X_CT = (A X)⁻¹ Z` with `A = X_BG⁻¹` is the right one.
+#[test]
+fn eye_to_hand_exact_points_give_the_truth() {
+    let (cam, b) = (camera(), board());
+    let X_BC = Isometry3::from_parts(
+        Translation3::new(0.9, 0.2, 0.8),
+        UnitQuaternion::face_towards(&Vector3::new(-0.9, -0.2, -0.8), &Vector3::z()),
+    );
+    let X_GT =
+        Isometry3::from_parts(Translation3::new(0.02, -0.01, 0.05), UnitQuaternion::from_euler_angles(0.1, -0.05, 0.3));
+    let mut rng = reachline_handeye::rng::SplitMix64::new(9);
+    let centre = b.centre().coords;
+    let views: Vec<View> = (0..12)
+        .map(|i| {
+            // The board's centre 0.5 m in front of the camera, turned up to 30° about random axes.
+            let mut axis = || Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize() * rng.range(-0.5, 0.5);
+            let facing = UnitQuaternion::from_scaled_axis(axis())
+                * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+            let X_CT = Isometry3::from_parts(Translation3::from(Vector3::new(0.0, 0.0, 0.5) - facing * centre), facing);
+            let X_BG = X_BC * X_CT * X_GT.inverse();
+            let corners = b
+                .points()
+                .iter()
+                .enumerate()
+                .filter_map(|(k, p)| {
+                    let q = cam
+                        .project(&reachline_frames::Point::<reachline_frames::CameraOptical>::from_nalgebra(X_CT * p))
+                        .ok()?;
+                    cam.contains(q).then_some(Corner { point: k as u32, px: q })
+                })
+                .collect();
+            View { id: i.to_string(), X_BG: Transform::from_isometry(X_BG), corners }
+        })
+        .collect();
+    let cal = calibrate_images(&views, &b, &cam, Setup::EyeToHand, &ImageOptions::default(), &mut NoProgress).unwrap();
+    let (r, t) = pose_error(&cal.X, &X_BC);
+    assert!(r < 1e-6 && t < 1e-7, "X_BC off by {r} deg {t} m");
+    assert!(pose_error(&cal.Z, &X_GT).1 < 1e-7);
+}
+
+/// The reported covariance of X says how far X is from the truth: over 60 seeds the mean of the
+/// error's squared Mahalanobis distance is near 6 (χ² with 6 degrees of freedom).
+#[test]
+fn the_covariance_of_x_matches_its_error() {
+    let (cam, b) = (camera(), board());
+    let sc = ViewScenario { views: 20, pixel_sigma_px: 0.5, robot_rot_deg: 0.002, robot_trans_m: 0.00002 };
+    let mut d2 = Vec::new();
+    for seed in 200..260 {
+        let d = generate_views(&sc, &b, &cam, seed);
+        let cal =
+            calibrate_images(&d.views, &b, &cam, Setup::EyeInHand, &ImageOptions::default(), &mut NoProgress).unwrap();
+        let u = cal.uncertainty.expect("well-posed");
+        // The error in the covariance's parameters: rotation vector of a right perturbation, translation.
+        let w = (d.X_true.rotation.inverse() * cal.X.rotation).scaled_axis();
+        let t = cal.X.translation.vector - d.X_true.translation.vector;
+        let e = nalgebra::Vector6::new(w.x, w.y, w.z, t.x, t.y, t.z);
+        let c = nalgebra::Matrix6::from_fn(|i, j| u.covariance[i][j]);
+        d2.push((e.transpose() * c.try_inverse().unwrap() * e)[0]);
+    }
+    let mean = d2.iter().sum::<f64>() / d2.len() as f64;
+    println!("mean squared Mahalanobis distance of X's error: {mean:.2} (6 expected)");
+    // The mean of 60 χ²(6) draws has a standard deviation of 0.45.
+    assert!((4.5..8.0).contains(&mean), "{mean}");
+}
