@@ -154,18 +154,7 @@ fn clear_errors_for_bad_files_and_arguments() {
 
 /// Writes synthetic views as the corners and poses CSVs a detector and the robot would.
 fn write_views(dir: &std::path::Path, views: &[reachline_handeye::View]) -> (std::path::PathBuf, std::path::PathBuf) {
-    use std::fmt::Write as _;
-    let (mut corners, mut poses) =
-        (String::from("pose,point,u,v\n"), String::from(reachline_handeye::corners::POSES_HEADER));
-    poses.push('\n');
-    for v in views {
-        for c in &v.corners {
-            let _ = writeln!(corners, "{},{},{:?},{:?}", v.id, c.point, c.px.u, c.px.v);
-        }
-        let t = v.X_BG.isometry().translation.vector;
-        let q = reachline_frames::rotation::to_quaternion_xyzw(&v.X_BG.rotation());
-        let _ = writeln!(poses, "{},{:?},{:?},{:?},{:?},{:?},{:?},{:?}", v.id, t.x, t.y, t.z, q[0], q[1], q[2], q[3]);
-    }
+    let (corners, poses) = reachline_handeye::corners::to_csv(views);
     let (c, p) = (dir.join("corners.csv"), dir.join("poses.csv"));
     std::fs::write(&c, corners).unwrap();
     std::fs::write(&p, poses).unwrap();

@@ -12,7 +12,6 @@
 
 mod support;
 
-use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
 
@@ -34,17 +33,7 @@ projection_matrix: {rows: 3, cols: 4, data: [610.0, 0.0, 321.0, 0.0, 0.0, 608.0,
 
 fn write_views(dir: &Path, views: &[View]) {
     std::fs::create_dir_all(dir).unwrap();
-    let (mut corners, mut poses) =
-        (String::from("pose,point,u,v\n"), String::from(reachline_handeye::corners::POSES_HEADER));
-    poses.push('\n');
-    for v in views {
-        for c in &v.corners {
-            let _ = writeln!(corners, "{},{},{:?},{:?}", v.id, c.point, c.px.u, c.px.v);
-        }
-        let t = v.X_BG.isometry().translation.vector;
-        let q = reachline_frames::rotation::to_quaternion_xyzw(&v.X_BG.rotation());
-        let _ = writeln!(poses, "{},{:?},{:?},{:?},{:?},{:?},{:?},{:?}", v.id, t.x, t.y, t.z, q[0], q[1], q[2], q[3]);
-    }
+    let (corners, poses) = reachline_handeye::corners::to_csv(views);
     std::fs::write(dir.join("corners.csv"), corners).unwrap();
     std::fs::write(dir.join("poses.csv"), poses).unwrap();
 }

@@ -114,6 +114,21 @@ pub fn parse(corners: &str, corners_path: &Path, poses: &str, poses_path: &Path)
     Ok(Views { views, skipped })
 }
 
+/// The corners and poses files' text for `views`, every number written to round-trip exactly.
+pub fn to_csv(views: &[View]) -> (String, String) {
+    use std::fmt::Write as _;
+    let (mut corners, mut poses) = (format!("{CORNERS_HEADER}\n"), format!("{POSES_HEADER}\n"));
+    for v in views {
+        for c in &v.corners {
+            let _ = writeln!(corners, "{},{},{:?},{:?}", v.id, c.point, c.px.u, c.px.v);
+        }
+        let t = v.X_BG.isometry().translation.vector;
+        let q = rotation::to_quaternion_xyzw(&v.X_BG.rotation());
+        let _ = writeln!(poses, "{},{:?},{:?},{:?},{:?},{:?},{:?},{:?}", v.id, t.x, t.y, t.z, q[0], q[1], q[2], q[3]);
+    }
+    (corners, poses)
+}
+
 /// Reads a corners and a poses file.
 pub fn load(corners: &Path, poses: &Path) -> Result<Views, PairsError> {
     let read = |p: &Path| std::fs::read_to_string(p).map_err(|source| PairsError::Io { path: p.to_owned(), source });
@@ -123,6 +138,30 @@ pub fn load(corners: &Path, poses: &Path) -> Result<Views, PairsError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn what_to_csv_writes_parse_reads_back_exactly() {
+        let board =
+            crate::Board::new(crate::Layout::AprilGrid { rows: 3, cols: 3, size_m: 0.05, spacing: 0.3 }).unwrap();
+        let d = ::reachline_camera::ModelName::None.with_coefficients(&[]).unwrap();
+        let cam = ::reachline_camera::Camera::new(
+            640,
+            480,
+            ::reachline_camera::Intrinsics::new(500.0, 500.0, 320.0, 240.0),
+            d,
+        )
+        .unwrap();
+        let sc =
+            crate::synthetic::ViewScenario { views: 4, pixel_sigma_px: 0.3, robot_rot_deg: 0.1, robot_trans_m: 0.001 };
+        let data = crate::synthetic::generate_views(&sc, &board, &cam, 1);
+        let (c, p) = to_csv(&data.views);
+        let back = parse(&c, Path::new("c.csv"), &p, Path::new("p.csv")).unwrap();
+        assert!(back.skipped.is_empty(), "{:?}", back.skipped);
+        for (a, b) in data.views.iter().zip(&back.views) {
+            assert_eq!((&a.id, &a.corners), (&b.id, &b.corners));
+            assert!(crate::pose_error(a.X_BG.isometry(), b.X_BG.isometry()).1 < 1e-15);
+        }
+    }
 
     #[test]
     fn reads_views_and_reports_every_row_it_could_not_use() {

@@ -56,19 +56,24 @@ fn noise(rng: &mut SplitMix64, rot_sigma: f64, trans_sigma: f64) -> Isometry3<f6
     Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(w))
 }
 
-/// Generates a dataset for `scenario` from `seed` (the same seed gives the same data).
-pub fn generate(scenario: &Scenario, seed: u64) -> Dataset {
-    let mut rng = SplitMix64::new(seed);
-    // A camera about 10 cm off the flange, looking along the tool axis, tilted a little.
-    let X_true = Isometry3::from_parts(
+/// The true `X_GC` and `X_BT`: a camera about 10 cm off the flange, looking along the tool axis,
+/// tilted a little; the target on the table in front of the robot.
+fn truth(rng: &mut SplitMix64) -> (Isometry3<f64>, Isometry3<f64>) {
+    let X_GC = Isometry3::from_parts(
         Translation3::new(rng.range(-0.05, 0.05), rng.range(-0.08, 0.08), rng.range(0.05, 0.12)),
         UnitQuaternion::from_euler_angles(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-3.1, 3.1)),
     );
-    // The target on the table in front of the robot.
-    let Z_true = Isometry3::from_parts(
+    let X_BT = Isometry3::from_parts(
         Translation3::new(0.6, rng.range(-0.1, 0.1), 0.0),
         UnitQuaternion::from_euler_angles(0.0, 0.0, rng.range(-0.5, 0.5)),
     );
+    (X_GC, X_BT)
+}
+
+/// Generates a dataset for `scenario` from `seed` (the same seed gives the same data).
+pub fn generate(scenario: &Scenario, seed: u64) -> Dataset {
+    let mut rng = SplitMix64::new(seed);
+    let (X_true, Z_true) = truth(&mut rng);
     let (rs, ts) = (scenario.rot_noise_deg.to_radians(), scenario.trans_noise_m);
     let mut pairs = Vec::with_capacity(scenario.pairs);
     for i in 0..scenario.pairs {
@@ -157,14 +162,7 @@ pub fn generate_views(
     seed: u64,
 ) -> ViewDataset {
     let mut rng = SplitMix64::new(seed);
-    let X_true = Isometry3::from_parts(
-        Translation3::new(rng.range(-0.05, 0.05), rng.range(-0.08, 0.08), rng.range(0.05, 0.12)),
-        UnitQuaternion::from_euler_angles(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-3.1, 3.1)),
-    );
-    let Z_true = Isometry3::from_parts(
-        Translation3::new(0.6, rng.range(-0.1, 0.1), 0.0),
-        UnitQuaternion::from_euler_angles(0.0, 0.0, rng.range(-0.5, 0.5)),
-    );
+    let (X_true, Z_true) = truth(&mut rng);
     let (rs, ts) = (scenario.robot_rot_deg.to_radians(), scenario.robot_trans_m);
     let centre = board.centre().coords;
     let (w, h) = (f64::from(camera.width()), f64::from(camera.height()));

@@ -133,12 +133,7 @@ fn document(cal: &ImageCalibration, views: &Views) -> Value {
         "robot_noise": cal.robot_noise.map(|r| json!({"rotation_deg": r.rotation_deg, "translation_m": r.translation_m})),
         "rounds": cal.rounds,
         "views": cal.views.iter().map(view_json).collect::<Vec<_>>(),
-        "uncertainty": cal.uncertainty.as_ref().map(|u| json!({
-            "rotation_std_deg": u.rotation_std_deg,
-            "translation_std_m": u.translation_std_m,
-            "covariance": u.covariance,
-            "parameters": "rotation vector of a right perturbation (rad, in the camera frame), then translation (m, in the parent frame)",
-        })),
+        "uncertainty": cal.uncertainty.as_ref().map(super::json::uncertainty),
         "warnings": cal.warnings,
         "hints": cal.hints,
         "skipped_views": cal.skipped.iter().map(|s| json!({"view": s.id, "reason": s.reason})).collect::<Vec<_>>(),

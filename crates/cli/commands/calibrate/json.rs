@@ -15,6 +15,16 @@ pub(super) fn transform(parent: &str, child: &str, iso: &nalgebra::Isometry3<f64
     })
 }
 
+/// X's uncertainty, with what its parameters are.
+pub(super) fn uncertainty(u: &reachline_handeye::Uncertainty) -> Value {
+    json!({
+        "rotation_std_deg": u.rotation_std_deg,
+        "translation_std_m": u.translation_std_m,
+        "covariance": u.covariance,
+        "parameters": "rotation vector of a right perturbation (rad, in the camera frame), then translation (m, in the parent frame)",
+    })
+}
+
 /// The document: the transform (for eye-in-hand the camera in the gripper,
 /// OpenCV's `cam2gripper`; for eye-to-hand the camera in the base), the
 /// target's pose as `transform_z`, residuals, RMS, uncertainty, warnings.
@@ -39,12 +49,7 @@ pub fn document(cal: &Calibration, skipped: &[BadRow]) -> Value {
         })).collect::<Vec<_>>(),
         "rotation_rms_deg": cal.rotation_rms_deg,
         "translation_rms_m": cal.translation_rms_m,
-        "uncertainty": cal.uncertainty.as_ref().map(|u| json!({
-            "rotation_std_deg": u.rotation_std_deg,
-            "translation_std_m": u.translation_std_m,
-            "covariance": u.covariance,
-            "parameters": "rotation vector of a right perturbation (rad, in the camera frame), then translation (m, in the parent frame)",
-        })),
+        "uncertainty": cal.uncertainty.as_ref().map(uncertainty),
         "warnings": cal.warnings,
         "hints": cal.hints,
         "skipped_rows": skipped.iter().map(|b| json!({"at": b.at, "message": b.message})).collect::<Vec<_>>(),
