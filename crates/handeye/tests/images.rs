@@ -115,6 +115,21 @@ fn beats_the_pose_pair_methods_where_the_detector_noise_dominates() {
     }
 }
 
+/// Every board point that lands on the image at `X_CT`, exactly where it projects.
+fn seen(cam: &Camera, board: &Board, X_CT: &Isometry3<f64>) -> Vec<Corner> {
+    board
+        .points()
+        .iter()
+        .enumerate()
+        .filter_map(|(k, p)| {
+            let q = cam
+                .project(&reachline_frames::Point::<reachline_frames::CameraOptical>::from_nalgebra(X_CT * p))
+                .ok()?;
+            cam.contains(q).then_some(Corner { point: k as u32, px: q })
+        })
+        .collect()
+}
+
 fn shifted(views: &[View], id: &str, f: impl Fn(&mut View)) -> Vec<View> {
     let mut v = views.to_vec();
     f(v.iter_mut().find(|v| v.id == id).unwrap());
@@ -165,17 +180,7 @@ fn refuses_degenerate_views_naming_what_was_wrong() {
                     * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
             );
             let X_CT = X_TC.inverse();
-            let corners = b
-                .points()
-                .iter()
-                .enumerate()
-                .filter_map(|(k, p)| {
-                    let q = cam
-                        .project(&reachline_frames::Point::<reachline_frames::CameraOptical>::from_nalgebra(X_CT * p))
-                        .ok()?;
-                    cam.contains(q).then_some(Corner { point: k as u32, px: q })
-                })
-                .collect();
+            let corners = seen(&cam, &b, &X_CT);
             View { id: i.to_string(), X_BG: Transform::from_isometry(Z * X_TC * X_GC.inverse()), corners }
         })
         .collect();
@@ -205,17 +210,7 @@ fn eye_to_hand_exact_points_give_the_truth() {
                 * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
             let X_CT = Isometry3::from_parts(Translation3::from(Vector3::new(0.0, 0.0, 0.5) - facing * centre), facing);
             let X_BG = X_BC * X_CT * X_GT.inverse();
-            let corners = b
-                .points()
-                .iter()
-                .enumerate()
-                .filter_map(|(k, p)| {
-                    let q = cam
-                        .project(&reachline_frames::Point::<reachline_frames::CameraOptical>::from_nalgebra(X_CT * p))
-                        .ok()?;
-                    cam.contains(q).then_some(Corner { point: k as u32, px: q })
-                })
-                .collect();
+            let corners = seen(&cam, &b, &X_CT);
             View { id: i.to_string(), X_BG: Transform::from_isometry(X_BG), corners }
         })
         .collect();
