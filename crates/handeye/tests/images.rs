@@ -39,79 +39,79 @@ fn exact_points_give_the_truth() {
     assert!(cal.rms_px < 1e-6 && cal.views.iter().all(|v| v.used), "{}", cal.rms_px);
 }
 
-/// The median error over 15 seeds (40 where the robot's noise dominates) of the image-based solve and of every pose-pair method on
-/// the PnP poses of the same detections, at 10, 20 and 30 views. Where the detector's noise
-/// dominates the robot's, the image solve must beat the best pose-pair method by a margin;
-/// where the robot's dominates, the table is printed for the record (no method can recover
-/// what the robot did not measure).
-#[test]
-fn beats_the_pose_pair_methods_where_the_detector_noise_dominates() {
+/// The median error of the image-based solve and of the best pose-pair method (on the PnP
+/// poses of the same detections) over `seeds` seeds, at 10, 20 and 30 views; prints the row and
+/// returns the (rotation, translation) ratios per view count.
+fn panel_rows(px: f64, rot_deg: f64, trans_m: f64, seeds: u64) -> Vec<(usize, f64, f64)> {
     let (cam, board) = (camera(), board());
-    println!("pixel σ | robot σ | views | image solve (°, mm) | best pose-pair (°, mm) | ratios");
-    for (px, rot_deg, trans_m, detector_dominated) in
-        [(0.3, 0.001, 0.00001, true), (1.0, 0.002, 0.00002, true), (0.3, 0.01, 0.0001, false)]
-    {
-        for n in [10, 20, 30] {
-            let sc = ViewScenario { views: n, pixel_sigma_px: px, robot_rot_deg: rot_deg, robot_trans_m: trans_m };
-            let mut image = (vec![], vec![]);
-            let mut pairs_err: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); Method::ALL.len()];
-            // The robot-dominated rows are closer calls: more seeds keep their medians steady.
-            let seeds = if detector_dominated { 15 } else { 40 };
-            for seed in 0..seeds {
-                let d = generate_views(&sc, &board, &cam, seed);
-                let cal = calibrate_images(
-                    &d.views,
-                    &board,
-                    &cam,
-                    Setup::EyeInHand,
-                    &ImageOptions::default(),
-                    &mut NoProgress,
-                )
-                .unwrap();
-                let (r, t) = pose_error(&cal.X, &d.X_true);
-                image.0.push(r);
-                image.1.push(t);
-                let pairs: Vec<PosePair> = d
-                    .views
-                    .iter()
-                    .zip(&cal.views)
-                    .map(|(v, r)| PosePair {
-                        id: v.id.clone(),
-                        X_BG: v.X_BG,
-                        X_CT: Transform::from_isometry(r.pnp_X_CT),
-                    })
-                    .collect();
-                for (k, m) in Method::ALL.iter().enumerate() {
-                    let c = calibrate(
-                        &pairs,
-                        Setup::EyeInHand,
-                        &Options { method: *m, ..Options::default() },
-                        &mut NoProgress,
-                    )
+    let mut rows = vec![];
+    for n in [10, 20, 30] {
+        let sc = ViewScenario { views: n, pixel_sigma_px: px, robot_rot_deg: rot_deg, robot_trans_m: trans_m };
+        let mut image = (vec![], vec![]);
+        let mut pairs_err: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); Method::ALL.len()];
+        for seed in 0..seeds {
+            let d = generate_views(&sc, &board, &cam, seed);
+            let cal =
+                calibrate_images(&d.views, &board, &cam, Setup::EyeInHand, &ImageOptions::default(), &mut NoProgress)
                     .unwrap();
-                    let (r, t) = pose_error(&c.X, &d.X_true);
-                    pairs_err[k].0.push(r);
-                    pairs_err[k].1.push(t);
-                }
-            }
-            let best_r = pairs_err.iter().map(|p| median(p.0.clone())).fold(f64::MAX, f64::min);
-            let best_t = pairs_err.iter().map(|p| median(p.1.clone())).fold(f64::MAX, f64::min);
-            let (r, t) = (median(image.0), median(image.1));
-            println!(
-                "{px} px | {rot_deg}°, {} mm | {n} | {r:.4}, {:.3} | {best_r:.4}, {:.3} | {:.2}, {:.2}",
-                trans_m * 1e3,
-                t * 1e3,
-                best_t * 1e3,
-                r / best_r,
-                t / best_t
-            );
-            if detector_dominated {
-                assert!(
-                    r < 0.8 * best_r && t < 0.8 * best_t,
-                    "{px} px, {n} views: {r} deg {t} m against {best_r} {best_t}"
-                );
+            let (r, t) = pose_error(&cal.X, &d.X_true);
+            image.0.push(r);
+            image.1.push(t);
+            let pairs: Vec<PosePair> = d
+                .views
+                .iter()
+                .zip(&cal.views)
+                .map(|(v, r)| PosePair { id: v.id.clone(), X_BG: v.X_BG, X_CT: Transform::from_isometry(r.pnp_X_CT) })
+                .collect();
+            for (k, m) in Method::ALL.iter().enumerate() {
+                let c =
+                    calibrate(&pairs, Setup::EyeInHand, &Options { method: *m, ..Options::default() }, &mut NoProgress)
+                        .unwrap();
+                let (r, t) = pose_error(&c.X, &d.X_true);
+                pairs_err[k].0.push(r);
+                pairs_err[k].1.push(t);
             }
         }
+        let best_r = pairs_err.iter().map(|p| median(p.0.clone())).fold(f64::MAX, f64::min);
+        let best_t = pairs_err.iter().map(|p| median(p.1.clone())).fold(f64::MAX, f64::min);
+        let (r, t) = (median(image.0), median(image.1));
+        println!(
+            "{px} px | {rot_deg}°, {} mm | {n} | {r:.4}, {:.3} | {best_r:.4}, {:.3} | {:.2}, {:.2}",
+            trans_m * 1e3,
+            t * 1e3,
+            best_t * 1e3,
+            r / best_r,
+            t / best_t
+        );
+        rows.push((n, r / best_r, t / best_t));
+    }
+    rows
+}
+
+const PANEL_HEADER: &str = "pixel σ | robot σ | views | image solve (°, mm) | best pose-pair (°, mm) | ratios";
+
+/// Where the detector's noise dominates the robot's, the image solve must beat the best
+/// pose-pair method by a margin (median of 15 seeds).
+#[test]
+fn beats_the_pose_pair_methods_where_the_detector_noise_dominates() {
+    println!("{PANEL_HEADER}");
+    for (px, rot_deg, trans_m) in [(0.3, 0.001, 0.00001), (1.0, 0.002, 0.00002)] {
+        for (n, r, t) in panel_rows(px, rot_deg, trans_m, 15) {
+            assert!(r < 0.8 && t < 0.8, "{px} px, {n} views: ratios {r:.2} (rotation) {t:.2} (translation)");
+        }
+    }
+}
+
+/// Where the robot's noise dominates, no method can recover what the robot did not measure: the
+/// image solve only has to stay level with the best pose-pair method (median of 40 seeds; the
+/// best of six methods per row is partly luck). Slow, so it is run for the record, not in CI:
+/// `cargo test -p reachline-handeye --test images -- --ignored --nocapture`.
+#[test]
+#[ignore = "the record panel (about a minute); run with --ignored"]
+fn keeps_level_with_the_pose_pair_methods_where_the_robot_noise_dominates() {
+    println!("{PANEL_HEADER}");
+    for (n, r, t) in panel_rows(0.3, 0.01, 0.0001, 40) {
+        assert!(r < 1.5 && t < 1.5, "{n} views: ratios {r:.2} (rotation) {t:.2} (translation)");
     }
 }
 
