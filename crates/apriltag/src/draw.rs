@@ -17,7 +17,7 @@ pub struct Drawn {
 }
 
 /// A sheet of tag36h11 tags `ids`, three to a row (black squares of `side` pixels, a gap of `side / 2`), mapped into the
-/// image by the homography `h` from sheet pixels; each image pixel is the mean of 8 x 8
+/// image by the homography `h` from sheet pixels; each image pixel is the mean of 64
 /// samples, so edges are shaded as a camera's pixels would be. Returns the image and every
 /// tag's true corners in the detector's order (bottom-left, bottom-right, top-right,
 /// top-left of the upright tag) in reachline's pixel convention.
@@ -51,8 +51,10 @@ pub fn sheet(ids: &[u32], side: f64, h: &Homography, w: u32, ht: u32) -> Result<
             for sy in 0..S {
                 for sx in 0..S {
                     // Pixel (u, v)'s centre is at (u, v): it spans u - 0.5 to u + 0.5.
-                    let pu = f64::from(u) - 0.5 + (f64::from(sx) + 0.5) / f64::from(S);
-                    let pv = f64::from(v) - 0.5 + (f64::from(sy) + 0.5) / f64::from(S);
+                    // An n-rooks pattern: 64 distinct columns and rows, so an edge near a pixel
+                    // axis is not quantised to eighths of a pixel, as a square grid would.
+                    let pu = f64::from(u) - 0.5 + (f64::from(S * sx + sy) + 0.5) / f64::from(S * S);
+                    let pv = f64::from(v) - 0.5 + (f64::from(S * sy + sx) + 0.5) / f64::from(S * S);
                     let (x, y) = apply(&inv, pu, pv);
                     sum += shade(x, y);
                 }

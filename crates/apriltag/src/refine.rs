@@ -1,10 +1,11 @@
 //! Sub-pixel corners of a dark square on a light ground, from its four edges.
 //!
 //! The library's edge fit lands about 0.1 px outside a square's true edges. Here each edge is
-//! found where the intensity crosses halfway between the dark and the light side: for a
-//! camera's pixels (each the mean of the light over its area) that crossing is the edge itself,
-//! and linear interpolation between pixel centres keeps it there. A line through those points
-//! per edge, and the corners where neighbouring lines meet.
+//! sampled across, at points along it, and placed by the amount of light in the profile: a
+//! camera's pixel is the mean of the light over its area, so the light a profile holds is the
+//! distance from the edge to its light end, wherever the edge falls between pixel centres (where
+//! the halfway crossing of the samples is off by up to 0.1 px). A line through those points per
+//! edge, and the corners where neighbouring lines meet.
 
 use crate::Gray;
 
@@ -79,18 +80,17 @@ fn edge(image: &Gray<'_>, a: [f64; 2], b: [f64; 2], centre: [f64; 2]) -> Option<
         let at = |o: f64| image.sample(p[0] + n[0] * o, p[1] + n[1] * o);
         let profile: Option<Vec<f64>> = (0..=steps).map(|j| at(-reach + j as f64 * step)).collect();
         let Some(profile) = profile else { continue };
-        let dark = profile[..3].iter().sum::<f64>() / 3.0;
-        let light = profile[steps - 2..].iter().sum::<f64>() / 3.0;
+        let dark = profile[..4].iter().sum::<f64>() / 4.0;
+        let light = profile[steps - 3..].iter().sum::<f64>() / 4.0;
         if light - dark < MIN_CONTRAST {
             continue;
         }
-        let half = (dark + light) / 2.0;
-        // The crossing nearest the initial edge (offset 0), where the profile rises through half.
-        let crossing = (0..steps)
-            .filter(|&j| profile[j] < half && profile[j + 1] >= half)
-            .map(|j| -reach + step * (j as f64 + (half - profile[j]) / (profile[j + 1] - profile[j])))
-            .min_by(|x, y| x.abs().total_cmp(&y.abs()));
-        if let Some(o) = crossing {
+        // How much light the profile holds, in pixels: a pixel is the mean of the light over
+        // its area, so that amount is the distance from the edge to the profile's light end,
+        // wherever the edge falls between pixel centres (the trapezoid rule on the samples).
+        let lit: f64 = profile.windows(2).map(|w| (w[0] + w[1]) / 2.0 - dark).sum::<f64>() * step / (light - dark);
+        let o = reach - lit;
+        if o.abs() < reach - 1.0 {
             points.push([p[0] + n[0] * o, p[1] + n[1] * o]);
         }
     }
