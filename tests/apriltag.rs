@@ -7,10 +7,22 @@
 //!   this checks our binding, its options and the conversion.
 //! - reachline's refined corners are within 0.1 px of where the tags were drawn, and closer than
 //!   pupil-apriltags' (printed: how much the refinement buys).
+//! - On frames the synthetic world renders of its calibration target (the AprilGrid printed on a
+//!   plate on the floor, seen from the image calibration's lap), every tag both detectors find
+//!   is the same, their corners agree, and ours land where the camera model projects the
+//!   board's points.
+
+#![allow(non_snake_case)] // monogram names (X_CT) are the convention
 
 mod support;
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use reachline_frames::{CameraOptical, Point};
+use reachline_handeye::Board;
+use reachline_world::{Plate, Texture, World};
 
 use reachline_apriltag::detector::{Detector, DetectorOptions};
 use reachline_apriltag::draw::{Homography, sheet};
@@ -36,7 +48,7 @@ fn add_noise(img: &mut [u8], sigma: f64, mut seed: u64) {
     }
 }
 
-fn write_pgm(path: &std::path::Path, img: &[u8]) {
+fn write_pgm(path: &Path, img: &[u8]) {
     let mut bytes = format!("P5\n{W} {H}\n255\n").into_bytes();
     bytes.extend_from_slice(img);
     std::fs::write(path, bytes).unwrap();
@@ -73,15 +85,7 @@ fn agrees_with_pupil_apriltags_on_the_same_images() {
         ours.push((name, truth, detector.detect(&Gray::new(W, H, W, &img).unwrap())));
     }
 
-    let python = venv_python("venv-apriltag", "requirements-apriltag.txt");
-    let o = Command::new(&python)
-        .arg(support::repo().join("tools/python/apriltag_detect.py"))
-        .args(&paths)
-        .output()
-        .expect("run apriltag_detect.py");
-    assert!(o.status.success(), "apriltag_detect.py failed: {}", show(&o));
-    let theirs: Vec<Value> =
-        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let theirs = pupil(&paths);
     assert_eq!(theirs.len(), views.len());
 
     let (mut binding, mut refined, mut pupil) = (0.0f64, 0.0f64, 0.0f64);
@@ -115,4 +119,96 @@ fn agrees_with_pupil_apriltags_on_the_same_images() {
     assert!(binding < 0.1, "the library's corners and pupil-apriltags' differ by {binding} px");
     assert!(refined < 0.1, "a refined corner is {refined} px from where it was drawn");
     assert!(refined < pupil, "refined {refined} px is no closer than pupil-apriltags' {pupil} px");
+}
+
+/// pupil-apriltags' detections of each PGM file, with our detector's options.
+fn pupil(paths: &[PathBuf]) -> Vec<Value> {
+    let python = venv_python("venv-apriltag", "requirements-apriltag.txt");
+    let o = Command::new(&python)
+        .arg(support::repo().join("tools/python/apriltag_detect.py"))
+        .args(paths)
+        .output()
+        .expect("run apriltag_detect.py");
+    assert!(o.status.success(), "apriltag_detect.py failed: {}", show(&o));
+    String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[test]
+fn the_synthetic_worlds_target_is_detected_where_the_camera_projects_it() {
+    let repo = support::repo();
+    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
+    let print = board.print(0.03).unwrap();
+    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
+    // The board's centre on the world origin, on the floor, its printed face up.
+    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
+    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
+        .unwrap()
+        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
+        .unwrap();
+    let cam = world.camera().clone();
+    let (w, h) = (cam.width(), cam.height());
+    let mut detector = Detector::new(Family::Tag36h11, DetectorOptions::default()).unwrap();
+    let dir = scratch("apriltag-world");
+    let (mut rgb, mut depth) = (vec![0u8; world.rgb_len()], vec![0u16; world.depth_len()]);
+    let (mut paths, mut ours) = (vec![], vec![]);
+    let (mut worst, mut sum2, mut library_sum2, mut n) = (0.0f64, 0.0, 0.0, 0usize);
+    let mut tags_seen = vec![];
+    for k in 0..32u64 {
+        let t = reachline_frames::Stamp::from_nanos(k as i64 * 500_000_000);
+        world.render(t, &mut rgb, &mut depth).unwrap();
+        let grey: Vec<u8> = rgb
+            .chunks_exact(3)
+            .map(|p| ((299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000) as u8)
+            .collect();
+        let found = detector.detect(&Gray::new(w, h, w, &grey).unwrap());
+        let X_CT = world.X_WC(t).isometry().inverse() * X_WT;
+        let tags: Vec<(u32, [[f64; 2]; 4])> = found.iter().map(|d| (d.id, d.corners)).collect();
+        let library: Vec<(u32, [[f64; 2]; 4])> = found.iter().map(|d| (d.id, d.library_corners)).collect();
+        let (corners, unknown) = board.corners_of_tags(&tags);
+        assert!(unknown.is_empty(), "frame {k}: tags {unknown:?} are not on the board");
+        for (c, l) in corners.iter().zip(board.corners_of_tags(&library).0) {
+            let p = X_CT * board.point(c.point).unwrap();
+            let px = cam.project(&Point::<CameraOptical>::new(p.x, p.y, p.z)).unwrap();
+            let e = (px.u - c.px.u).hypot(px.v - c.px.v);
+            worst = worst.max(e);
+            sum2 += e * e;
+            library_sum2 += (px.u - l.px.u).powi(2) + (px.v - l.px.v).powi(2);
+            n += 1;
+        }
+        tags_seen.push(found.len());
+        let path = dir.join(format!("world_{k:02}.pgm"));
+        let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
+        bytes.extend_from_slice(&grey);
+        std::fs::write(&path, bytes).unwrap();
+        paths.push(path);
+        ours.push(found);
+    }
+    let (rms, library_rms) = ((sum2 / n as f64).sqrt(), (library_sum2 / n as f64).sqrt());
+    println!("tags found per frame: {tags_seen:?}");
+    println!(
+        "{n} corners against the projection: refined rms {rms:.3} px, worst {worst:.3} px; the library's rms {library_rms:.3} px"
+    );
+    assert!(rms < 0.1 && worst < 0.3, "refined corners: rms {rms} px, worst {worst} px");
+    assert!(rms < library_rms, "refining made the corners worse: {rms} against {library_rms} px");
+    assert!(tags_seen.iter().filter(|&&c| c >= 12).count() >= 24, "too few frames see the board: {tags_seen:?}");
+
+    let theirs = pupil(&paths);
+    let mut binding = 0.0f64;
+    for (k, (found, their)) in ours.iter().zip(&theirs).enumerate() {
+        let tags = their["tags"].as_array().unwrap();
+        let mut a: Vec<u32> = found.iter().map(|d| d.id).collect();
+        let mut b: Vec<u32> = tags.iter().map(|t| t["id"].as_u64().unwrap() as u32).collect();
+        a.sort_unstable();
+        b.sort_unstable();
+        assert_eq!(a, b, "frame {k}: the tags found differ");
+        for d in found {
+            let t = tags.iter().find(|t| t["id"] == d.id).unwrap();
+            for c in 0..4 {
+                let (u, v) = (t["corners"][c][0].as_f64().unwrap() - 0.5, t["corners"][c][1].as_f64().unwrap() - 0.5);
+                binding = binding.max((d.library_corners[c][0] - u).hypot(d.library_corners[c][1] - v));
+            }
+        }
+    }
+    println!("the library's corners vs pupil-apriltags': worst {binding:.2e} px");
+    assert!(binding < 0.1, "{binding} px");
 }

@@ -1,11 +1,12 @@
 //! Sub-pixel corners of a dark square on a light ground, from its four edges.
 //!
 //! The library's edge fit lands about 0.1 px outside a square's true edges. Here each edge is
-//! sampled across, at points along it, and placed by the amount of light in the profile: a
-//! camera's pixel is the mean of the light over its area, so the light a profile holds is the
-//! distance from the edge to its light end, wherever the edge falls between pixel centres (where
-//! the halfway crossing of the samples is off by up to 0.1 px). A line through those points per
-//! edge, and the corners where neighbouring lines meet.
+//! sampled across, at points along it, and placed at the centroid of the profile's rising
+//! gradient: a camera's pixel is the mean of the light over its area, and for such pixels,
+//! interpolated linearly between centres, that centroid is the edge itself wherever it falls
+//! between pixel centres (the halfway crossing is off by up to 0.1 px, and the amount of light
+//! in the profile depends on how well the two levels are known). A line through those points
+//! per edge, and the corners where neighbouring lines meet.
 
 use crate::Gray;
 
@@ -85,11 +86,20 @@ fn edge(image: &Gray<'_>, a: [f64; 2], b: [f64; 2], centre: [f64; 2]) -> Option<
         if light - dark < MIN_CONTRAST {
             continue;
         }
-        // How much light the profile holds, in pixels: a pixel is the mean of the light over
-        // its area, so that amount is the distance from the edge to the profile's light end,
-        // wherever the edge falls between pixel centres (the trapezoid rule on the samples).
-        let lit: f64 = profile.windows(2).map(|w| (w[0] + w[1]) / 2.0 - dark).sum::<f64>() * step / (light - dark);
-        let o = reach - lit;
+        // The centroid of the rising gradient: for a camera's pixels (each the mean of the
+        // light over its area) interpolated linearly between centres, it is the edge itself,
+        // wherever the edge falls between pixel centres and whatever the two levels are. Only
+        // rising steps count, so a white data cell behind the border does not pull it inward.
+        let (mut moment, mut mass) = (0.0, 0.0);
+        for (j, w) in profile.windows(2).enumerate() {
+            let g = (w[1] - w[0]).max(0.0);
+            moment += g * (-reach + step * (j as f64 + 0.5));
+            mass += g;
+        }
+        if mass <= 0.0 {
+            continue;
+        }
+        let o = moment / mass;
         if o.abs() < reach - 1.0 {
             points.push([p[0] + n[0] * o, p[1] + n[1] * o]);
         }

@@ -38,7 +38,7 @@ fn cast_labels(world: &World, t: Stamp, stride: u32) -> (Vec<Option<(usize, f64)
             let px = Pixel::new(f64::from(i * stride), f64::from(j * stride));
             labels.push(world.cast(t, px).and_then(|hit| match hit.surface {
                 Surface::Object(k) => Some((k, hit.depth_m)),
-                Surface::Ground => None,
+                Surface::Ground | Surface::Plate(_) => None,
             }));
         }
     }

@@ -214,6 +214,24 @@ impl Board {
         Some([b, b + 1, b + 1 + w, b + w])
     }
 
+    /// The board points of AprilTag detections `(tag id, corners in the detector's order)`,
+    /// with the ids of tags the grid does not have (another board's, or a false detection).
+    pub fn corners_of_tags(&self, tags: &[(u32, [[f64; 2]; 4])]) -> (Vec<crate::Corner>, Vec<u32>) {
+        let (mut corners, mut unknown) = (Vec::with_capacity(4 * tags.len()), vec![]);
+        for (id, px) in tags {
+            match self.tag_corners(*id) {
+                Some(points) => corners.extend(
+                    points
+                        .iter()
+                        .zip(px)
+                        .map(|(&point, p)| crate::Corner { point, px: reachline_camera::Pixel::new(p[0], p[1]) }),
+                ),
+                None => unknown.push(*id),
+            }
+        }
+        (corners, unknown)
+    }
+
     /// What the layout is, for messages: `aprilgrid 6x6 (144 points)`.
     pub fn describe(&self) -> String {
         match self.layout {

@@ -46,6 +46,7 @@ mod model;
 mod pair;
 pub mod panel;
 mod pnp;
+mod print;
 mod refine;
 mod reprojection;
 pub mod rng;
@@ -63,6 +64,7 @@ pub use images::{
     ImageCalibration, ImageOptions, PointResidual, RobotNoise, RobotPoses, ViewResidual, calibrate_images,
 };
 pub use pair::{PosePair, Setup};
+pub use print::Print;
 pub use reprojection::{CHI2_2_999, HUBER_SIGMAS};
 pub use robust::CHI2_6_999;
 pub use solve::{Calibration, Method, Options, PairResidual, Uncertainty, calibrate, pose_error};

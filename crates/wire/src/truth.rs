@@ -16,8 +16,8 @@ pub struct TruthPoint {
     pub p_W: [f64; 3],
     /// Which entry of the frame's [`Detections`] it belongs to.
     pub detection_index: u32,
-    /// The object hit (its index in the world file), -1 for the ground, -2 for nothing (then
-    /// `p_W` is not read).
+    /// The object hit (its index in the world file), -1 for the ground or a flat plate (a
+    /// calibration target), -2 for nothing (then `p_W` is not read).
     pub surface: i32,
 }
 

@@ -264,6 +264,7 @@ pub fn parse(text: &str, path: &Path) -> Result<WorldSpec, WorldFileError> {
         ground,
         light,
         objects,
+        plates: vec![],
     })
 }
 

@@ -28,6 +28,7 @@
 pub mod file;
 mod noise;
 mod object;
+mod plate;
 mod render;
 mod trajectory;
 mod truth;
@@ -36,6 +37,7 @@ mod world;
 pub use file::WorldFileError;
 pub use noise::DepthNoise;
 pub use object::{Ground, Object, Rgb, Shape};
+pub use plate::{Plate, Texture, TextureError};
 pub use render::{RenderError, RenderStats};
 pub use trajectory::{Heading, Trajectory, Waypoint};
 pub use truth::{FrameTruth, ObjectTruth, View, Visibility};

@@ -8,6 +8,7 @@ use thiserror::Error;
 
 use crate::noise::{PixelNormals, frame_key, sigma};
 use crate::object::{Prepared, Rgb, Shape};
+use crate::plate::PreparedPlate;
 use crate::world::{Surface, TILE, World};
 use reachline_frames::{CameraOptical, Transform, World as WorldFrame};
 
@@ -109,6 +110,7 @@ impl World {
         let r: Matrix3<f64> = *X_WC.rotation().to_rotation_matrix().matrix();
         let origin: Point3<f64> = X_WC.translation().coords().into();
         let prepared: Vec<Prepared> = spec.objects.iter().map(|o| Prepared::new(o, &origin)).collect();
+        let plates: Vec<PreparedPlate> = spec.plates.iter().map(|p| PreparedPlate::new(p, &origin)).collect();
         let units = spec.depth_scale.units_per_metre();
         let (z_min, z_max) = (spec.depth_range.min_m(), spec.depth_range.max_m());
         let noisy = spec.depth_noise.a_m > 0.0 || spec.depth_noise.b_per_m > 0.0;
@@ -122,6 +124,7 @@ impl World {
         for (i, ((plane, px), z_out)) in (first..).zip(planes.iter().zip(rgb.chunks_exact_mut(3)).zip(depth.iter_mut()))
         {
             let mask = masks[(v / TILE) as usize * tiles_x + (u / TILE) as usize];
+            let here = (u, v);
             u += 1;
             if u == width {
                 (u, v) = (0, v + 1);
@@ -134,7 +137,7 @@ impl World {
             }
             // d = R_WC (x, y, 1): the ray parameter of a hit is its depth.
             let d = r * Vector3::new(x as f64, y as f64, 1.0);
-            let Some((surface, z, normal)) = self.first_hit(&origin, &d, &prepared, mask) else {
+            let Some((surface, z, normal)) = self.first_hit(&origin, &d, &prepared, &plates, mask) else {
                 px.copy_from_slice(&spec.background);
                 *z_out = 0;
                 continue;
@@ -145,6 +148,10 @@ impl World {
                     spec.objects[k].rgb
                 }
                 Surface::Ground => spec.ground.as_ref().expect("hit the ground").colour_at(&(origin + d * z)),
+                Surface::Plate(k) => {
+                    let grey = self.plate_pixel(&plates[k], &r, here, &origin, &prepared, mask);
+                    [grey; 3]
+                }
             };
             px.copy_from_slice(&self.shade(colour, &normal));
             *z_out = if z >= z_min && z <= z_max {
@@ -198,6 +205,64 @@ impl World {
             .collect()
     }
 
+    /// A plate pixel's grey: the mean of 16 rays spread over the pixel (an n-rooks pattern:
+    /// 16 distinct columns and rows), as a camera's pixel averages the light over its area, so
+    /// a printed edge is shaded by how much of the pixel it covers. A ray that misses the
+    /// plate takes the grey of what is behind it. Sub-pixel rays step along the neighbouring
+    /// pixels' rays (the distortion is smooth over one pixel).
+    fn plate_pixel(
+        &self,
+        plate: &PreparedPlate<'_>,
+        r: &Matrix3<f64>,
+        (u, v): (u32, u32),
+        origin: &Point3<f64>,
+        prepared: &[Prepared],
+        mask: u128,
+    ) -> u8 {
+        const N: u32 = 4;
+        let width = self.camera().width() as usize;
+        let height = self.camera().height() as usize;
+        let (ui, vi) = (u as usize, v as usize);
+        let plane = |u: usize, v: usize| {
+            let [x, y] = self.planes[v * width + u];
+            (!x.is_nan()).then_some([f64::from(x), f64::from(y)])
+        };
+        let Some(c) = plane(ui, vi) else { return plate.back_grey_or_white() };
+        // The change of the ray per pixel along u and v, from whichever neighbours exist.
+        let diff = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| a.zip(b).map(|(a, b)| [a[0] - b[0], a[1] - b[1]]);
+        let du = (ui + 1 < width)
+            .then(|| diff(plane(ui + 1, vi), Some(c)))
+            .flatten()
+            .or_else(|| (ui > 0).then(|| diff(Some(c), plane(ui - 1, vi))).flatten());
+        let dv = (vi + 1 < height)
+            .then(|| diff(plane(ui, vi + 1), Some(c)))
+            .flatten()
+            .or_else(|| (vi > 0).then(|| diff(Some(c), plane(ui, vi - 1))).flatten());
+        let (Some(du), Some(dv)) = (du, dv) else {
+            return plate.grey(&(r * Vector3::new(c[0], c[1], 1.0))).unwrap_or(255);
+        };
+        let mut sum = 0u32;
+        for sy in 0..N {
+            for sx in 0..N {
+                let a = (f64::from(N * sx + sy) + 0.5) / f64::from(N * N) - 0.5;
+                let b = (f64::from(N * sy + sx) + 0.5) / f64::from(N * N) - 0.5;
+                let d = r * Vector3::new(c[0] + a * du[0] + b * dv[0], c[1] + a * du[1] + b * dv[1], 1.0);
+                let grey = match plate.grey(&d) {
+                    Some(g) => g,
+                    None => match self.first_hit(origin, &d, prepared, &[], mask) {
+                        Some((Surface::Object(k), _, _)) => luma(self.spec.objects[k].rgb),
+                        Some((Surface::Ground, z, _)) => {
+                            luma(self.spec.ground.as_ref().expect("hit the ground").colour_at(&(origin + d * z)))
+                        }
+                        _ => luma(self.spec.background),
+                    },
+                };
+                sum += u32::from(grey);
+            }
+        }
+        ((sum + N * N / 2) / (N * N)) as u8
+    }
+
     /// Lambert shading of a colour at a surface with unit normal `n` (world).
     #[inline(always)]
     fn shade(&self, rgb: Rgb, n: &Vector3<f64>) -> Rgb {
@@ -210,6 +275,11 @@ impl World {
             }
         }
     }
+}
+
+/// Rec. 601 luma of a colour.
+fn luma(c: Rgb) -> u8 {
+    ((299 * u32::from(c[0]) + 587 * u32::from(c[1]) + 114 * u32::from(c[2]) + 500) / 1000) as u8
 }
 
 #[cfg(test)]

@@ -101,7 +101,7 @@ impl World {
                             pixel,
                             by: match hit.surface {
                                 Surface::Object(k) => Some(k),
-                                Surface::Ground => None,
+                                Surface::Ground | Surface::Plate(_) => None,
                             },
                         },
                         // The centre's own ray must meet its object unless the

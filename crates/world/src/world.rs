@@ -10,6 +10,7 @@ use reachline_frames::{Body, CameraOptical, Point, Stamp, Transform, World as Wo
 
 use crate::file::{self, WorldFileError};
 use crate::object::{Ground, Object, Prepared, Rgb};
+use crate::plate::{Plate, PreparedPlate};
 use crate::trajectory::Trajectory;
 
 /// A directional light for Lambert shading: `rgb * (ambient + (1 - ambient) max(0, n·l))`.
@@ -52,6 +53,8 @@ pub struct WorldSpec {
     pub light: Option<Light>,
     /// The objects, in file order (their index is their id in the ground truth).
     pub objects: Vec<Object>,
+    /// Flat printed plates (a calibration target), added with [`World::with_plate`].
+    pub plates: Vec<Plate>,
 }
 
 /// One robot state sample.
@@ -72,6 +75,8 @@ pub enum Surface {
     Object(usize),
     /// The ground plane.
     Ground,
+    /// The plate with this index in [`WorldSpec::plates`].
+    Plate(usize),
 }
 
 /// A ray's first hit.
@@ -151,6 +156,18 @@ impl World {
     /// Parses world TOML; `path` names it in errors and anchors a relative camera file.
     pub fn parse(text: &str, path: &Path) -> Result<Self, WorldFileError> {
         file::parse(text, path).map(Self::new)
+    }
+
+    /// The same world with `plate` in it too; a name already taken by an object or a plate is
+    /// refused.
+    pub fn with_plate(mut self, plate: Plate) -> Result<Self, String> {
+        let taken = self.spec.objects.iter().any(|o| o.name == plate.name)
+            || self.spec.plates.iter().any(|p| p.name == plate.name);
+        if taken {
+            return Err(format!("the world already has something named '{}'", plate.name));
+        }
+        self.spec.plates.push(plate);
+        Ok(self)
     }
 
     /// The same world with another noise seed.
@@ -240,7 +257,8 @@ impl World {
         let origin: Point3<f64> = X_WC.translation().coords().into();
         let d = X_WC.rotation() * d_c;
         let prepared: Vec<Prepared> = self.spec.objects.iter().map(|o| Prepared::new(o, &origin)).collect();
-        let (surface, depth_m, normal) = self.first_hit(&origin, &d, &prepared, u128::MAX)?;
+        let plates: Vec<PreparedPlate> = self.spec.plates.iter().map(|p| PreparedPlate::new(p, &origin)).collect();
+        let (surface, depth_m, normal) = self.first_hit(&origin, &d, &prepared, &plates, u128::MAX)?;
         let p_W = Point::from_nalgebra(origin + d * depth_m);
         let p_C = Point::from_nalgebra((d_c * depth_m).into());
         Some(SurfaceHit { surface, depth_m, p_W, p_C, normal_W: normal })
@@ -253,6 +271,7 @@ impl World {
         origin: &Point3<f64>,
         d: &Vector3<f64>,
         prepared: &[Prepared],
+        plates: &[PreparedPlate<'_>],
         mask: u128,
     ) -> Option<(Surface, f64, Vector3<f64>)> {
         let mut best: Option<(Surface, f64)> = None;
@@ -273,10 +292,18 @@ impl World {
         {
             best = Some((Surface::Ground, t));
         }
+        for (k, p) in plates.iter().enumerate() {
+            if let Some(t) = p.t(d)
+                && best.is_none_or(|(_, b)| t < b)
+            {
+                best = Some((Surface::Plate(k), t));
+            }
+        }
         let (surface, t) = best?;
         let mut normal = match surface {
             Surface::Object(i) => prepared[i].normal(d, t),
             Surface::Ground => self.spec.ground.as_ref().expect("hit the ground").normal(origin),
+            Surface::Plate(k) => plates[k].normal(),
         };
         if normal.dot(d) > 0.0 {
             normal = -normal; // seen from inside (a camera within a sphere)

@@ -151,6 +151,11 @@ fn every_shipped_world_loads_and_keeps_objects_in_view() {
         assert_eq!(spec.frame_rate_hz, 30.0);
         assert!(spec.state_rate_hz > spec.frame_rate_hz);
         assert!((3..=5).contains(&spec.objects.len()));
+        // The image calibration world looks down at a target on the floor; its balls only
+        // come into view now and then.
+        if path.ends_with("calibration_board.toml") {
+            continue;
+        }
         // Over one lap (24 s), at least three objects are visible in every frame and
         // every object is visible in some frame.
         let mut seen = vec![false; spec.objects.len()];

@@ -409,7 +409,7 @@ fn answer(
                     detection_index: i as u32,
                     surface: match hit.surface {
                         Surface::Object(k) => k as i32,
-                        Surface::Ground => -1,
+                        Surface::Ground | Surface::Plate(_) => -1,
                     },
                 },
                 None => TruthPoint { p_W: [0.0; 3], detection_index: i as u32, surface: -2 },
