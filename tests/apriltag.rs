@@ -212,3 +212,137 @@ fn the_synthetic_worlds_target_is_detected_where_the_camera_projects_it() {
     println!("the library's corners vs pupil-apriltags': worst {binding:.2e} px");
     assert!(binding < 0.1, "{binding} px");
 }
+
+/// The calibration pipeline from pixels: the synthetic camera renders the AprilGrid on the
+/// floor, the target stage finds its points, refine solves the reprojection bundle adjustment
+/// from them and serves the result, and backproject places targets with it. The configured
+/// extrinsic is 27 mm and 1.9° off; the refined one must be within 2 mm and 0.1° of the truth.
+#[test]
+fn the_calibration_pipeline_refines_the_extrinsic_from_image_points() {
+    let instance = format!("t-calib-img-{}", std::process::id());
+    let out = scratch("calibration-images-run");
+    let status = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--quiet", "--frames", "150", "--instance", &instance, "--out"])
+        .arg(&out)
+        .arg(support::repo().join("pipelines/calibration_images.toml"))
+        .status()
+        .expect("start reachline run");
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json written");
+    assert!(status.success(), "reachline run failed: {status}\n{text}");
+    let s: Value = serde_json::from_str(&text).unwrap();
+    for (name, exit) in s["stage_exits"].as_object().expect("stage_exits") {
+        assert_eq!(exit["code"], 0, "stage {name} did not exit cleanly: {exit}");
+    }
+    let target = &s["stages"]["target"]["counters"];
+    let views = s["stages"]["refine"]["counters"]["views"].as_u64().unwrap_or(0);
+    println!("target: {target}; refine: {views} views");
+    assert!(target["target_seen"].as_u64().unwrap_or(0) >= 10, "{target}");
+    let versions = s["calibration"]["extrinsics"].as_array().expect("extrinsics");
+    for v in versions {
+        let (mm, deg) = (v["translation_error_mm"].as_f64().unwrap(), v["rotation_error_deg"].as_f64().unwrap());
+        println!("v{} {} from {} views: {mm:.3} mm, {deg:.4}°", v["version"], v["source"], v["pairs"]);
+    }
+    let (first, last) = (&versions[0], &versions[versions.len() - 1]);
+    assert_eq!(first["source"], "config");
+    assert!(first["translation_error_mm"].as_f64().unwrap() > 20.0, "{first}");
+    assert_eq!(last["source"], "refined", "refine never published a solve from the image points: {text}");
+    let (mm, deg) = (last["translation_error_mm"].as_f64().unwrap(), last["rotation_error_deg"].as_f64().unwrap());
+    assert!(mm < 2.0 && deg < 0.1, "the refined extrinsic is {mm} mm and {deg}° off");
+    let by = s["accuracy"]["by_extrinsic"].as_object().expect("by_extrinsic");
+    let before = by["v1"]["p50"].as_f64().unwrap();
+    let after_key = format!("v{}", last["version"]);
+    if let Some(after) = by.get(&after_key) {
+        println!("world error p50: {before} m with the configured extrinsic, {} m with {after_key}", after["p50"]);
+        assert!(after["p50"].as_f64().unwrap() < before, "{before} -> {after}");
+    }
+}
+
+/// `reachline calibrate --images`: frames the synthetic world renders of its target, written
+/// as PNG files named by pose, with the body poses of their capture; the command finds the
+/// tags, solves from the points and lands on the true mount. An image without the target and
+/// one that is not an image are reported and left out; one view alone is refused.
+#[test]
+fn calibrate_from_a_folder_of_images() {
+    let repo = support::repo();
+    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
+    let print = board.print(0.03).unwrap();
+    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
+    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
+    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
+        .unwrap()
+        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
+        .unwrap();
+    let dir = scratch("calibrate-images");
+    let images = dir.join("images");
+    std::fs::create_dir_all(&images).unwrap();
+    let (mut rgb, mut depth) = (vec![0u8; world.rgb_len()], vec![0u16; world.depth_len()]);
+    let (w, h) = (world.camera().width(), world.camera().height());
+    let mut poses = String::from("pose,bg_tx,bg_ty,bg_tz,bg_qx,bg_qy,bg_qz,bg_qw\n");
+    for k in 0..16u64 {
+        let t = world.frame_time(k * 30);
+        world.render(t, &mut rgb, &mut depth).unwrap();
+        let file = std::fs::File::create(images.join(format!("{k}.png"))).unwrap();
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.write_header().unwrap().write_image_data(&rgb).unwrap();
+        let X_WB = world.X_WB(t);
+        let (p, q) = (X_WB.isometry().translation.vector, X_WB.isometry().rotation);
+        poses += &format!("{k},{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n", p.x, p.y, p.z, q.i, q.j, q.k, q.w);
+    }
+    // The floor alone, and a file that is not an image.
+    std::fs::write(
+        images.join("blank.pgm"),
+        [format!("P5\n{w} {h}\n255\n").into_bytes(), vec![96u8; (w * h) as usize]].concat(),
+    )
+    .unwrap();
+    std::fs::write(images.join("broken.png"), b"not a png").unwrap();
+    std::fs::write(dir.join("poses.csv"), &poses).unwrap();
+    let json = dir.join("calibration.json");
+    let corners = dir.join("corners.csv");
+    let run = |images: &Path, poses: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_reachline"))
+            .args(["calibrate", "--setup", "eye-in-hand", "--images"])
+            .arg(images)
+            .arg("--poses")
+            .arg(poses)
+            .arg("--camera")
+            .arg(repo.join("config/cameras/realsense_d435i_ir_left.yaml"))
+            .arg("--target")
+            .arg(repo.join("config/targets/aprilgrid_6x6_80mm.yaml"))
+            .arg("--json")
+            .arg(&json)
+            .arg("--write-corners")
+            .arg(&corners)
+            .output()
+            .unwrap()
+    };
+    let o = run(&images, &dir.join("poses.csv"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    // The two bad files are reported, so the exit status says something was left out.
+    assert_eq!(o.status.code(), Some(1), "{}", show(&o));
+    assert!(err.contains("blank.pgm") && err.contains("no tag of the target found"), "{err}");
+    assert!(err.contains("broken.png") && err.contains("not a PNG"), "{err}");
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["method"], "reprojection");
+    let numbers = |v: &Value| -> Vec<f64> { v.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+    let (p, q) = (numbers(&doc["transform"]["translation"]), numbers(&doc["transform"]["quaternion_xyzw"]));
+    let X = Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2])),
+    );
+    let (deg, m) = reachline_handeye::pose_error(&X, world.X_BC_true().isometry());
+    println!("16 images: X is {:.4} mm and {deg:.5}° off the true mount", m * 1e3);
+    assert!(m < 0.001 && deg < 0.05, "{m} m, {deg}°");
+    // The corners written are the ones solved from: 16 poses, 4 points a tag.
+    let text = std::fs::read_to_string(&corners).unwrap();
+    assert!(text.starts_with("pose,point,u,v\n") && text.lines().count() > 16 * 40, "{}", text.lines().count());
+
+    // One view alone: refused, saying how many are needed.
+    let one = dir.join("one");
+    std::fs::create_dir_all(&one).unwrap();
+    std::fs::copy(images.join("3.png"), one.join("3.png")).unwrap();
+    let o = run(&one, &dir.join("poses.csv"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("needs at least 3"), "{}", show(&o));
+}

@@ -179,6 +179,9 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         // plugins-good): tests/gstreamer.rs validates it where it can; without the feature,
         // validate says so.
         .filter(|p| !p.ends_with("gstreamer.toml"))
+        // calibration_images.toml's target stage needs the `apriltag` feature (libapriltag);
+        // without it, validate says so.
+        .filter(|p| cfg!(feature = "apriltag") || !p.ends_with("calibration_images.toml"))
         .collect();
     shipped.sort();
     assert!(shipped.len() >= 2, "{shipped:?}");
@@ -190,6 +193,7 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         ("ros2.toml", "the bridge stage", "dds", cfg!(feature = "dds")),
         ("ros2_live.toml", "the ingest (source = \"ros2\") stage", "dds", cfg!(feature = "dds")),
         ("gstreamer.toml", "the ingest (source = \"gstreamer\") stage", "gstreamer", cfg!(feature = "gstreamer")),
+        ("calibration_images.toml", "the target stage", "apriltag", cfg!(feature = "apriltag")),
     ];
     for (pipeline, what, feature, built) in needs {
         if !built {

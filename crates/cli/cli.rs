@@ -526,27 +526,35 @@ fn reach_map(workspace: &Path, out: Option<&Path>, diag: &mut impl Write) -> Res
 #[derive(Debug, clap::Args)]
 struct CalibrateArgs {
     /// Pose pairs: CSV, or camodocal YAML (.yml).
-    #[arg(long, required_unless_present = "corners", conflicts_with = "corners")]
+    #[arg(long, required_unless_present_any = ["corners", "images"], conflicts_with_all = ["corners", "images"])]
     pairs: Option<PathBuf>,
     /// Detected target points, CSV `pose,point,u,v`: solves from the image points instead of pose pairs
     /// (with --poses, --camera and --target).
-    #[arg(long, requires_all = ["poses", "camera", "target"])]
+    #[arg(long, requires_all = ["poses", "camera", "target"], conflicts_with = "images")]
     corners: Option<PathBuf>,
-    /// The robot's pose per view, CSV `pose,bg_tx,bg_ty,bg_tz,bg_qx,bg_qy,bg_qz,bg_qw` (with --corners).
-    #[arg(long, requires = "corners")]
+    /// A folder of images (.png, .pgm), one per robot pose, named by the pose id (`12.png` for pose
+    /// 12): finds the AprilGrid's tags in each (needs --features apriltag) and solves from their
+    /// points (with --poses, --camera and --target).
+    #[arg(long, requires_all = ["poses", "camera", "target"])]
+    images: Option<PathBuf>,
+    /// The robot's pose per view, CSV `pose,bg_tx,bg_ty,bg_tz,bg_qx,bg_qy,bg_qz,bg_qw` (with --corners or --images).
+    #[arg(long)]
     poses: Option<PathBuf>,
-    /// The camera that saw the corners: ROS camera_info YAML or OpenCV FileStorage YAML (with --corners).
-    #[arg(long, requires = "corners")]
+    /// The camera that saw the target: ROS camera_info YAML or OpenCV FileStorage YAML (with --corners or --images).
+    #[arg(long)]
     camera: Option<PathBuf>,
-    /// The target: Kalibr target YAML, aprilgrid or checkerboard (with --corners).
-    #[arg(long, requires = "corners")]
+    /// The target: Kalibr target YAML, aprilgrid or checkerboard (with --corners or --images).
+    #[arg(long)]
     target: Option<PathBuf>,
-    /// The robot's pose noise per axis: degrees,metres (default: estimated from the data; with --corners).
-    #[arg(long, value_delimiter = ',', num_args = 2, requires = "corners", conflicts_with = "hold_robot")]
+    /// The robot's pose noise per axis: degrees,metres (default: estimated from the data; with --corners or --images).
+    #[arg(long, value_delimiter = ',', num_args = 2, conflicts_with = "hold_robot")]
     robot_noise: Option<Vec<f64>>,
-    /// Hold the robot poses as measured instead of freeing them with their noise (with --corners).
-    #[arg(long, requires = "corners")]
+    /// Hold the robot poses as measured instead of freeing them with their noise (with --corners or --images).
+    #[arg(long)]
     hold_robot: bool,
+    /// Write the corners found in the images as CSV `pose,point,u,v` (with --images), for --corners or another tool.
+    #[arg(long, requires = "images")]
+    write_corners: Option<PathBuf>,
     /// eye-in-hand (camera on the gripper: solves X_GC) or eye-to-hand (camera fixed: solves X_BC).
     #[arg(long)]
     setup: reachline_handeye::Setup,
@@ -582,14 +590,24 @@ fn calibrate(args: CalibrateArgs, diag: &mut impl Write) -> Result<ExitCode> {
     };
     let options = reachline_handeye::Options { method: args.method, prior, seed: args.seed };
     let outputs = commands::calibrate::Outputs { json: args.json.as_deref(), report: args.report.as_deref() };
-    let Some(corners) = &args.corners else {
-        let source = args.pairs.as_deref().context("--pairs or --corners is required")?;
+    let Some(source) = args.corners.as_ref().or(args.images.as_ref()) else {
+        let image_only = [
+            ("--poses", args.poses.is_some()),
+            ("--camera", args.camera.is_some()),
+            ("--target", args.target.is_some()),
+            ("--robot-noise", args.robot_noise.is_some()),
+            ("--hold-robot", args.hold_robot),
+        ];
+        if let Some((flag, _)) = image_only.iter().find(|(_, given)| *given) {
+            bail!("{flag} is for a solve from image points (--corners or --images), not from --pairs");
+        }
+        let source = args.pairs.as_deref().context("--pairs, --corners or --images is required")?;
         let pairs = reachline_handeye::io::load(source)?;
         commands::calibrate::run(&pairs, source, args.setup, &options, &outputs, io::stdout().lock(), diag)?;
         return Ok(if pairs.skipped.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE });
     };
     let (Some(poses), Some(camera), Some(target)) = (&args.poses, &args.camera, &args.target) else {
-        bail!("--corners needs --poses, --camera and --target");
+        bail!("--corners and --images need --poses, --camera and --target");
     };
     let robot = match (&args.robot_noise, args.hold_robot) {
         (_, true) => reachline_handeye::RobotPoses::AsMeasured,
@@ -606,9 +624,23 @@ fn calibrate(args: CalibrateArgs, diag: &mut impl Write) -> Result<ExitCode> {
     };
     let camera = CameraArgs { camera: camera.clone(), model: None }.load(diag)?;
     let board = reachline_handeye::Board::load(target)?;
-    let views = reachline_handeye::corners::load(corners, poses)?;
+    let views = match &args.images {
+        None => reachline_handeye::corners::load(source, poses)?,
+        Some(dir) => {
+            let files = commands::calibrate::detect::image_files(dir)?;
+            let mut progress = commands::calibrate::TerminalProgress::default();
+            let (seen, skipped) = commands::calibrate::detect::corners_from_images(&files, &board, &mut progress)?;
+            let text = std::fs::read_to_string(poses).with_context(|| format!("cannot read {}", poses.display()))?;
+            let views = reachline_handeye::corners::with_poses(seen, skipped, &text, poses)?;
+            if let Some(path) = &args.write_corners {
+                let (corners, _) = reachline_handeye::corners::to_csv(&views.views);
+                std::fs::write(path, corners).with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            views
+        }
+    };
     let image_options = reachline_handeye::ImageOptions { pairs: options, robot };
-    let inputs = commands::calibrate::images::Inputs { views: &views, source: corners, board: &board, camera: &camera };
+    let inputs = commands::calibrate::images::Inputs { views: &views, source, board: &board, camera: &camera };
     let cal =
         commands::calibrate::images::run(&inputs, args.setup, &image_options, &outputs, io::stdout().lock(), diag)?;
     Ok(if views.skipped.is_empty() && cal.skipped.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE })

@@ -90,6 +90,17 @@ pub fn parse(corners: &str, corners_path: &Path, poses: &str, poses_path: &Path)
             Err(message) => skipped.push(BadRow { at: format!("corners line {line}"), message }),
         }
     }
+    with_poses(seen, skipped, poses, poses_path)
+}
+
+/// Views from each pose's corners (from a corners file or a detector) and the poses file: a
+/// pose without corners, or corners without a pose, is a skipped row.
+pub fn with_poses(
+    mut seen: BTreeMap<String, Vec<Corner>>,
+    mut skipped: Vec<BadRow>,
+    poses: &str,
+    poses_path: &Path,
+) -> Result<Views, PairsError> {
     let mut views = Vec::new();
     for (line, r) in records(poses, poses_path, POSES_HEADER)? {
         let row = r.and_then(|r| {

@@ -239,7 +239,13 @@ pub fn calibrate_images(
                 }
             }
         }
+        // The RMS of the inlying errors, before the robust sigma sorts them.
+        let rms = (comps.iter().map(|c| c * c).sum::<f64>() / comps.len().max(1) as f64).sqrt();
         let sigma = reprojection::robust_sigma(&mut comps);
+        // A view's χ² is tested against the inliers' RMS where it exceeds the robust sigma: a
+        // detector's errors have heavier tails than a Gaussian's (a few corners of a small or
+        // oblique tag), and against the tighter sigma good views fail one by one.
+        let sigma_views = sigma.max(rms);
         let mut settled = (sigma / noise.sigma_px - 1.0).abs() < SIGMA_SETTLED;
         if matches!(options.robot, RobotPoses::FreeEstimated)
             && let Some((sr, st)) = reprojection::robot_noise(camera, &chosen, &s, &noise)
@@ -259,13 +265,14 @@ pub fn calibrate_images(
             let mut inlying = 0;
             let mut chi2 = 0.0;
             for (w, d) in o.weight.iter_mut().zip(e) {
-                let e2 = (d[0] * d[0] + d[1] * d[1]) / (noise.sigma_px * noise.sigma_px);
+                let d2 = d[0] * d[0] + d[1] * d[1];
+                let e2 = d2 / (noise.sigma_px * noise.sigma_px);
                 if e2 > CHI2_2_999 {
                     *w = 0.0;
                 } else {
                     *w = reprojection::huber(e2.sqrt());
                     inlying += 1;
-                    chi2 += e2;
+                    chi2 += d2 / (sigma_views * sigma_views);
                 }
             }
             let consistent = robot.is_none() || chi2 <= reprojection::chi2_999(2 * inlying);

@@ -3,7 +3,8 @@
 //! stage (in `reachline-stages`) opens only what its pipeline entry lists, out of these.
 
 use reachline_wire::service::{
-    ALIVE, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, OBSERVATIONS, POINTS, STATE, TARGETS, TRUTH, VERDICTS,
+    ALIVE, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, OBSERVATIONS, POINTS, STATE, TARGET_POINTS, TARGETS, TRUTH,
+    VERDICTS,
 };
 
 use crate::{StagePorts, may, needs};
@@ -27,9 +28,17 @@ pub const BACKPROJECT: StagePorts = StagePorts {
     any_input: false,
 };
 
-/// The ports of a refine stage: observations only when it calibrates.
-pub const REFINE: StagePorts =
-    StagePorts { inputs: &[needs(STATE), may(OBSERVATIONS)], outputs: &[needs(EXTRINSIC)], any_input: false };
+/// The ports of a target stage: the calibration target's points found in the frames.
+pub const TARGET: StagePorts =
+    StagePorts { inputs: &[needs(FRAMES)], outputs: &[needs(TARGET_POINTS)], any_input: false };
+
+/// The ports of a refine stage: target poses (observations) or target points only when it
+/// calibrates.
+pub const REFINE: StagePorts = StagePorts {
+    inputs: &[needs(STATE), may(OBSERVATIONS), may(TARGET_POINTS)],
+    outputs: &[needs(EXTRINSIC)],
+    any_input: false,
+};
 
 /// The ports of a reach stage.
 pub const REACH: StagePorts = StagePorts { inputs: &[needs(POINTS)], outputs: &[needs(VERDICTS)], any_input: false };

@@ -60,6 +60,8 @@ pub enum Kind {
     Detect,
     /// Detection pixels and depth to points in the body frame.
     Backproject,
+    /// A calibration target's points found in RGB frames (AprilTag).
+    Target,
     /// The camera extrinsic: the configured one, then hand-eye refinements.
     Refine,
     /// Reachability verdicts against the workspace.
@@ -74,10 +76,11 @@ pub enum Kind {
 
 impl Kind {
     /// Every kind, in the order the data flows.
-    pub const ALL: [Kind; 8] = [
+    pub const ALL: [Kind; 9] = [
         Kind::Ingest,
         Kind::Detect,
         Kind::Backproject,
+        Kind::Target,
         Kind::Refine,
         Kind::Reach,
         Kind::Publish,
@@ -91,6 +94,7 @@ impl Kind {
             Kind::Ingest => "ingest",
             Kind::Detect => "detect",
             Kind::Backproject => "backproject",
+            Kind::Target => "target",
             Kind::Refine => "refine",
             Kind::Reach => "reach",
             Kind::Publish => "publish",
@@ -116,6 +120,7 @@ impl Kind {
             Kind::Ingest => &kinds::INGEST,
             Kind::Detect => &kinds::DETECT,
             Kind::Backproject => &kinds::BACKPROJECT,
+            Kind::Target => &kinds::TARGET,
             Kind::Refine => &kinds::REFINE,
             Kind::Reach => &kinds::REACH,
             Kind::Publish => &kinds::PUBLISH,

@@ -30,6 +30,7 @@ pub fn dispatch<W: WithKind>(kind: Kind, work: W) -> W::Out {
         Kind::Ingest => work.with::<crate::ingest::Ingest>(),
         Kind::Detect => work.with::<crate::detect::Detect>(),
         Kind::Backproject => work.with::<crate::backproject::Backproject>(),
+        Kind::Target => work.with::<crate::target::Target>(),
         Kind::Refine => work.with::<crate::refine::Refine>(),
         Kind::Reach => work.with::<crate::reach::Reach>(),
         Kind::Publish => work.with::<crate::publish::Publish>(),

@@ -81,6 +81,13 @@ pub enum StageError {
     /// A detector config is invalid.
     #[error(transparent)]
     Detect(#[from] reachline_detect::DetectError),
+    /// A frame the target stage cannot view as a grey image.
+    #[error("target: {0}")]
+    TargetImage(#[from] reachline_apriltag::ImageError),
+    /// The AprilTag detector refused its options or could not be made.
+    #[cfg(feature = "apriltag")]
+    #[error("target: {0}")]
+    TargetDetector(#[from] reachline_apriltag::detector::DetectorError),
     /// The synthetic world could not render a frame.
     #[error("render: {0}")]
     Render(#[from] reachline_world::RenderError),

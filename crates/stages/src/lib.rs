@@ -35,6 +35,7 @@ pub mod publish;
 pub mod reach;
 pub mod record;
 pub mod refine;
+pub mod target;
 mod validate;
 
 pub use dispatch::{Checks, WithKind, dispatch, run_process, run_stage};

@@ -26,17 +26,32 @@
 //! A solve is published only when the hand-eye diagnostics determine every direction and its
 //! uncertainty is below the acceptance: an early solve from a few poses about one axis can have
 //! a translation off by kilometres with a plausible rotation, and backproject would act on it.
+//!
+//! From image points instead (a `target_points` input, from the target stage), each frame's
+//! points and the body pose at its capture make a view, and the solve is `reachline-handeye`'s
+//! reprojection bundle adjustment over every point of every view (`calibrate_images`), started
+//! from the pose-pair method on the views' PnP poses. It needs the target file and the camera
+//! the points were seen with; `min_pairs`, `solve_every` and `max_pairs` then count views:
+//!
+//! ```toml
+//! target = "../targets/aprilgrid_6x6_80mm.yaml"
+//! camera = "../cameras/realsense_d435i_ir_left.yaml"
+//! ```
 
 use std::collections::VecDeque;
 use std::path::Path;
 
 use nalgebra::Isometry3;
+use reachline_camera::{Camera, Pixel};
 use reachline_config::ConfigError;
 use reachline_frames::tree::{FrameTree, Provenance};
 use reachline_frames::{Stamp, Transform};
-use reachline_handeye::{NoProgress, Options, PosePair, Setup, TranslationPrior, calibrate};
-use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE};
-use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId};
+use reachline_handeye::{
+    Board, Corner, ImageOptions, NoProgress, Options, PosePair, Setup, TranslationPrior, View, calibrate,
+    calibrate_images,
+};
+use reachline_wire::service::{EXTRINSIC, OBSERVATIONS, STATE, TARGET_POINTS};
+use reachline_wire::{Extrinsic, ExtrinsicSource, FrameName, Header, Observation, RobotState, StageId, TargetPoints};
 use serde::Deserialize;
 
 use crate::metric::{Counter, Group, Measure};
@@ -68,6 +83,8 @@ pub struct Config {
     pub accept_std_translation_m: f64,
     /// ... and its 1-sigma rotation uncertainty below this, degrees.
     pub accept_std_rotation_deg: f64,
+    /// The target and the camera, to solve from image points.
+    pub images: Option<(Board, Camera)>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -83,6 +100,8 @@ struct Doc {
     max_offset_m: Option<f64>,
     accept_std_translation_m: Option<f64>,
     accept_std_rotation_deg: Option<f64>,
+    target: Option<std::path::PathBuf>,
+    camera: Option<std::path::PathBuf>,
 }
 
 impl Config {
@@ -120,7 +139,21 @@ impl Config {
                 Err(bad(key, format!("{v}: expected a finite value > 0")).into())
             }
         };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let images = match (&doc.target, &doc.camera) {
+            (None, None) => None,
+            (Some(target), Some(camera)) => {
+                let board = Board::load(&dir.join(target)).map_err(|e| bad("target", e.to_string()))?;
+                let camera = reachline_camera::file::load(&dir.join(camera), None)?.camera;
+                Some((board, camera))
+            }
+            (Some(_), None) => {
+                return Err(bad("camera", "missing: image points need the camera they were seen with".into()).into());
+            }
+            (None, Some(_)) => return Err(bad("target", "missing: image points need the target file".into()).into()),
+        };
         Ok(Config {
+            images,
             initial,
             calibrate: doc.calibrate.unwrap_or(false),
             min_pairs,
@@ -151,6 +184,9 @@ pub struct Refine {
     tree: FrameTree,
     waiting: VecDeque<Observation>,
     pairs: Vec<PosePair>,
+    /// Frames' target points waiting for the body pose at their capture: seq, capture, points.
+    waiting_points: VecDeque<(u64, i64, Vec<Corner>)>,
+    views: Vec<View>,
     since_solve: usize,
 }
 
@@ -158,6 +194,7 @@ pub struct Refine {
 pub struct Io {
     state_in: Input<RobotState>,
     observations_in: Option<Input<Observation>>,
+    points_in: Option<Input<TargetPoints>>,
     extrinsic_out: Output<Extrinsic>,
 }
 
@@ -202,6 +239,7 @@ impl Stage for Refine {
         let io = Io {
             state_in: ports.input(&STATE)?,
             observations_in: if config.calibrate { ports.optional_input(&OBSERVATIONS)? } else { None },
+            points_in: if config.calibrate { ports.optional_input(&TARGET_POINTS)? } else { None },
             extrinsic_out: ports.output(&EXTRINSIC)?,
         };
         let mut tree = FrameTree::new(0);
@@ -217,9 +255,19 @@ impl Stage for Refine {
             tree,
             waiting: VecDeque::new(),
             pairs: Vec::new(),
+            waiting_points: VecDeque::new(),
+            views: Vec::new(),
             since_solve: 0,
             config,
         };
+        if io.points_in.is_some() && refine.config.images.is_none() {
+            return Err(StageError::Port {
+                stage: "refine".into(),
+                boundary: TARGET_POINTS.id(),
+                reason: "its config names no target file and camera".into(),
+                fix: "add `target` and `camera` to the refine config, or remove the input",
+            });
+        }
         refine.send(&io, cx.clock)?;
         Ok((refine, io))
     }
@@ -228,6 +276,9 @@ impl Stage for Refine {
         let mut inputs: Vec<&dyn Wake> = vec![&io.state_in];
         if let Some(o) = &io.observations_in {
             inputs.push(o);
+        }
+        if let Some(p) = &io.points_in {
+            inputs.push(p);
         }
         inputs
     }
@@ -257,6 +308,22 @@ impl Stage for Refine {
                 }
                 Err(e) => stats.label(Group::RejectedState, e.label()),
             }
+        }
+        if let Some(input) = &io.points_in {
+            while let Some(sample) = input.receive()? {
+                let m = sample.payload();
+                match m.validate() {
+                    // A frame without the target (or too little of it to solve a pose from).
+                    Ok(()) if m.count < 6 => stats.label(Group::RejectedTargetPoints, "target_not_seen"),
+                    Ok(()) => {
+                        let corners =
+                            m.as_slice().iter().map(|p| Corner { point: p.point, px: Pixel::new(p.u, p.v) }).collect();
+                        self.waiting_points.push_back((m.header.seq, m.header.capture_ns, corners));
+                    }
+                    Err(e) => stats.label(Group::RejectedTargetPoints, e.label()),
+                }
+            }
+            self.view_and_solve(io, clock, stats)?;
         }
         let Some(input) = &io.observations_in else { return Ok(Progress::Continue) };
         while let Some(sample) = input.receive()? {
@@ -310,56 +377,117 @@ impl Refine {
             self.since_solve = 0;
             let _span = tracing::info_span!("solve", pairs = self.pairs.len()).entered();
             let started = clock.now_ns();
-            let t0 = self.config.initial.translation.vector;
-            let options = Options {
-                prior: Some(TranslationPrior { nominal_m: [t0.x, t0.y, t0.z], radius_m: self.config.max_offset_m }),
-                ..Options::default()
-            };
-            let solved = calibrate(&self.pairs, Setup::EyeInHand, &options, &mut NoProgress);
-            let quality = |c: &reachline_handeye::Calibration| {
-                c.uncertainty.as_ref().map(|u| {
-                    let std_r = u.rotation_std_deg.iter().fold(0.0f64, |m, v| m.max(*v));
-                    let std_t = u.translation_std_m.iter().fold(0.0f64, |m, v| m.max(*v));
-                    (std_r, std_t)
-                })
-            };
-            match solved.as_ref().map(|c| (c, quality(c))) {
-                Ok((_, None)) => stats.label(Group::SolvesRefused, "undetermined_direction"),
-                Ok((_, Some((std_r, std_t))))
-                    if !(std_t <= self.config.accept_std_translation_m
-                        && std_r <= self.config.accept_std_rotation_deg) =>
-                {
-                    // Not yet determined well enough to act on: wait for more (and more varied) poses.
-                    stats.label(Group::SolvesRefused, "uncertain");
-                    eprintln!(
-                        "refine: {} pairs: uncertainty {std_r:.3} deg / {:.1} mm is above the acceptance ({} deg / {} mm); waiting for more poses",
-                        self.pairs.len(),
-                        std_t * 1e3,
-                        self.config.accept_std_rotation_deg,
-                        self.config.accept_std_translation_m * 1e3
-                    );
+            let solved = calibrate(&self.pairs, Setup::EyeInHand, &self.options(), &mut NoProgress)
+                .map(|c| (c.X, quality(c.uncertainty.as_ref()), [c.rotation_rms_deg, c.translation_rms_m]));
+            self.accept(io, clock, stats, solved, self.pairs.len(), "pairs", started)?;
+        }
+        Ok(())
+    }
+
+    /// Makes each waiting frame's points a view with the body's pose at its capture, and solves
+    /// from the image points once enough new views have come.
+    fn view_and_solve(&mut self, io: &Io, clock: &dyn Clock, stats: &mut Stats) -> Result<(), StageError> {
+        while let Some((seq, capture_ns, _)) = self.waiting_points.front() {
+            match self.tree.lookup("world", "base_link", Stamp::from_nanos(*capture_ns)) {
+                Ok(lookup) => {
+                    let id = seq.to_string();
+                    let (_, _, corners) = self.waiting_points.pop_front().expect("a front");
+                    self.views.push(View { id, X_BG: Transform::from_isometry(lookup.pose), corners });
+                    self.since_solve += 1;
+                    stats.count(Counter::Views, 1);
                 }
-                Ok((c, Some((std_r, std_t)))) => {
-                    self.version += 1;
-                    self.current = (
-                        c.X,
-                        ExtrinsicSource::Refined,
-                        [std_r, std_t, c.rotation_rms_deg, c.translation_rms_m],
-                        self.pairs.len(),
-                    );
-                    self.send(io, clock)?;
-                    self.published.push(extrinsic_json(&c.X, self.version, "refined", self.pairs.len()));
-                    stats.count(Counter::Solves, 1);
-                    stats.sample(Measure::SolveMs, (clock.now_ns() - started) as f64 * 1e-6);
+                Err(_) if clock.now_ns() - capture_ns < 1_000_000_000 => break,
+                Err(_) => {
+                    stats.label(Group::RejectedTargetPoints, "no_state_at_capture");
+                    self.waiting_points.pop_front();
                 }
-                Err(e) => {
-                    stats.label(Group::SolvesRefused, "degenerate_or_failed");
-                    eprintln!("refine: {} pairs not enough yet: {e}", self.pairs.len());
-                }
+            }
+        }
+        if self.views.len() > self.config.max_pairs {
+            self.views.drain(..self.views.len() - self.config.max_pairs);
+        }
+        let Some((board, camera)) = &self.config.images else { return Ok(()) };
+        if self.views.len() >= self.config.min_pairs
+            && self.since_solve >= self.config.solve_every.min(self.views.len())
+        {
+            self.since_solve = 0;
+            let _span = tracing::info_span!("solve_images", views = self.views.len()).entered();
+            let started = clock.now_ns();
+            let options = ImageOptions { pairs: self.options(), ..ImageOptions::default() };
+            let solved = calibrate_images(&self.views, board, camera, Setup::EyeInHand, &options, &mut NoProgress)
+                // Its residuals are pixels (the summary's report has them); the wire's pose
+                // residuals are the pose-pair start's.
+                .map(|c| {
+                    (c.X, quality(c.uncertainty.as_ref()), [c.initial.rotation_rms_deg, c.initial.translation_rms_m])
+                });
+            self.accept(io, clock, stats, solved, self.views.len(), "views", started)?;
+        }
+        Ok(())
+    }
+
+    /// The pose-pair options: the configured mount and its tolerance as a hard bound.
+    fn options(&self) -> Options {
+        let t0 = self.config.initial.translation.vector;
+        Options {
+            prior: Some(TranslationPrior { nominal_m: [t0.x, t0.y, t0.z], radius_m: self.config.max_offset_m }),
+            ..Options::default()
+        }
+    }
+
+    /// Serves a solve when it is determined and certain enough; says why not otherwise.
+    #[allow(clippy::too_many_arguments)]
+    fn accept(
+        &mut self,
+        io: &Io,
+        clock: &dyn Clock,
+        stats: &mut Stats,
+        solved: Result<Solved, reachline_handeye::HandEyeError>,
+        n: usize,
+        what: &str,
+        started: i64,
+    ) -> Result<(), StageError> {
+        match solved {
+            Ok((_, None, _)) => stats.label(Group::SolvesRefused, "undetermined_direction"),
+            Ok((_, Some((std_r, std_t)), _))
+                if !(std_t <= self.config.accept_std_translation_m && std_r <= self.config.accept_std_rotation_deg) =>
+            {
+                // Not yet determined well enough to act on: wait for more (and more varied) poses.
+                stats.label(Group::SolvesRefused, "uncertain");
+                eprintln!(
+                    "refine: {n} {what}: uncertainty {std_r:.3} deg / {:.1} mm is above the acceptance ({} deg / {} mm); waiting for more poses",
+                    std_t * 1e3,
+                    self.config.accept_std_rotation_deg,
+                    self.config.accept_std_translation_m * 1e3
+                );
+            }
+            Ok((X, Some((std_r, std_t)), [rms_r, rms_t])) => {
+                self.version += 1;
+                self.current = (X, ExtrinsicSource::Refined, [std_r, std_t, rms_r, rms_t], n);
+                self.send(io, clock)?;
+                self.published.push(extrinsic_json(&X, self.version, "refined", n));
+                stats.count(Counter::Solves, 1);
+                stats.sample(Measure::SolveMs, (clock.now_ns() - started) as f64 * 1e-6);
+            }
+            Err(e) => {
+                stats.label(Group::SolvesRefused, "degenerate_or_failed");
+                eprintln!("refine: {n} {what} not enough yet: {e}");
             }
         }
         Ok(())
     }
+}
+
+/// A solve: the extrinsic, its largest 1-sigma rotation (deg) and translation (m) uncertainty
+/// when determined, and its rotation (deg) and translation (m) RMS residuals.
+type Solved = (Isometry3<f64>, Option<(f64, f64)>, [f64; 2]);
+
+/// The largest 1-sigma rotation (deg) and translation (m) uncertainty, when determined.
+fn quality(u: Option<&reachline_handeye::Uncertainty>) -> Option<(f64, f64)> {
+    u.map(|u| {
+        let std_r = u.rotation_std_deg.iter().fold(0.0f64, |m, v| m.max(*v));
+        let std_t = u.translation_std_m.iter().fold(0.0f64, |m, v| m.max(*v));
+        (std_r, std_t)
+    })
 }
 
 fn extrinsic_json(x: &Isometry3<f64>, version: u32, source: &str, pairs: usize) -> serde_json::Value {

@@ -10,7 +10,9 @@
 use core::fmt;
 use core::marker::PhantomData;
 
-use crate::{Detections, Extrinsic, GroundTruth, ImageHeader, Liveness, Observation, Points, RobotState, Target};
+use crate::{
+    Detections, Extrinsic, GroundTruth, ImageHeader, Liveness, Observation, Points, RobotState, Target, TargetPoints,
+};
 
 /// The queue sizes of one boundary, the same for every process that opens it (iceoryx2 refuses
 /// an opener that asks for more than the creator set up).
@@ -179,6 +181,8 @@ boundaries! {
     EXTRINSIC, Extrinsic, "extrinsic", Extrinsic, (), Qos::LATEST;
     /// Calibration target observations.
     OBSERVATIONS, Observations, "observations", Observation, (), Qos::MESSAGES;
+    /// A calibration target's points found in the frames, one message per frame looked at.
+    TARGET_POINTS, TargetPoints, "target_points", TargetPoints, (), Qos::MESSAGES;
     /// The detector's detections, one message per frame.
     DETECTIONS, Detections, "detections", Detections, (), Qos::MESSAGES;
     /// Backproject's points in the body frame, one message per frame.

@@ -11,8 +11,8 @@
 use core::mem::{align_of, offset_of, size_of};
 
 use crate::{
-    CameraPoint, Detection, Detections, Extrinsic, FrameName, GroundTruth, Header, Hop, ImageHeader, LatencyTrail,
-    Observation, Points, Pose, RobotState, Target, TruthPoint,
+    CameraPoint, Detection, Detections, Extrinsic, FrameName, GroundTruth, Header, Hop, ImageHeader, ImagePoint,
+    LatencyTrail, Observation, Points, Pose, RobotState, Target, TargetPoints, TruthPoint,
 };
 
 /// The wire layout version, the `v<N>` suffix of every type name.
@@ -55,6 +55,8 @@ layout!(
     std_rotation_deg @ 352, std_translation_m @ 360, rms_rotation_deg @ 368, rms_translation_m @ 376,
 );
 layout!(Observation, size 336, align 8, header @ 0, target @ 248, X_CT @ 280);
+layout!(ImagePoint, size 24, align 8, u @ 0, v @ 8, point @ 16, reserved @ 20);
+layout!(TargetPoints, size 24864, align 8, header @ 0, target @ 248, count @ 280, reserved @ 284, points @ 288);
 layout!(TruthPoint, size 32, align 8, p_W @ 0, detection_index @ 24, surface @ 28);
 layout!(GroundTruth, size 4464, align 8, header @ 0, X_WB @ 248, X_WC @ 304, count @ 360, reserved @ 364, items @ 368);
 layout!(
@@ -94,6 +96,8 @@ mod tests {
             ("RobotState", name_of::<RobotState>()),
             ("Extrinsic", name_of::<Extrinsic>()),
             ("Observation", name_of::<Observation>()),
+            ("ImagePoint", name_of::<ImagePoint>()),
+            ("TargetPoints", name_of::<TargetPoints>()),
             ("TruthPoint", name_of::<TruthPoint>()),
             ("GroundTruth", name_of::<GroundTruth>()),
         ] {

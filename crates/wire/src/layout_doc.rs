@@ -20,8 +20,8 @@ use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVar
 use crate::service::{self, Boundary, BoundaryId, CLOSED_PUBLISHERS, Qos};
 use crate::{
     CameraPoint, Detection, Detections, Encoding, Extrinsic, ExtrinsicSource, FrameName, GroundTruth, Header, Hop,
-    ImageHeader, LAYOUT_VERSION, LatencyTrail, Liveness, Observation, PointStatus, Points, Pose, RobotState, StageId,
-    Target, TruthPoint, Verdict,
+    ImageHeader, ImagePoint, LAYOUT_VERSION, LatencyTrail, Liveness, Observation, PointStatus, Points, Pose,
+    RobotState, StageId, Target, TargetPoints, TruthPoint, Verdict,
 };
 
 /// The command that rewrites `docs/wire_layout.md` from the code.
@@ -359,6 +359,27 @@ pub(crate) fn messages() -> Vec<Message> {
                 field!(Observation, X_CT, "the target's pose in the camera"),
             ],
         ),
+        message::<ImagePoint>(
+            "ImagePoint",
+            "One calibration target point seen in the image.",
+            vec![
+                field!(ImagePoint, u, "px; column, OpenCV's convention (pixel centres at integers)"),
+                field!(ImagePoint, v, "px; row"),
+                field!(ImagePoint, point, "the point's id on the target (Kalibr's numbering for an AprilGrid)"),
+                field!(ImagePoint, reserved, "0"),
+            ],
+        ),
+        message::<TargetPoints>(
+            "TargetPoints",
+            "A calibration target's points found in one frame, the input of a hand-eye refinement from image points.",
+            vec![
+                field!(TargetPoints, header, "the frame's `seq` and `capture_ns`; `frame` the camera's optical frame"),
+                field!(TargetPoints, target, "the calibration target's frame name"),
+                field!(TargetPoints, count, format!("points used, 0 to {}", TargetPoints::CAPACITY)),
+                field!(TargetPoints, reserved, "0"),
+                field!(TargetPoints, points, "the points; entries past `count` are ignored"),
+            ],
+        ),
         message::<TruthPoint>(
             "TruthPoint",
             "The true surface point behind one detection's pixel.",
@@ -472,6 +493,7 @@ pub(crate) fn boundary_types(id: BoundaryId) -> BoundaryTypes {
         BoundaryId::State => types_of(&service::STATE),
         BoundaryId::Extrinsic => types_of(&service::EXTRINSIC),
         BoundaryId::Observations => types_of(&service::OBSERVATIONS),
+        BoundaryId::TargetPoints => types_of(&service::TARGET_POINTS),
         BoundaryId::Detections => types_of(&service::DETECTIONS),
         BoundaryId::Points => types_of(&service::POINTS),
         BoundaryId::Verdicts => types_of(&service::VERDICTS),
@@ -489,6 +511,9 @@ fn boundary_meaning(id: BoundaryId) -> &'static str {
         BoundaryId::State => "the robot state stream (`X_WB` samples)",
         BoundaryId::Extrinsic => "refine's camera mounting; a late subscriber gets the current one",
         BoundaryId::Observations => "calibration target observations",
+        BoundaryId::TargetPoints => {
+            "a calibration target's points found in the frames, one message per frame looked at"
+        }
         BoundaryId::Detections => "the detector's detections, one message per frame",
         BoundaryId::Points => "backproject's points in the body frame, one message per frame",
         BoundaryId::Verdicts => "reach's verdicts: a `Target` of any verdict, one per detection",
@@ -791,6 +816,7 @@ mod tests {
                     BoundaryId::State => open_message(&node, &instance, &service::STATE),
                     BoundaryId::Extrinsic => open_message(&node, &instance, &service::EXTRINSIC),
                     BoundaryId::Observations => open_message(&node, &instance, &service::OBSERVATIONS),
+                    BoundaryId::TargetPoints => open_message(&node, &instance, &service::TARGET_POINTS),
                     BoundaryId::Detections => open_message(&node, &instance, &service::DETECTIONS),
                     BoundaryId::Points => open_message(&node, &instance, &service::POINTS),
                     BoundaryId::Verdicts => open_message(&node, &instance, &service::VERDICTS),

@@ -14,7 +14,7 @@
 //! (`publish_subscribe::<[u8]>().user_header::<ImageHeader>()`), loaned from shared memory with
 //! `loan_slice_uninit` and written once in place by the producer. The fixed-size messages
 //! ([`Detections`], [`Points`], [`Target`], [`RobotState`], [`Extrinsic`], [`Observation`],
-//! [`GroundTruth`]) are plain payloads. [`service`] names the services
+//! [`TargetPoints`], [`GroundTruth`]) are plain payloads. [`service`] names the services
 //! `reachline/<instance>/<boundary>` and gives every pipeline instance its own iceoryx2 file
 //! prefix; a publisher notifies the event service of the same name after each send, so a
 //! subscriber sleeps in `Listener::timed_wait` instead of polling.
@@ -91,6 +91,7 @@ mod pose;
 pub mod service;
 mod state;
 mod target;
+mod target_points;
 mod trail;
 mod transport_error;
 mod truth;
@@ -114,6 +115,7 @@ pub use service::{
 };
 pub use state::RobotState;
 pub use target::{Refusal, Target, Verdict};
+pub use target_points::{ImagePoint, TargetPoints};
 pub use trail::{Hop, HopLatency, LatencyTrail, StageId};
 pub use transport_error::{TransportCause, TransportError};
 pub use truth::{GroundTruth, TruthPoint};

@@ -50,7 +50,7 @@ pub type EventService = event::PortFactory<ipc::Service>;
 
 pub use crate::boundary::{
     ALIVE, Boundary, BoundaryId, CLOSED_PUBLISHERS, DEPTH, DETECTIONS, EXTRINSIC, FRAMES, GATED, OBSERVATIONS, POINTS,
-    Qos, STATE, TARGETS, TRUTH, VERDICTS,
+    Qos, STATE, TARGET_POINTS, TARGETS, TRUTH, VERDICTS,
 };
 
 /// A boundary's service held open ([`BoundaryId::hold_service`]); dropping it lets the service

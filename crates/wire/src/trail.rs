@@ -29,6 +29,8 @@ impl StageId {
     pub const PUBLISH: StageId = StageId(6);
     /// The MCAP recorder.
     pub const RECORD: StageId = StageId(7);
+    /// The calibration target finder.
+    pub const TARGET: StageId = StageId(8);
     /// A producer outside the pipeline.
     pub const EXTERNAL: StageId = StageId(100);
 
@@ -42,6 +44,7 @@ impl StageId {
             StageId::REACH => "reach",
             StageId::PUBLISH => "publish",
             StageId::RECORD => "record",
+            StageId::TARGET => "target",
             StageId::EXTERNAL => "external",
             _ => return None,
         })

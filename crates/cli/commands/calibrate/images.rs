@@ -16,9 +16,9 @@ use crate::csv_rows::num;
 
 /// What a solve from image points reads.
 pub struct Inputs<'a> {
-    /// The views, from `--corners` and `--poses`.
+    /// The views, from `--corners` (or `--images`) and `--poses`.
     pub views: &'a Views,
-    /// `--corners`, to name in messages.
+    /// `--corners` or `--images`, to name in messages.
     pub source: &'a Path,
     /// `--target`.
     pub board: &'a Board,

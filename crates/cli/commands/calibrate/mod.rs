@@ -1,5 +1,6 @@
 //! `reachline calibrate`: hand-eye calibration from pose pairs, with diagnostics.
 
+pub mod detect;
 pub mod images;
 mod json;
 mod progress;

@@ -26,6 +26,8 @@
 //! rotation_noise_deg = 0.1           # 1-sigma per axis of each observation
 //! translation_noise_m = 0.001
 //! every = 3                          # one observation per N frames
+//! print = "../targets/aprilgrid_6x6_80mm.yaml"  # optional: the target is this AprilGrid, printed on
+//!                                    # a plate at X_WT (face along +z_T) that the camera renders
 //! ```
 
 use std::collections::VecDeque;
@@ -35,8 +37,9 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use reachline_camera::Pixel;
 use reachline_config::ConfigError;
 use reachline_frames::{CameraOptical, Point, Stamp};
+use reachline_handeye::Board;
 use reachline_wire::{Detections, FrameName, GroundTruth, Header, Observation, StageId, TruthPoint};
-use reachline_world::{Surface, World};
+use reachline_world::{Plate, Surface, Texture, World};
 use serde::Deserialize;
 
 use super::{Io, Timing, non_negative_ms, send_state};
@@ -74,7 +77,12 @@ pub struct Marker {
     pub translation_noise_m: f64,
     /// One observation every this many frames.
     pub every: u64,
+    /// What is printed on it, when the world renders it.
+    pub plate: Option<Plate>,
 }
+
+/// White paper around a printed target's tags, m.
+const PRINT_MARGIN_M: f64 = 0.03;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -98,6 +106,7 @@ struct MarkerDoc {
     rotation_noise_deg: f64,
     translation_noise_m: f64,
     every: Option<u64>,
+    print: Option<PathBuf>,
 }
 
 impl Config {
@@ -132,14 +141,29 @@ impl Config {
                     return Err(ConfigError::value(path, "marker", "every", "0: expected at least 1").into());
                 }
                 let [r, p, y] = m.rpy_deg.map(f64::to_radians);
+                let X_WT = Isometry3::from_parts(
+                    Translation3::from(Vector3::from(m.translation_m)),
+                    UnitQuaternion::from_euler_angles(r, p, y),
+                );
+                let plate = match &m.print {
+                    None => None,
+                    Some(file) => {
+                        let bad = |m: String| StageError::from(ConfigError::value(path, "marker", "print", m));
+                        let file = path.parent().unwrap_or(Path::new(".")).join(file);
+                        let board = Board::load(&file).map_err(|e| bad(e.to_string()))?;
+                        let print = board.print(PRINT_MARGIN_M).map_err(|e| bad(format!("{}: {e}", file.display())))?;
+                        let texture =
+                            Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey)
+                                .map_err(|e| bad(e.to_string()))?;
+                        Some(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
+                    }
+                };
                 Some(Marker {
-                    X_WT: Isometry3::from_parts(
-                        Translation3::from(Vector3::from(m.translation_m)),
-                        UnitQuaternion::from_euler_angles(r, p, y),
-                    ),
+                    X_WT,
                     rotation_noise_rad: m.rotation_noise_deg.to_radians(),
                     translation_noise_m: m.translation_noise_m,
                     every,
+                    plate,
                 })
             }
         };
@@ -198,7 +222,12 @@ impl Camera {
         ports: &Ports,
         cx: &Context<'_>,
     ) -> Result<(Camera, Io), StageError> {
-        let world = World::load(&config.world)?;
+        let mut world = World::load(&config.world)?;
+        if let Some(plate) = config.marker.as_ref().and_then(|m| m.plate.clone()) {
+            world = world
+                .with_plate(plate)
+                .map_err(|e| StageError::from(ConfigError::value(&config.world, "marker", "print", e)))?;
+        }
         let io = Io::open(ports, world.camera().width(), world.camera().height(), config.marker.is_some())?;
         let camera = Camera {
             optical: FrameName::new("camera_optical")?,

@@ -323,6 +323,28 @@ impl Stage for Record {
         if Record::inputs(&io).is_empty() {
             return Err(StageError::NoInputs { stage: spec.name.clone() });
         }
+        // A boundary listed but not opened above would be lost from the recording unsaid.
+        let recorded = [
+            FRAMES.id(),
+            DEPTH.id(),
+            STATE.id(),
+            EXTRINSIC.id(),
+            DETECTIONS.id(),
+            POINTS.id(),
+            VERDICTS.id(),
+            TARGETS.id(),
+            GATED.id(),
+            TRUTH.id(),
+            OBSERVATIONS.id(),
+        ];
+        if let Some(b) = spec.inputs.iter().find(|b| !recorded.contains(*b)) {
+            return Err(StageError::Port {
+                stage: spec.name.clone(),
+                boundary: *b,
+                reason: "the recorder has no MCAP channel for it yet".into(),
+                fix: "remove it from the record stage's inputs",
+            });
+        }
         let instance = ports.instance().to_string();
         let topic =
             |b: &str| -> Result<String, StageError> { Ok(service_name_raw(&instance, b)?.as_str().to_string()) };
