@@ -346,3 +346,134 @@ fn calibrate_from_a_folder_of_images() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("needs at least 3"), "{}", show(&o));
 }
+
+/// The panel of the issue, from rendered images: the world's target seen from the image
+/// calibration lap at random times, each frame with Gaussian sensor noise of 3 or 8 grey levels
+/// and the robot's poses perturbed by 0.002° and 0.02 mm; our detector's corners go to the
+/// image solve, and the PnP poses of the same corners to every pose-pair method. Median errors
+/// over 5 seeds at 10, 20 and 30 views, against the best pose-pair method, printed; the test
+/// holds the image solve to 0.02° and 0.3 mm in every row (it does not beat the best pose-pair
+/// method here, see docs/calibration_images.md). Slow (about a minute), so it is a record, not
+/// a CI test: `cargo test --features apriltag --test apriltag -- --ignored --nocapture`.
+#[test]
+#[ignore = "the record panel from rendered images; run with --ignored"]
+fn rendered_panel_against_the_pose_pair_methods() {
+    use reachline_handeye::{
+        ImageOptions, Method, NoProgress, Options, PosePair, Setup, View, calibrate, calibrate_images, pose_error,
+    };
+    let repo = support::repo();
+    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
+    let print = board.print(0.03).unwrap();
+    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
+    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
+    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
+        .unwrap()
+        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
+        .unwrap();
+    let cam = world.camera().clone();
+    let (w, h) = (cam.width(), cam.height());
+    let X_true = *world.X_BC_true().isometry();
+    let mut detector = Detector::new(Family::Tag36h11, DetectorOptions::default()).unwrap();
+    let (mut rgb, mut depth) = (vec![0u8; world.rgb_len()], vec![0u16; world.depth_len()]);
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!("image noise | views | image solve (°, mm) | best pose-pair (°, mm) | ratios");
+    let mut rows: Vec<(f64, f64)> = vec![];
+    for noise in [3.0, 8.0] {
+        // Per view count: the image solve's rotation and translation errors, and each seed's
+        // pose-pair errors per method.
+        type Errors = (Vec<f64>, Vec<f64>, Vec<Vec<(f64, f64)>>);
+        let mut by_n: Vec<Errors> = vec![(vec![], vec![], vec![]); 3];
+        for seed in 0..5u64 {
+            let mut rng = reachline_handeye::rng::SplitMix64::new(0x2545_f491_4f6c_dd1d ^ seed);
+            let mut views = vec![];
+            while views.len() < 30 {
+                let t = reachline_frames::Stamp::from_nanos(rng.range(0.0, 16e9) as i64);
+                world.render(t, &mut rgb, &mut depth).unwrap();
+                let grey: Vec<u8> = rgb
+                    .chunks_exact(3)
+                    .map(|p| {
+                        let l = (299.0 * f64::from(p[0]) + 587.0 * f64::from(p[1]) + 114.0 * f64::from(p[2])) / 1000.0;
+                        (l + noise * rng.normal()).round().clamp(0.0, 255.0) as u8
+                    })
+                    .collect();
+                let found = detector.detect(&Gray::new(w, h, w, &grey).unwrap());
+                let tags: Vec<(u32, [[f64; 2]; 4])> = found.iter().map(|d| (d.id, d.corners)).collect();
+                let (corners, _) = board.corners_of_tags(&tags);
+                if corners.len() < 40 {
+                    continue;
+                }
+                let robot = UnitQuaternion::from_scaled_axis(
+                    nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.002f64.to_radians(),
+                );
+                let dt = nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.00002;
+                let X_WB = *world.X_WB(t).isometry() * Isometry3::from_parts(Translation3::from(dt), robot);
+                views.push(View {
+                    id: views.len().to_string(),
+                    X_BG: reachline_frames::Transform::from_isometry(X_WB),
+                    corners,
+                });
+            }
+            for (k, n) in [10usize, 20, 30].into_iter().enumerate() {
+                let cal = calibrate_images(
+                    &views[..n],
+                    &board,
+                    &cam,
+                    Setup::EyeInHand,
+                    &ImageOptions::default(),
+                    &mut NoProgress,
+                )
+                .unwrap();
+                let (r, t) = pose_error(&cal.X, &X_true);
+                by_n[k].0.push(r);
+                by_n[k].1.push(t);
+                let pairs: Vec<PosePair> = views[..n]
+                    .iter()
+                    .zip(&cal.views)
+                    .map(|(v, r)| PosePair {
+                        id: v.id.clone(),
+                        X_BG: v.X_BG,
+                        X_CT: reachline_frames::Transform::from_isometry(r.pnp_X_CT),
+                    })
+                    .collect();
+                let methods: Vec<(f64, f64)> = Method::ALL
+                    .iter()
+                    .map(|m| {
+                        let c = calibrate(
+                            &pairs,
+                            Setup::EyeInHand,
+                            &Options { method: *m, ..Options::default() },
+                            &mut NoProgress,
+                        )
+                        .unwrap();
+                        pose_error(&c.X, &X_true)
+                    })
+                    .collect();
+                by_n[k].2.push(methods);
+            }
+        }
+        for (k, n) in [10usize, 20, 30].into_iter().enumerate() {
+            let (r, t) = (median(by_n[k].0.clone()), median(by_n[k].1.clone()));
+            let best = |f: fn(&(f64, f64)) -> f64| {
+                (0..Method::ALL.len())
+                    .map(|m| median(by_n[k].2.iter().map(|s| f(&s[m])).collect()))
+                    .fold(f64::MAX, f64::min)
+            };
+            let (br, bt) = (best(|e| e.0), best(|e| e.1));
+            println!(
+                "{noise} | {n} | {r:.4}, {:.3} | {br:.4}, {:.3} | {:.2}, {:.2}",
+                t * 1e3,
+                bt * 1e3,
+                r / br,
+                t / bt
+            );
+            rows.push((r / br, t / bt));
+            assert!(r < 0.02 && t < 0.0003, "{noise} grey levels, {n} views: {r}° {t} m");
+        }
+    }
+    let range =
+        |f: fn(&(f64, f64)) -> f64| rows.iter().map(f).fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    println!("ratios to the best pose-pair method: rotation {:?}, translation {:?}", range(|r| r.0), range(|r| r.1));
+}

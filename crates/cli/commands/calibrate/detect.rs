@@ -89,11 +89,7 @@ fn pgm(bytes: &[u8]) -> Result<GreyImage> {
 
 /// Each image's target points, keyed by the image's stem, with the images or tags left out.
 #[cfg(feature = "apriltag")]
-pub fn corners_from_images(
-    files: &[PathBuf],
-    board: &Board,
-    progress: &mut dyn Progress,
-) -> Result<Found> {
+pub fn corners_from_images(files: &[PathBuf], board: &Board, progress: &mut dyn Progress) -> Result<Found> {
     use reachline_apriltag::detector::{Detector, DetectorOptions};
     use reachline_apriltag::{Family, Gray};
     if !matches!(board.layout(), reachline_handeye::Layout::AprilGrid { .. }) {
@@ -142,11 +138,7 @@ pub fn corners_from_images(
 
 /// A build without AprilTag detection.
 #[cfg(not(feature = "apriltag"))]
-pub fn corners_from_images(
-    _: &[PathBuf],
-    _: &Board,
-    _: &mut dyn Progress,
-) -> Result<Found> {
+pub fn corners_from_images(_: &[PathBuf], _: &Board, _: &mut dyn Progress) -> Result<Found> {
     bail!(
         "--images needs reachline built with the `apriltag` feature and the AprilTag C library: \
          apt install libapriltag-dev; cargo build --release --features apriltag (or detect the corners yourself and pass --corners)"
