@@ -121,6 +121,27 @@ fn agrees_with_pupil_apriltags_on_the_same_images() {
     assert!(refined < pupil, "refined {refined} px is no closer than pupil-apriltags' {pupil} px");
 }
 
+/// The image calibration's world with its target: the 6 x 6 AprilGrid of 8 cm tags printed on a
+/// plate whose centre is on the world origin, on the floor, its printed face up (as
+/// `config/stages/ingest_calibration_images.toml` places it). The board, `X_WT` and the world.
+fn board_world() -> (Board, Isometry3<f64>, World) {
+    let repo = support::repo();
+    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
+    let print = board.print(0.03).unwrap();
+    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
+    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
+    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
+        .unwrap()
+        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
+        .unwrap();
+    (board, X_WT, world)
+}
+
+/// An RGB frame as the camera's grey output.
+fn grey_of(rgb: &[u8]) -> Vec<u8> {
+    rgb.chunks_exact(3).map(reachline_apriltag::luma).collect()
+}
+
 /// pupil-apriltags' detections of each PGM file, with our detector's options.
 fn pupil(paths: &[PathBuf]) -> Vec<Value> {
     let python = venv_python("venv-apriltag", "requirements-apriltag.txt");
@@ -135,16 +156,7 @@ fn pupil(paths: &[PathBuf]) -> Vec<Value> {
 
 #[test]
 fn the_synthetic_worlds_target_is_detected_where_the_camera_projects_it() {
-    let repo = support::repo();
-    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
-    let print = board.print(0.03).unwrap();
-    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
-    // The board's centre on the world origin, on the floor, its printed face up.
-    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
-    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
-        .unwrap()
-        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
-        .unwrap();
+    let (board, X_WT, world) = board_world();
     let cam = world.camera().clone();
     let (w, h) = (cam.width(), cam.height());
     let mut detector = Detector::new(Family::Tag36h11, DetectorOptions::default()).unwrap();
@@ -156,10 +168,7 @@ fn the_synthetic_worlds_target_is_detected_where_the_camera_projects_it() {
     for k in 0..32u64 {
         let t = reachline_frames::Stamp::from_nanos(k as i64 * 500_000_000);
         world.render(t, &mut rgb, &mut depth).unwrap();
-        let grey: Vec<u8> = rgb
-            .chunks_exact(3)
-            .map(|p| ((299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000) as u8)
-            .collect();
+        let grey = grey_of(&rgb);
         let found = detector.detect(&Gray::new(w, h, w, &grey).unwrap());
         let X_CT = world.X_WC(t).isometry().inverse() * X_WT;
         let tags: Vec<(u32, [[f64; 2]; 4])> = found.iter().map(|d| (d.id, d.corners)).collect();
@@ -264,14 +273,7 @@ fn the_calibration_pipeline_refines_the_extrinsic_from_image_points() {
 #[test]
 fn calibrate_from_a_folder_of_images() {
     let repo = support::repo();
-    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
-    let print = board.print(0.03).unwrap();
-    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
-    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
-    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
-        .unwrap()
-        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
-        .unwrap();
+    let (_, _, world) = board_world();
     let dir = scratch("calibrate-images");
     let images = dir.join("images");
     std::fs::create_dir_all(&images).unwrap();
@@ -361,15 +363,8 @@ fn rendered_panel_against_the_pose_pair_methods() {
     use reachline_handeye::{
         ImageOptions, Method, NoProgress, Options, PosePair, Setup, View, calibrate, calibrate_images, pose_error,
     };
-    let repo = support::repo();
-    let board = Board::load(&repo.join("config/targets/aprilgrid_6x6_80mm.yaml")).unwrap();
-    let print = board.print(0.03).unwrap();
-    let texture = Texture::new(print.texel_m, print.origin_m, print.width, print.height, print.grey).unwrap();
-    let X_WT = Isometry3::from_parts(Translation3::new(-0.3, -0.3, 0.005), UnitQuaternion::identity());
-    let world = World::load(&repo.join("config/worlds/calibration_board.toml"))
-        .unwrap()
-        .with_plate(Plate { name: "calibration_target".into(), X_WT, texture, back_grey: 90 })
-        .unwrap();
+
+    let (board, _, world) = board_world();
     let cam = world.camera().clone();
     let (w, h) = (cam.width(), cam.height());
     let X_true = *world.X_BC_true().isometry();

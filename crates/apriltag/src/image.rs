@@ -80,3 +80,9 @@ impl Gray<'_> {
         )
     }
 }
+
+/// Rec. 601 luma of an RGB pixel, as a camera's grey output would be.
+#[inline(always)]
+pub fn luma(p: &[u8]) -> u8 {
+    ((299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000) as u8
+}

@@ -16,4 +16,4 @@ mod tag36h11;
 pub mod detector;
 
 pub use family::{Cells, Family, FamilyError};
-pub use image::{Gray, ImageError};
+pub use image::{Gray, ImageError, luma};

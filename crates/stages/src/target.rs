@@ -94,7 +94,7 @@ pub use unbuilt::{Io, Target};
 #[cfg(feature = "apriltag")]
 mod running {
     use reachline_apriltag::detector::{Detector, DetectorOptions};
-    use reachline_apriltag::{Family, Gray};
+    use reachline_apriltag::{Family, Gray, luma};
     use reachline_wire::service::{FRAMES, TARGET_POINTS};
     use reachline_wire::{Encoding, ImagePoint, StageId, TargetPoints};
 
@@ -166,12 +166,9 @@ mod running {
                 let _span = tracing::info_span!("target", seq = image.header.seq).entered();
                 let recv = clock.now_ns();
                 let (w, h, stride) = (image.width, image.height, image.stride_bytes as usize);
-                // Rec. 601 luma, as a camera's grey output would be.
                 self.grey.clear();
                 for row in sample.payload().chunks(stride).take(h as usize) {
-                    self.grey.extend(row[..3 * w as usize].chunks_exact(3).map(|p| {
-                        ((299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000) as u8
-                    }));
+                    self.grey.extend(row[..3 * w as usize].chunks_exact(3).map(luma));
                 }
                 let gray = Gray::new(w, h, w, &self.grey)?;
                 let found = self.detector.detect(&gray);

@@ -94,9 +94,10 @@ impl<'a> PreparedPlate<'a> {
         Self { r_TW, o_T, z_W: r_WT.column(2).into_owned(), texture: &plate.texture, back_grey: plate.back_grey }
     }
 
-    /// The ray parameter of the hit on the textured rectangle, if any.
+    /// The ray parameter of the hit on the plane and the texture's grey there, if the ray meets
+    /// the textured rectangle.
     #[inline(always)]
-    pub(crate) fn t(&self, d: &Vector3<f64>) -> Option<f64> {
+    fn hit(&self, d: &Vector3<f64>) -> Option<(f64, u8)> {
         let d_T = self.r_TW * d;
         if d_T.z.abs() < 1e-12 {
             return None;
@@ -106,24 +107,20 @@ impl<'a> PreparedPlate<'a> {
             return None;
         }
         let p = self.o_T + d_T * t;
-        self.texture.at(p.x, p.y).map(|_| t)
+        self.texture.at(p.x, p.y).map(|g| (t, g))
+    }
+
+    /// The ray parameter of the hit on the textured rectangle, if any.
+    #[inline(always)]
+    pub(crate) fn t(&self, d: &Vector3<f64>) -> Option<f64> {
+        self.hit(d).map(|(t, _)| t)
     }
 
     /// The grey the ray shows, if it hits the rectangle: the texture from the front, the back
     /// grey from behind.
     #[inline(always)]
     pub(crate) fn grey(&self, d: &Vector3<f64>) -> Option<u8> {
-        let d_T = self.r_TW * d;
-        if d_T.z.abs() < 1e-12 {
-            return None;
-        }
-        let t = -self.o_T.z / d_T.z;
-        if t <= 0.0 {
-            return None;
-        }
-        let p = self.o_T + d_T * t;
-        let g = self.texture.at(p.x, p.y)?;
-        Some(if self.o_T.z > 0.0 { g } else { self.back_grey })
+        self.hit(d).map(|(_, g)| if self.o_T.z > 0.0 { g } else { self.back_grey })
     }
 
     /// The grey of a pixel whose ray has no direction to sample around.

@@ -47,7 +47,7 @@ pub fn read_grey(path: &Path) -> Result<GreyImage> {
     let mut reader = decoder.read_info().with_context(|| format!("{}: not a PNG", path.display()))?;
     let mut buf = vec![0; reader.output_buffer_size().context("the PNG is too large")?];
     let info = reader.next_frame(&mut buf).with_context(|| format!("{}: cannot decode the PNG", path.display()))?;
-    let luma = |p: &[u8]| ((299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000) as u8;
+    let luma = reachline_apriltag::luma;
     let data = &buf[..info.buffer_size()];
     let pixels: Vec<u8> = match info.color_type {
         png::ColorType::Grayscale => data.to_vec(),
