@@ -314,7 +314,9 @@ impl Stage for Refine {
                 let m = sample.payload();
                 match m.validate() {
                     // A frame without the target (or too little of it to solve a pose from).
-                    Ok(()) if (m.count as usize) < reachline_handeye::views::MIN_POINTS => stats.label(Group::RejectedTargetPoints, "target_not_seen"),
+                    Ok(()) if (m.count as usize) < reachline_handeye::views::MIN_POINTS => {
+                        stats.label(Group::RejectedTargetPoints, "target_not_seen")
+                    }
                     Ok(()) => {
                         let corners =
                             m.as_slice().iter().map(|p| Corner { point: p.point, px: Pixel::new(p.u, p.v) }).collect();
