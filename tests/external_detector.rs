@@ -173,8 +173,9 @@ fn a_detector_that_dies_does_not_stall_the_graph_and_the_run_reports_its_absence
 fn a_detector_too_slow_for_the_budget_has_its_answers_refused_as_stale() {
     let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let instance = format!("t-ext-slow-{}", std::process::id());
-    // 30 ms a frame behind an 8 ms camera: every answer is past the 20 ms budget.
-    let detector = python_detector(&instance, &["--delay-ms", "30"]);
+    // 70 ms a frame behind a 30 Hz camera: every answer is past the 20 ms budget, and the
+    // detector can take at most every other frame (30 ms only just kept up in a loaded CI).
+    let detector = python_detector(&instance, &["--delay-ms", "70"]);
     let (summary, _) = run("pipelines/external_detector.toml", &instance);
     let (status, said) = finish(detector);
     assert!(status.success(), "{said}");
