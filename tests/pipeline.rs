@@ -182,6 +182,8 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         // calibration_images.toml's target stage needs the `apriltag` feature (libapriltag);
         // without it, validate says so.
         .filter(|p| cfg!(feature = "apriltag") || !p.ends_with("calibration_images.toml"))
+        // live.toml's recorder serves a live view, which needs the `live` feature.
+        .filter(|p| cfg!(feature = "live") || !p.ends_with("live.toml"))
         .collect();
     shipped.sort();
     assert!(shipped.len() >= 2, "{shipped:?}");
@@ -194,6 +196,7 @@ fn validate_accepts_the_shipped_pipelines_and_names_what_is_wrong_in_a_bad_one()
         ("ros2_live.toml", "the ingest (source = \"ros2\") stage", "dds", cfg!(feature = "dds")),
         ("gstreamer.toml", "the ingest (source = \"gstreamer\") stage", "gstreamer", cfg!(feature = "gstreamer")),
         ("calibration_images.toml", "the target stage", "apriltag", cfg!(feature = "apriltag")),
+        ("live.toml", "the record ([live]) stage", "live", cfg!(feature = "live")),
     ];
     for (pipeline, what, feature, built) in needs {
         if !built {

@@ -92,6 +92,7 @@ pub fn build(
         recorded: labels(Some(r), "recorded"),
         subsampled: labels(Some(r), "subsampled"),
         not_recorded: labels(Some(r), "not_recorded"),
+        live: labels(Some(r), "live"),
         lost: exits.iter().find(|e| e.kind == Kind::Record).map(|e| lost(&e.name, &traffic)).unwrap_or_default(),
         chunks: counter(Some(r), Counter::Chunks),
     });

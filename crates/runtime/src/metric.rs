@@ -80,6 +80,7 @@ names! {
     Group {
         NotRecorded = "not_recorded",
         Points = "points",
+        Live = "live",
         Recorded = "recorded",
         Rejected = "rejected",
         RejectedDepth = "rejected_depth",

@@ -35,6 +35,9 @@ pub enum StageError {
         /// The feature.
         feature: &'static str,
     },
+    /// The live view's server could not start or advertise a channel.
+    #[error("record [live]: {0}")]
+    Live(String),
     /// A message could not be converted to its ROS 2 form.
     #[error(transparent)]
     Convert(#[from] reachline_bridge::convert::ConvertError),

@@ -184,6 +184,10 @@ pub struct Recording {
     /// Messages whose write failed, per channel (`null` in the file: none failed).
     #[serde(with = "empty_as_null")]
     pub not_recorded: BTreeMap<String, u64>,
+    /// Messages the live view sent to its clients (each once, however many were subscribed),
+    /// per channel (`null` in the file: no client was subscribed, or there was no live view).
+    #[serde(default, with = "empty_as_null")]
+    pub live: BTreeMap<String, u64>,
     /// Messages its producers sent that the recorder never received (its queue overwrote them
     /// while it fell behind), per boundary it records; messages it received and refused are its
     /// `rejected` labels instead.
@@ -444,6 +448,7 @@ mod tests {
                 recorded: counts(FRAMES.name(), 90),
                 subsampled: counts(FRAMES.name(), 0),
                 not_recorded: counts(FRAMES.name(), 0),
+                live: BTreeMap::new(),
                 lost: counts(FRAMES.name(), 0),
                 chunks: 4,
             }),

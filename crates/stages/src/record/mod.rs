@@ -47,10 +47,17 @@
 //! compression = "lz4"        # or "none"
 //! camera = "../cameras/realsense_d435i_ir_left.yaml"   # optional: a camera_info channel
 //! logs = true                # record the stages' log lines (what a stage writes after the recorder ends is not)
+//!
+//! [live]                     # optional (feature `live`): serve these channels to Foxglove while the run goes
+//! bind = "127.0.0.1:8765"    # port 0: any free port; the address is written to live.json in the run directory
+//! downscale = 2              # 1, 2, 4 or 8: live images at 1/N of the camera's size
+//! backlog = 256              # messages queued per client; a client that does not read loses the oldest
+//! drain_ms = 300.0           # at the end, how long the clients get to take what is queued
 //! ```
 
 mod convert;
 mod downscale;
+mod live;
 mod logs;
 mod metadata;
 mod pace;
@@ -78,6 +85,7 @@ use reachline_wire::{
 };
 use serde::Deserialize;
 
+pub use live::{LiveAddress, LiveConfig};
 pub use metadata::{normalize, run_metadata};
 
 use crate::metric::{Counter, Group, Measure};
@@ -109,6 +117,8 @@ pub struct Config {
     pub camera_file: Option<PathBuf>,
     /// Record the stages' log lines.
     pub logs: bool,
+    /// Serve the channels live (`[live]`).
+    pub live: Option<LiveConfig>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -123,6 +133,7 @@ struct Doc {
     compression: Option<String>,
     camera: Option<PathBuf>,
     logs: Option<bool>,
+    live: Option<live::LiveDoc>,
 }
 
 impl Config {
@@ -167,6 +178,10 @@ impl Config {
             Some(file) => Some(reachline_camera::file::load(file, None)?.camera),
             None => None,
         };
+        let live = doc.live.map(|l| l.check(path)).transpose()?;
+        if live.is_some() && !cfg!(feature = "live") {
+            return Err(StageError::NotBuilt { kind: "record ([live])", feature: "live" });
+        }
         Ok(Config {
             file,
             frames_every,
@@ -178,6 +193,7 @@ impl Config {
             camera,
             camera_file,
             logs: doc.logs.unwrap_or(true),
+            live,
         })
     }
 }
@@ -190,11 +206,24 @@ struct Recorder {
     offset_ns: i64,
     failed: Option<RecordError>,
     scratch: Vec<u8>,
+    live: Option<live::Live>,
+}
+
+/// Where a message goes: the file and the live view, or one of them (an image downscaled for
+/// the view differs from the recorded one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum To {
+    Both,
+    File,
+    Live,
 }
 
 impl Recorder {
     fn channel<M: Encode>(&mut self, topic: String) -> Result<(), StageError> {
         let id = self.writer.add_typed_channel::<M>(&topic)?;
+        if let Some(live) = &mut self.live {
+            live.add(&topic, M::schema())?;
+        }
         self.channels.insert(topic, id);
         Ok(())
     }
@@ -203,17 +232,51 @@ impl Recorder {
         u64::try_from(monotonic_ns.saturating_add(self.offset_ns)).unwrap_or(0)
     }
 
-    /// Writes one message; after a write error the recorder only counts what it cannot write.
+    /// Writes one message to the file and the live view.
     fn write<M: Encode>(&mut self, topic: &str, recv_ns: i64, capture_ns: i64, message: &M, stats: &mut Stats) {
-        if self.failed.is_some() {
+        self.write_to(To::Both, topic, recv_ns, capture_ns, message, stats);
+    }
+
+    /// Whether the live view has a client for `topic`.
+    fn live_wants(&self, topic: &str) -> bool {
+        self.live.as_ref().is_some_and(|l| l.wanted(topic))
+    }
+
+    /// Writes one message to `to`, encoded once. After a write error the recorder only counts
+    /// what it cannot write to the file; the live view goes on.
+    fn write_to<M: Encode>(
+        &mut self,
+        to: To,
+        topic: &str,
+        recv_ns: i64,
+        capture_ns: i64,
+        message: &M,
+        stats: &mut Stats,
+    ) {
+        let to_file = to != To::Live;
+        let to_live = to != To::File && self.live_wants(topic);
+        if to_file && self.failed.is_some() {
             stats.label(Group::NotRecorded, topic_tail(topic));
+        }
+        let to_file = to_file && self.failed.is_none();
+        if !to_file && !to_live {
             return;
         }
         let Some(&id) = self.channels.get(topic) else { return };
         self.scratch.clear();
-        let result = message
-            .encode(&mut self.scratch)
-            .and_then(|()| self.writer.write(id, self.unix(recv_ns), self.unix(capture_ns), &self.scratch));
+        let encoded = message.encode(&mut self.scratch);
+        if encoded.is_ok()
+            && to_live
+            && let Some(live) = &self.live
+            && live.send(topic, &self.scratch, self.unix(recv_ns))
+        {
+            stats.label(Group::Live, topic_tail(topic));
+        }
+        if !to_file {
+            return;
+        }
+        let result =
+            encoded.and_then(|()| self.writer.write(id, self.unix(recv_ns), self.unix(capture_ns), &self.scratch));
         match result {
             Ok(()) => stats.label(Group::Recorded, topic_tail(topic)),
             // A message the schema refuses is counted and skipped; the file stays valid.
@@ -243,8 +306,9 @@ pub struct Record {
     /// neither, whichever queue the recorder drains first.
     images_seen: u64,
     decided: VecDeque<(u64, bool)>,
-    /// A downscaled frame, reused.
+    /// A downscaled frame, reused (and one for the live view).
     small: Vec<u8>,
+    live_small: Vec<u8>,
     wrote_frames_metadata: bool,
     pace: pace::Pace,
     /// Each input's received count before the wake-up.
@@ -372,7 +436,21 @@ impl Stage for Record {
             offset_ns: unix_now - clock.now_ns(),
             failed: None,
             scratch: Vec::new(),
+            live: match &config.live {
+                Some(l) => Some(live::Live::start(l, &instance)?),
+                None => None,
+            },
         };
+        if let Some(live) = &rec.live {
+            // Where to connect, for the user (the stage's log) and for tools (`live.json`).
+            let address = live.address();
+            let json = serde_json::to_string_pretty(address).expect("an address serializes");
+            let at = limits.out_dir.join("live.json");
+            std::fs::write(&at, json + "\n")
+                .map_err(|source| StageError::Io { what: format!("write {}", at.display()), source })?;
+            eprintln!("record: live view on {} (Foxglove: Open connection, Foxglove WebSocket)", address.url);
+            stats.extra.insert("live_url".into(), serde_json::Value::String(address.url.clone()));
+        }
         rec.writer.write_run(&run_metadata(&limits.pipeline)?)?;
         let mut recording = BTreeMap::new();
         recording.insert(
@@ -456,6 +534,7 @@ impl Stage for Record {
             images_seen: 0,
             decided: VecDeque::new(),
             small: Vec::new(),
+            live_small: Vec::new(),
             wrote_frames_metadata: false,
             pace: pace::Pace::default(),
             received_before: Vec::new(),
@@ -492,7 +571,9 @@ impl Stage for Record {
     fn process(&mut self, io: &Io, cx: &Context<'_>, _: i64, stats: &mut Stats) -> Result<Progress, StageError> {
         let clock = cx.clock;
         self.received_before = Record::inputs(io).iter().map(|i| i.received()).collect();
-        let Record { config, rec, topics, images_seen, decided, small, wrote_frames_metadata, pace, .. } = self;
+        let Record {
+            config, rec, topics, images_seen, decided, small, live_small, wrote_frames_metadata, pace, ..
+        } = self;
         let Topics {
             frames: frames_t,
             depth: depth_t,
@@ -569,37 +650,47 @@ impl Stage for Record {
                     *wrote_frames_metadata = true;
                 }
                 let data = &sample.payload()[..h.payload_len()];
-                let (width, height, step, data) = if config.downscale > 1 {
-                    let bpp = encoding.bytes_per_pixel() as usize;
-                    let geometry = (h.width, h.height, h.stride_bytes);
-                    let (dw, dh) = downscale::downscale(data, geometry, bpp, config.downscale, small);
-                    (dw, dh, dw * bpp as u32, &small[..])
-                } else {
-                    (h.width, h.height, h.stride_bytes, data)
-                };
-                let frame = RawImage {
-                    timestamp_ns: rec.unix(capture),
-                    frame_id: "camera_optical",
-                    width,
-                    height,
-                    encoding,
-                    step,
-                    data,
-                };
-                rec.write(topic, recv, capture, &frame, stats);
-                if encoding == ImageEncoding::Rgb8
-                    && let Some(c) = &config.camera
-                {
-                    let k = c.intrinsics();
-                    let f = config.downscale;
-                    let info = CameraCalibration::pinhole(
-                        rec.unix(capture),
-                        "camera_optical",
-                        c.width() / f,
-                        c.height() / f,
-                        downscale::scale_intrinsics([k.fx, k.fy, k.cx, k.cy], f),
-                    );
-                    rec.write(info_t, recv, capture, &info, stats);
+                // The file's image, and the live view's when a client wants it at another size.
+                let live_scale =
+                    rec.live.as_ref().filter(|l| l.wanted(topic) || l.wanted(info_t)).map(|l| l.downscale());
+                let mut sizes =
+                    vec![(config.downscale, if live_scale == Some(config.downscale) { To::Both } else { To::File })];
+                if let Some(f) = live_scale.filter(|f| *f != config.downscale) {
+                    sizes.push((f, To::Live));
+                }
+                for (f, to) in sizes {
+                    let out = if to == To::Live { &mut *live_small } else { &mut *small };
+                    let (width, height, step, data) = if f > 1 {
+                        let bpp = encoding.bytes_per_pixel() as usize;
+                        let geometry = (h.width, h.height, h.stride_bytes);
+                        let (dw, dh) = downscale::downscale(data, geometry, bpp, f, out);
+                        (dw, dh, dw * bpp as u32, &out[..])
+                    } else {
+                        (h.width, h.height, h.stride_bytes, data)
+                    };
+                    let frame = RawImage {
+                        timestamp_ns: rec.unix(capture),
+                        frame_id: "camera_optical",
+                        width,
+                        height,
+                        encoding,
+                        step,
+                        data,
+                    };
+                    rec.write_to(to, topic, recv, capture, &frame, stats);
+                    if encoding == ImageEncoding::Rgb8
+                        && let Some(c) = &config.camera
+                    {
+                        let k = c.intrinsics();
+                        let info = CameraCalibration::pinhole(
+                            rec.unix(capture),
+                            "camera_optical",
+                            c.width() / f,
+                            c.height() / f,
+                            downscale::scale_intrinsics([k.fx, k.fy, k.cx, k.cy], f),
+                        );
+                        rec.write_to(to, info_t, recv, capture, &info, stats);
+                    }
                 }
             }
         }
@@ -716,6 +807,9 @@ impl Stage for Record {
 
     fn finish(mut self, _: &Io, cx: &Context<'_>, stats: &mut Stats) -> Result<(), StageError> {
         self.record_logs(cx.clock, stats);
+        if let Some(live) = self.rec.live.take() {
+            live.finish();
+        }
         stats.count(Counter::Chunks, self.rec.writer.chunks_written());
         if let Some(e) = self.rec.failed {
             return Err(StageError::Record(e));
@@ -777,6 +871,29 @@ mod tests {
         let config = Config::load(&path);
         let _ = std::fs::remove_file(&path);
         config
+    }
+
+    #[test]
+    fn the_live_table_is_checked_and_needs_its_feature() {
+        for (bad, key) in [
+            ("bind = \"localhost\"", "bind"),
+            ("downscale = 3", "downscale"),
+            ("backlog = 0", "backlog"),
+            ("drain_ms = -1.0", "drain_ms"),
+            ("port = 8765", "port"),
+        ] {
+            let e = load(&format!("[live]\n{bad}")).unwrap_err().to_string();
+            assert!(e.contains(key), "{bad}: {e}");
+        }
+        let live = load("[live]\nbind = \"127.0.0.1:0\"");
+        if cfg!(feature = "live") {
+            let live = live.unwrap().live.unwrap();
+            assert_eq!((live.bind.port(), live.downscale, live.backlog), (0, 2, 256));
+        } else {
+            let e = live.unwrap_err().to_string();
+            assert!(e.contains("--features live"), "{e}");
+        }
+        assert!(load("").unwrap().live.is_none());
     }
 
     #[test]
