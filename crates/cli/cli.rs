@@ -115,6 +115,10 @@ enum Command {
         /// Record every stage's spans into DIR/trace.json (Chrome trace events: open it in ui.perfetto.dev).
         #[arg(long)]
         trace: bool,
+        /// Run only this host's stages of a split pipeline ([[host]] entries; docs/two_hosts.md),
+        /// with a link for the boundaries that cross (needs --features link).
+        #[arg(long)]
+        host: Option<String>,
     },
     /// Check pipeline files and every stage config they name, without starting anything.
     Validate {
@@ -387,8 +391,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Command::Reach(args) => reach(args, &mut diag),
         Command::ReachMap { workspace, out } => reach_map(&workspace, out.as_deref(), &mut diag),
-        Command::Run { pipeline, frames, duration, out, instance, quiet, trace } => {
-            commands::pipeline::run(&pipeline, frames, duration.map(|d| d.0), out, instance, quiet, trace)
+        Command::Run { pipeline, frames, duration, out, instance, quiet, trace, host } => {
+            let duration = duration.map(|d| d.0);
+            let args = commands::pipeline::RunArgs { frames, duration, out, instance, quiet, trace, host };
+            commands::pipeline::run(&pipeline, args)
         }
         Command::Replay { run, pipeline, out, speed, frames, quiet } => {
             let args = commands::replay::ReplayArgs { run, pipeline, out, speed, frames, quiet };

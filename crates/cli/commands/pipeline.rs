@@ -33,25 +33,41 @@ pub fn validate(files: &[PathBuf], out: &mut impl Write) -> Result<ExitCode> {
     Ok(if failed == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
 
+/// `reachline run`'s options beside the pipeline file.
+#[derive(Debug, Default)]
+pub struct RunArgs {
+    /// `--frames`.
+    pub frames: Option<u64>,
+    /// `--duration`.
+    pub duration: Option<Duration>,
+    /// `--out` (default: `runs/<instance>`, or `runs/<instance>-<host>` with `--host`).
+    pub out: Option<PathBuf>,
+    /// `--instance`.
+    pub instance: Option<String>,
+    /// `--quiet`.
+    pub quiet: bool,
+    /// `--trace`.
+    pub trace: bool,
+    /// `--host`.
+    pub host: Option<String>,
+}
+
 /// `reachline run`: validates (`reachline_stages::validate`), runs (`reachline_launch::run`),
 /// prints the table; exit 1 when a stage failed.
-pub fn run(
-    pipeline: &Path,
-    frames: Option<u64>,
-    duration: Option<Duration>,
-    out: Option<PathBuf>,
-    instance: Option<String>,
-    quiet: bool,
-    trace: bool,
-) -> Result<ExitCode> {
+pub fn run(pipeline: &Path, args: RunArgs) -> Result<ExitCode> {
+    let RunArgs { frames, duration, out, instance, quiet, trace, host } = args;
     let p = reachline_stages::validate(pipeline)?;
     if frames == Some(0) {
         bail!("--frames 0: expected at least 1 frame");
     }
     let instance_name = instance.clone().unwrap_or_else(|| p.instance.clone());
-    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&instance_name));
+    let run_name = match &host {
+        Some(h) => format!("{instance_name}-{h}"),
+        None => instance_name,
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(run_name));
     let exe = std::env::current_exe().context("cannot find the reachline binary to start the stages from")?;
-    let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet, trace };
+    let options = RunOptions { exe, frames, duration, out: out.clone(), instance, verbose: !quiet, trace, host };
     // Read before the run, so the record holds the files the stages loaded.
     let meta = reachline_stages::record::run_metadata(pipeline)?;
     let started = reachline_wire::unix_ns();

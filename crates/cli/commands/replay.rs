@@ -185,15 +185,14 @@ pub fn run(args: ReplayArgs, stdout: &mut impl Write) -> Result<ExitCode> {
     );
     std::fs::write(&replay_pipeline, header + &toml::to_string(&table)?)?;
 
-    let code = super::pipeline::run(
-        &replay_pipeline,
-        args.frames,
-        None,
-        Some(out.clone()),
-        Some(replay_instance),
-        args.quiet,
-        false,
-    )?;
+    let run_args = super::pipeline::RunArgs {
+        frames: args.frames,
+        out: Some(out.clone()),
+        instance: Some(replay_instance),
+        quiet: args.quiet,
+        ..Default::default()
+    };
+    let code = super::pipeline::run(&replay_pipeline, run_args)?;
 
     let replayed_file = out.join("recording.mcap");
     if !replayed_file.is_file() {

@@ -15,6 +15,7 @@
 //! `tracing` spans (`reachline-trace`) into `trace/<stage>.json`, merged into one Chrome/Perfetto
 //! trace, `trace.json`, in the pipeline's stage order.
 
+mod hosts;
 mod outside;
 mod process;
 pub mod summary;
@@ -56,6 +57,10 @@ pub enum LaunchError {
         /// Its log file.
         log: String,
     },
+    /// `--host` names no host of the pipeline, the link could not start, or the other hosts'
+    /// boundaries did not appear.
+    #[error("{0}")]
+    Host(String),
     /// The instance name is invalid.
     #[error(transparent)]
     Wire(#[from] reachline_wire::WireError),
@@ -82,6 +87,9 @@ pub struct RunOptions {
     pub verbose: bool,
     /// Record every stage's `tracing` spans and merge them into `<out>/trace.json`.
     pub trace: bool,
+    /// Run only this host's stages of a split pipeline (`[[host]]`), in its own iceoryx2
+    /// domain, with a link for the boundaries that cross (`docs/two_hosts.md`).
+    pub host: Option<String>,
 }
 
 /// True for the stages that start last: the sources.

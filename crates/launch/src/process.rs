@@ -17,6 +17,7 @@ use reachline_runtime::live;
 use reachline_summary::{Summary, Trace};
 use reachline_wire::service;
 
+use crate::hosts::HostRun;
 use crate::outside::OutsideWatch;
 use crate::summary::{self, StageExit};
 use crate::{LaunchError, RunOptions, is_source};
@@ -25,6 +26,8 @@ const READY_TIMEOUT: Duration = Duration::from_secs(30);
 const DRAIN_TIMEOUT: Duration = Duration::from_secs(15);
 const TERM_TIMEOUT: Duration = Duration::from_secs(5);
 const TICK: Duration = Duration::from_millis(50);
+/// How long a host waits for the boundaries it reads from the other hosts.
+const PEER_TIMEOUT: Duration = Duration::from_secs(120);
 /// How long processes outside the pipeline have to leave once its stages are gone.
 const OUTSIDE_LEAVE: Duration = Duration::from_secs(2);
 
@@ -203,6 +206,9 @@ fn spawn(
         .stdout(Stdio::piped())
         .stderr(stderr)
         .process_group(0);
+    if let Some(h) = &options.host {
+        command.env(service::HOST_ENV, h);
+    }
     // 0 tells the stage to run until a signal rather than fall back to the pipeline's `frames`.
     command.arg("--frames").arg(l.frames.unwrap_or(0).to_string());
     if options.trace {
@@ -256,9 +262,16 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     SignalHandler::termination_requested(); // installs the SIGINT/SIGTERM handlers now
     let instance = options.instance.clone().unwrap_or_else(|| pipeline.instance.clone());
     service::validate_name("instance", &instance)?;
+    if let Some(h) = &options.host {
+        service::set_host(h)?;
+    }
     refuse_if_running(&instance)?;
     // A run killed hard (launcher included) leaves files behind; no process of it is alive.
     let stale = service::remove_instance_leftovers(&instance)?;
+    let whole = pipeline;
+    let crossing = options.host.as_deref().map(|h| whole.crossing(h)).unwrap_or_default();
+    let local = options.host.as_deref().map(|h| whole.on_host(h));
+    let pipeline = local.as_ref().unwrap_or(whole);
     let io = |what: String| move |source| LaunchError::Io { what, source };
     for dir in ["stages", "logs"] {
         let dir = options.out.join(dir);
@@ -291,9 +304,14 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
         .iter()
         .map(|b| {
             let open = pipeline.external_inputs.contains(b);
-            b.hold_service(&node, &instance, if open { b.qos().publishers } else { service::CLOSED_PUBLISHERS })
+            let link = usize::from(crossing.contains(b));
+            let publishers = if open { b.qos().publishers } else { service::CLOSED_PUBLISHERS };
+            b.hold_service(&node, &instance, publishers + link)
         })
         .collect::<Result<Vec<_>, _>>()?;
+    // The link after the services: one started first could mirror a peer's service here, with
+    // iceoryx2's default settings instead of the boundary's.
+    let mut host = options.host.as_deref().map(|h| HostRun::start(whole, h, &instance)).transpose()?;
     let mut outside = OutsideWatch::open(pipeline, &node, &instance)?;
     let launch = Launch { pipeline, options, instance: &instance, frames, tx, node };
     let mut running: Vec<Running> = Vec::new();
@@ -311,6 +329,15 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
         if is_source(process.lead().kind)
             && ready.iter().any(|r| !r)
             && let Err(e) = wait_ready(&rx, &mut ready, &mut running)
+        {
+            failure = Some(e);
+            break;
+        }
+        // On a split pipeline, the other hosts' readers must be ready too.
+        if is_source(process.lead().kind)
+            && let Some(h) = &mut host
+            && let Err(e) =
+                h.wait_for_hosts_ready(&instance, PEER_TIMEOUT, options.verbose, &SignalHandler::termination_requested)
         {
             failure = Some(e);
             break;
@@ -339,6 +366,12 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     {
         failure = Some(e);
     }
+    if failure.is_none()
+        && let Some(h) = &mut host
+        && let Err(e) = h.announce_ready(&instance, &SignalHandler::termination_requested)
+    {
+        failure = Some(e);
+    }
     let ran_from = Instant::now();
     if options.verbose && failure.is_none() {
         eprintln!(
@@ -354,6 +387,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     if stop_sent {
         signal_all(&running, Signal::Terminate, |_| true);
     }
+    let has_source = running.iter().any(Running::is_source);
     let mut rss_at = Instant::now();
     loop {
         reap(&mut running);
@@ -371,7 +405,12 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
             kill_hung(pipeline, options, &mut running);
             restart_due(&launch, &mut running)?;
         }
-        if running.iter().filter(|r| r.is_source()).all(|r| r.exit.is_some()) {
+        if let Some(h) = &mut host {
+            h.watch(options.verbose);
+        }
+        // A host without a source (its frames come from another) ends when its stages have.
+        let ended = |r: &Running| r.exit.is_some();
+        if running.iter().filter(|r| r.is_source() || !has_source).all(ended) {
             break;
         }
         let failed = running
@@ -392,7 +431,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
                     }
                 );
             }
-            signal_all(&running, Signal::Terminate, Running::is_source);
+            signal_all(&running, Signal::Terminate, |r| r.is_source() || !has_source);
             stop_sent = true;
         }
         std::thread::sleep(TICK);
@@ -426,6 +465,11 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     for r in &mut running {
         r.boards.clear();
     }
+    let host = host.map(|mut h| {
+        let report = h.report();
+        h.stop(failure.is_none());
+        report
+    });
     drop(held);
     drop(launch);
     if !pipeline.external_inputs.is_empty() {
@@ -456,6 +500,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
         .collect();
     let mut summary = summary::build(pipeline, &instance, frames, &exits, &left, stale.len(), ran_from.elapsed());
     summary.outside_producers = summary::outside_producers(heard, &summary.boundaries);
+    summary.host = host;
     if options.trace {
         summary.trace = Some(merge_traces(pipeline, options));
     }

@@ -166,6 +166,7 @@ pub fn build(
         shm_leftovers: left.to_vec(),
         stale_files_removed_at_start: stale_files_removed as u64,
         trace: None,
+        host: None,
     }
 }
 

@@ -10,6 +10,7 @@ use iceoryx2::node::NodeBuilder;
 use iceoryx2::service::ipc;
 use iceoryx2_link::Link;
 use iceoryx2_link_tunnel::Tunnel;
+use zenoh::Wait;
 
 use crate::{Endpoints, LinkError, ZenohCarrier, open_session};
 
@@ -22,11 +23,56 @@ pub struct LinkCounts {
     pub propagation_errors: AtomicU64,
     /// Cycles run.
     pub cycles: AtomicU64,
+    /// The allowed services the link bridges now, as `pubsub:<name>` and `event:<name>`.
+    pub bridged: std::sync::Mutex<std::collections::BTreeSet<String>>,
+}
+
+impl LinkCounts {
+    /// Whether the link bridges the publish-subscribe (`event` false) or event service `name` now.
+    pub fn bridges(&self, name: &str, event: bool) -> bool {
+        let key = format!("{}:{name}", if event { "event" } else { "pubsub" });
+        self.bridged.lock().unwrap_or_else(|e| e.into_inner()).contains(&key)
+    }
+}
+
+/// What a [`PeerWatch`] saw.
+#[derive(Debug, Default, Clone)]
+pub struct PeerCounts {
+    /// The keys alive now.
+    pub alive: std::collections::BTreeSet<String>,
+    /// Every key seen alive.
+    pub ever: std::collections::BTreeSet<String>,
+    /// Keys that said they would go (`<key>/ended`), and have not gone yet.
+    pub ending: std::collections::BTreeSet<String>,
+    /// Times a key alive went away without saying it would (no `<key>/ended` first).
+    pub lost: u64,
+    /// Times a key went away after `<key>/ended` was declared: a peer that ended on purpose.
+    pub ended: u64,
+    /// Times a key that had gone came back.
+    pub resumed: u64,
+}
+
+/// The suffix a peer declares under its key before it goes on purpose ([`PeerCounts::ended`]).
+pub const ENDED: &str = "ended";
+
+/// The peers' tokens, followed ([`LinkThread::watch`]).
+pub struct PeerWatch {
+    seen: Arc<std::sync::Mutex<PeerCounts>>,
+    _subscriber: zenoh::pubsub::Subscriber<()>,
+}
+
+impl PeerWatch {
+    /// What it saw so far.
+    pub fn counts(&self) -> PeerCounts {
+        self.seen.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
 }
 
 /// A running link: this domain's services that `allow` names are offered to the peers, the
 /// peers' that it names are mirrored here. Stops when dropped.
 pub struct LinkThread {
+    session: zenoh::Session,
+    tokens: std::sync::Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
     stop: Arc<AtomicBool>,
     counts: Arc<LinkCounts>,
     thread: Option<JoinHandle<()>>,
@@ -53,8 +99,9 @@ impl LinkThread {
         let stop = Arc::new(AtomicBool::new(false));
         let counts = Arc::new(LinkCounts::default());
         let (ready, started) = std::sync::mpsc::channel();
+        let session = open_session(&endpoints)?;
         let thread = {
-            let (stop, counts) = (stop.clone(), counts.clone());
+            let (stop, counts, session) = (stop.clone(), counts.clone(), session.clone());
             std::thread::Builder::new()
                 .name("link".into())
                 .spawn(move || {
@@ -63,9 +110,10 @@ impl LinkThread {
                             .config(&config)
                             .create::<ipc::Service>()
                             .map_err(|e| LinkError::Node(format!("{e:?}")))?;
-                        let carrier = ZenohCarrier::new(open_session(&endpoints)?, &prefix)?;
+                        let carrier = ZenohCarrier::new(session, &prefix)?;
+                        let allowed = allow.clone();
                         let mut link = Link::new(node, Tunnel::new(carrier, &config))
-                            .with_filter(move |name| allow.iter().any(|a| a == name.as_str()));
+                            .with_filter(move |name| allowed.iter().any(|a| a == name.as_str()));
                         let listener = link.listener().map_err(|e| LinkError::Node(format!("{e:?}")))?;
                         Ok((link, listener))
                     };
@@ -87,6 +135,8 @@ impl LinkThread {
                             if link.discover().is_err() {
                                 counts.discovery_errors.fetch_add(1, Ordering::Relaxed);
                             }
+                            let bridged = bridged_now(&link, &allow);
+                            *counts.bridged.lock().unwrap_or_else(|e| e.into_inner()) = bridged;
                             discovered = Some(std::time::Instant::now());
                         }
                         if link.propagate().is_err() {
@@ -100,16 +150,94 @@ impl LinkThread {
                 .map_err(|e| LinkError::Node(format!("spawn the link thread: {e}")))?
         };
         match started.recv() {
-            Ok(Ok(())) => Ok(LinkThread { stop, counts, thread: Some(thread) }),
+            Ok(Ok(())) => Ok(LinkThread { session, tokens: Default::default(), stop, counts, thread: Some(thread) }),
             Ok(Err(e)) => Err(e),
             Err(_) => Err(LinkError::Node("the link thread ended before it started".into())),
         }
+    }
+
+    /// Declares `key` alive on the link's session (a zenoh liveliness token) until the link
+    /// stops: how one host tells the others it is ready, and that it is still there.
+    pub fn announce(&self, key: &str) -> Result<(), LinkError> {
+        let token = self
+            .session
+            .liveliness()
+            .declare_token(key)
+            .wait()
+            .map_err(|e| LinkError::Zenoh(format!("declare {key}: {e}")))?;
+        self.tokens.lock().unwrap_or_else(|e| e.into_inner()).push(token);
+        Ok(())
+    }
+
+    /// Follows the peers' tokens under `prefix` ([`LinkThread::announce`]): which are alive now,
+    /// and how often one went away and came back, while the returned watch lives.
+    pub fn watch(&self, prefix: &str) -> Result<PeerWatch, LinkError> {
+        let seen = Arc::new(std::sync::Mutex::new(PeerCounts::default()));
+        let subscriber = {
+            let seen = seen.clone();
+            self.session
+                .liveliness()
+                .declare_subscriber(format!("{prefix}/**"))
+                .history(true)
+                .callback(move |sample| {
+                    let key = sample.key_expr().as_str().to_string();
+                    let mut seen = seen.lock().unwrap_or_else(|e| e.into_inner());
+                    match sample.kind() {
+                        zenoh::sample::SampleKind::Put => {
+                            if let Some(peer) = key.strip_suffix(&format!("/{ENDED}")) {
+                                seen.ending.insert(peer.to_string());
+                                return;
+                            }
+                            if seen.alive.insert(key.clone()) && seen.ever.contains(&key) {
+                                seen.resumed += 1;
+                            }
+                            seen.ever.insert(key);
+                        }
+                        zenoh::sample::SampleKind::Delete => {
+                            // A session that closes withdraws its tokens in no set order.
+                            let ended = seen.ending.remove(&key);
+                            if seen.alive.remove(&key) {
+                                if ended {
+                                    seen.ended += 1;
+                                } else {
+                                    seen.lost += 1;
+                                }
+                            }
+                        }
+                    }
+                })
+                .wait()
+                .map_err(|e| LinkError::Zenoh(format!("watch {prefix}/**: {e}")))?
+        };
+        Ok(PeerWatch { seen, _subscriber: subscriber })
     }
 
     /// What it did so far.
     pub fn counts(&self) -> &LinkCounts {
         &self.counts
     }
+}
+
+/// Which of the allowed services `link` bridges, as [`LinkCounts::bridged`] has them.
+fn bridged_now<B>(link: &Link<ipc::Service, B>, allow: &[String]) -> std::collections::BTreeSet<String>
+where
+    B: iceoryx2_link_backend::Backend<ipc::Service>,
+{
+    use iceoryx2::service::Service;
+    use iceoryx2::service::messaging_pattern::MessagingPattern;
+    use iceoryx2::service::service_hash::ServiceHash;
+    use iceoryx2::service::service_name::ServiceName;
+    let mut out = std::collections::BTreeSet::new();
+    for name in allow {
+        let Ok(service) = ServiceName::new(name) else { continue };
+        for (tag, pattern) in [("pubsub", MessagingPattern::PublishSubscribe), ("event", MessagingPattern::Event)] {
+            let hash = ServiceHash::new::<<ipc::Service as Service>::ServiceNameHasher>(&service, pattern);
+            if link.bridges().contains(&hash) {
+                out.insert(format!("{tag}:{name}"));
+            }
+        }
+    }
+    out
 }
 
 impl Drop for LinkThread {

@@ -26,6 +26,8 @@
 //!                               # it, on one thread, each message handed on with no wake-up
 //!                               # (docs/composition.md); not a source, and the stages must agree
 //!                               # on restart, max_restarts, nice and idle
+//! host = "camera"               # optional: the [[host]] that runs it (docs/two_hosts.md), on
+//!                               # every stage once the file names one
 //! idle = true                   # optional, default false: run it under SCHED_IDLE (`chrt --idle 0`):
 //!                               # it gets a core only when no other process wants one, so it never
 //!                               # delays a frame, but it falls behind, and a recorder loses frames,
@@ -46,9 +48,11 @@ use reachline_config::ConfigError;
 use reachline_wire::service::{self, Boundary, BoundaryId};
 use serde::Deserialize;
 
+mod hosts;
 pub mod kinds;
 mod process;
 
+pub use hosts::HostSpec;
 pub use process::Process;
 
 /// A stage kind: which program a stage process runs.
@@ -213,6 +217,8 @@ pub struct StageSpec {
     pub idle: bool,
     /// The process the file composes it into with other stages (`None`: a process of its own).
     pub process: Option<String>,
+    /// The host that runs it (`None`: the file names no hosts; every stage runs on this one).
+    pub host: Option<String>,
 }
 
 impl StageSpec {
@@ -250,6 +256,8 @@ pub struct Pipeline {
     /// A ready stage that prints no heartbeat for this long is treated as crashed (killed, then
     /// its restart policy applies); `None`: not watched.
     pub heartbeat_timeout_ns: Option<i64>,
+    /// The computers the stages run on (`[[host]]`, [`Pipeline::crossing`]); empty: one.
+    pub hosts: Vec<HostSpec>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -263,6 +271,8 @@ struct Doc {
     #[serde(default)]
     stage: Vec<StageDoc>,
     heartbeat_timeout_ms: Option<f64>,
+    #[serde(default)]
+    host: Vec<hosts::HostDoc>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -281,6 +291,7 @@ struct StageDoc {
     nice: Option<i64>,
     idle: Option<bool>,
     process: Option<String>,
+    host: Option<String>,
 }
 
 impl Pipeline {
@@ -427,6 +438,7 @@ impl Pipeline {
                 nice,
                 idle,
                 process: s.process,
+                host: s.host,
             });
         }
         for (i, s) in stages.iter().enumerate() {
@@ -454,11 +466,15 @@ impl Pipeline {
                 return Err(bad("pipeline".into(), "heartbeat_timeout_ms", m));
             }
         };
+        let hosts = hosts::parse(doc.host).map_err(|(entry, key, message)| bad(entry, key, message))?;
+        hosts::check_stages(&hosts, &stages)
+            .map_err(|(i, message)| bad(format!("stage[{i}] {:?}", stages[i].name), "host", message))?;
         let processes = process::group(&stages)
             .map_err(|(i, key, message)| bad(format!("stage[{i}] {:?}", stages[i].name), key, message))?;
         Ok(Pipeline {
             processes,
             heartbeat_timeout_ns,
+            hosts,
             path: path.to_owned(),
             instance: doc.instance,
             latency_budget_ns: (doc.latency_budget_ms * 1e6).round() as i64,

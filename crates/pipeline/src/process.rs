@@ -66,6 +66,7 @@ pub(crate) fn group(stages: &[StageSpec]) -> Result<Vec<Process>, Refusal> {
                     ("max_restarts", lead.max_restarts != s.max_restarts),
                     ("nice", lead.nice != s.nice),
                     ("idle", lead.idle != s.idle),
+                    ("host", lead.host != s.host),
                 ];
                 if let Some((key, _)) = differs.iter().find(|(_, d)| *d) {
                     return Err((

@@ -177,6 +177,7 @@ mod tests {
             nice: 0,
             idle: false,
             process: None,
+            host: None,
         };
         let launcher = reachline_wire::create_node(&instance, "launcher").unwrap();
         let board = Board::create(&launcher, &instance, &spec, 1).unwrap();

@@ -71,6 +71,7 @@ fn spec(name: &str, kind: Kind, input: BoundaryId, output: BoundaryId) -> StageS
         nice: 0,
         idle: false,
         process: Some("p".into()),
+        host: None,
     }
 }
 

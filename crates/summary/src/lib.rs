@@ -79,6 +79,9 @@ pub struct Summary {
     /// The merged trace, with `--trace` (absent without).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trace: Option<Trace>,
+    /// On one host of a split pipeline (`reachline run --host NAME`): the link to the others.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host: Option<HostLink>,
 }
 
 /// One series' percentiles: count, p50, p90, p95, p99, p99.9, max, and the values the histogram
@@ -166,6 +169,33 @@ pub struct Extrinsic {
     /// Angle to the true mounting's rotation, degrees (`None`: the truth is not known).
     #[serde(default)]
     pub rotation_error_deg: Option<f64>,
+}
+
+/// One host's link to the other hosts of a split pipeline.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HostLink {
+    /// This host's name.
+    pub name: String,
+    /// The boundaries that cross into or out of it.
+    pub crossing: Vec<String>,
+    /// Of those, the ones it reads from another host.
+    pub arriving: Vec<String>,
+    /// How long it waited for its link to bridge what crosses and for the other hosts to be
+    /// ready, s.
+    pub waited_for_peers_s: f64,
+    /// Times another host went away without ending its run (killed, its network gone).
+    pub peers_lost: u64,
+    /// Times a host that went away came back.
+    pub peers_resumed: u64,
+    /// Times another host ended its run and said so.
+    pub peers_ended: u64,
+    /// The link's cycles, and those whose discovery or propagation failed (each retried).
+    pub link_cycles: u64,
+    /// Discovery cycles that failed.
+    pub link_discovery_errors: u64,
+    /// Propagation cycles that failed.
+    pub link_propagation_errors: u64,
 }
 
 /// What the record stage wrote, per channel. `recorded`, `subsampled` and `not_recorded` are
@@ -523,6 +553,18 @@ mod tests {
                 error: Some("(both, to name every field)".into()),
                 stages_without_trace: vec!["record".into()],
             }),
+            host: Some(HostLink {
+                name: "arm".into(),
+                crossing: vec!["frames".into(), "detections".into()],
+                arriving: vec!["frames".into(), "detections".into()],
+                waited_for_peers_s: 0.4,
+                peers_lost: 1,
+                peers_resumed: 1,
+                peers_ended: 1,
+                link_cycles: 20_000,
+                link_discovery_errors: 0,
+                link_propagation_errors: 0,
+            }),
         }
     }
 
@@ -547,8 +589,9 @@ mod tests {
     }
 
     /// The fields a [`Summary`] leaves out when they are `None` (`skip_serializing_if`).
-    const OPTIONAL: [&str; 5] = [
+    const OPTIONAL: [&str; 6] = [
         "summary.trace",
+        "summary.host",
         "summary.trace.file",
         "summary.trace.spans",
         "summary.trace.dropped_spans",
@@ -600,7 +643,7 @@ mod tests {
         let value = serde_json::to_value(full()).unwrap();
         same_fields(&schema, &schema, &value, "summary");
         // Without the optional parts, the fields left are still the schema's required ones.
-        let bare = Summary { trace: None, calibration: None, recording: None, ..full() };
+        let bare = Summary { trace: None, host: None, calibration: None, recording: None, ..full() };
         let bare = serde_json::to_value(bare).unwrap();
         let required: Vec<&str> = schema["required"].as_array().unwrap().iter().map(|r| r.as_str().unwrap()).collect();
         let mut keys: Vec<&str> = bare.as_object().unwrap().keys().map(String::as_str).collect();

@@ -66,6 +66,10 @@ pub struct ImageHeader {
     pub depth_units_per_metre: f64,
 }
 
+// An image's bytes start right after this header in a sample: its alignment is what aligns a
+// depth frame's u16 (the image services ask for no payload alignment of their own).
+const _: () = assert!(align_of::<ImageHeader>() == 8 && size_of::<ImageHeader>().is_multiple_of(8));
+
 impl ImageHeader {
     /// The largest width or height accepted: anything bigger is a corrupt header.
     pub const MAX_SIDE: u32 = 8192;

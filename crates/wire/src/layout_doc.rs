@@ -463,16 +463,9 @@ impl<T: ZeroCopySend> PayloadDetail for T {
 
 impl<T: ZeroCopySend> PayloadDetail for [T] {
     fn payload_detail() -> Detail {
-        let mut detail = Detail::of(&TypeDetail::new::<T>(TypeVariant::Dynamic));
-        // `open_image_service` asks for this payload alignment (every slice here is an image).
-        detail.alignment = detail.alignment.max(IMAGE_PAYLOAD_ALIGNMENT);
-        detail
+        Detail::of(&TypeDetail::new::<T>(TypeVariant::Dynamic))
     }
 }
-
-/// The payload alignment [`service::open_image_service`] asks for, so a reader can cast the
-/// pixels to `u16` or `f32` in place.
-pub(crate) const IMAGE_PAYLOAD_ALIGNMENT: usize = 8;
 
 fn types_of<P: PayloadDetail + ?Sized, H: ZeroCopySend>(boundary: &Boundary<P, H>) -> BoundaryTypes {
     let (payload_rust, user_header_rust) = boundary.id().types();
@@ -702,8 +695,9 @@ fn render_services(out: &mut String) -> core::fmt::Result {
     writeln!(out)?;
     writeln!(
         out,
-        "A `[u8]` payload is a slice: iceoryx2 records its element type, `u8`, and the service asks for a payload \
-         alignment of {IMAGE_PAYLOAD_ALIGNMENT}, so depth pixels can be read as `u16` or `f32` in place. `()` is \
+        "A `[u8]` payload is a slice: iceoryx2 records its element type, `u8`. The bytes follow the 8-aligned \
+         `ImageHeader`, so depth pixels can be read as `u16` or `f32` in place; the service asks for no payload \
+         alignment of its own, which iceoryx2's link (0.10) could not carry to another host. `()` is \
          iceoryx2's empty user header, what a service opened without a user header declares."
     )?;
     writeln!(out)?;

@@ -23,6 +23,13 @@
 //! has exited, removes the one file iceoryx2 keeps on purpose (and what killed stages left)
 //! with [`remove_instance_leftovers`].
 //!
+//! A pipeline split across computers (`[[host]]`, `reachline run --host NAME`) gives each host
+//! its own iceoryx2 domain: with a host set ([`set_host`], or [`HOST_ENV`] in the environment,
+//! which the launcher passes to its stages), the prefix is `iox2_rl_u<uid>_<instance>.<host>.`
+//! and the root `/tmp/reachline_iox2_u<uid>/host.<host>/`. On two computers that changes
+//! nothing; on one (tests, trying a split out) the two hosts' stages cannot see each other
+//! through shared memory, and only the link carries what crosses.
+//!
 //! A subscriber outside the pipeline (a C, C++ or Python controller) sets the same prefix
 //! (`global.prefix`) and root (`global.root_path`) in its iceoryx2 config and opens the same
 //! service name; `docs/wire_layout.md` lists every boundary's payload, user header and queue
@@ -108,16 +115,59 @@ pub fn user_id() -> Result<u32, TransportError> {
         .map_err(|e| TransportError::new("find the current user from /proc/self", e))
 }
 
-/// The file prefix of every iceoryx2 file of `instance`: `iox2_rl_u<uid>_<instance>_`.
+/// The environment variable that names the host whose iceoryx2 domain a process joins.
+pub const HOST_ENV: &str = "REACHLINE_HOST";
+
+static HOST: std::sync::OnceLock<Result<Option<String>, String>> = std::sync::OnceLock::new();
+
+/// Joins this process to `host`'s iceoryx2 domain. Call it before any node is created; it
+/// fails once the process has used another domain (or [`HOST_ENV`] names another host).
+pub fn set_host(host: &str) -> Result<(), TransportError> {
+    let what = || format!("join host {host:?}'s iceoryx2 domain");
+    validate_name("host", host).map_err(|e| TransportError::new(what(), e))?;
+    let set = HOST.get_or_init(|| Ok(Some(host.to_string())));
+    match set {
+        Ok(Some(h)) if h == host => Ok(()),
+        other => Err(TransportError::new(
+            what(),
+            std::io::Error::other(format!("this process is already in the domain of {other:?}")),
+        )),
+    }
+}
+
+/// The host this process's domain belongs to: [`set_host`]'s, else [`HOST_ENV`]'s, else none.
+pub fn host() -> Result<Option<&'static str>, TransportError> {
+    let set = HOST.get_or_init(|| match std::env::var(HOST_ENV) {
+        Ok(h) => validate_name("host", &h)
+            .map(|_| Some(h.clone()))
+            .map_err(|_| format!("{HOST_ENV}={h:?}: expected 1 to 32 of [a-z0-9_-]")),
+        Err(std::env::VarError::NotPresent) => Ok(None),
+        Err(e) => Err(format!("{HOST_ENV}: {e}")),
+    });
+    match set {
+        Ok(h) => Ok(h.as_deref()),
+        Err(e) => Err(TransportError::new("read the host's domain", std::io::Error::other(e.clone()))),
+    }
+}
+
+/// The file prefix of every iceoryx2 file of `instance`: `iox2_rl_u<uid>_<instance>_`, or
+/// `iox2_rl_u<uid>_<instance>.<host>.` on a host ([`host`]).
 pub fn instance_prefix(instance: &str) -> Result<String, TransportError> {
     validate_name("instance", instance)
         .map_err(|e| TransportError::new(format!("name the files of instance {instance:?}"), e))?;
-    Ok(format!("iox2_rl_u{}_{instance}_", user_id()?))
+    Ok(match host()? {
+        None => format!("iox2_rl_u{}_{instance}_", user_id()?),
+        Some(h) => format!("iox2_rl_u{}_{instance}.{h}.", user_id()?),
+    })
 }
 
-/// The iceoryx2 root directory of this user's pipelines: `/tmp/reachline_iox2_u<uid>/`.
+/// The iceoryx2 root directory of this user's pipelines: `/tmp/reachline_iox2_u<uid>/`, or
+/// `/tmp/reachline_iox2_u<uid>/host.<host>/` on a host ([`host`]).
 pub fn root_dir() -> Result<String, TransportError> {
-    Ok(format!("/tmp/reachline_iox2_u{}/", user_id()?))
+    Ok(match host()? {
+        None => format!("/tmp/reachline_iox2_u{}/", user_id()?),
+        Some(h) => format!("/tmp/reachline_iox2_u{}/host.{h}/", user_id()?),
+    })
 }
 
 /// iceoryx2's global configuration with the file prefix of `instance` ([`instance_prefix`]).
@@ -179,7 +229,10 @@ pub fn open_image_service_raw(
     node.service_builder(&name)
         .publish_subscribe::<[u8]>()
         .user_header::<ImageHeader>()
-        .payload_alignment(iceoryx2::prelude::Alignment::new(8).expect("8 is a power of two"))
+        // No `payload_alignment`: the bytes follow the 8-aligned header, so a depth frame's u16
+        // are aligned anyway (checked where they are cast), and iceoryx2-link 0.10 cannot
+        // describe a slice whose element size is not a multiple of its alignment, so a split
+        // pipeline could not carry the images.
         .subscriber_max_buffer_size(qos.buffer)
         .subscriber_max_borrowed_samples(qos.borrowed)
         .max_publishers(qos.publishers)

@@ -1,0 +1,268 @@
+//! One host of a split pipeline (`reachline run PIPELINE --host NAME`): its iceoryx2 domain, the
+//! link that carries the boundaries crossing to the other hosts, and the watch on the boundaries
+//! it reads from them.
+
+use std::time::{Duration, Instant};
+
+use reachline_pipeline::Pipeline;
+use reachline_summary::HostLink;
+use reachline_wire::service::{self, BoundaryId};
+
+use crate::LaunchError;
+
+/// A host's part of a run: the link (with the `link` feature) and what its watch saw.
+pub(crate) struct HostRun {
+    name: String,
+    crossing: Vec<BoundaryId>,
+    arriving: Vec<BoundaryId>,
+    others: Vec<String>,
+    ready_prefix: String,
+    #[cfg(feature = "link")]
+    link: Option<(reachline_link::LinkThread, reachline_link::PeerWatch)>,
+    announced: bool,
+    waited: Duration,
+    lost: u64,
+    resumed: u64,
+    ended: u64,
+}
+
+/// How long a link may take to bridge the crossing boundaries once they exist.
+const BRIDGE_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// Where each host's launcher says its stages are ready: `<prefix>/<host>`.
+fn ready_prefix(instance: &str) -> String {
+    format!("reachline/{instance}/ready")
+}
+
+impl HostRun {
+    /// Joins `host`'s iceoryx2 domain and starts the link for the boundaries that cross. Call it
+    /// once the launcher holds every boundary's service, each crossing one with a publisher more
+    /// for the link (it carries both ways), alike on every host.
+    pub(crate) fn start(pipeline: &Pipeline, host: &str, instance: &str) -> Result<HostRun, LaunchError> {
+        let Some(endpoints) = pipeline.endpoints(host) else {
+            let names: Vec<&str> = pipeline.hosts.iter().map(|h| h.name.as_str()).collect();
+            return Err(LaunchError::Host(if names.is_empty() {
+                format!("--host {host}: {} names no [[host]]", pipeline.path.display())
+            } else {
+                format!("--host {host}: not a [[host]] of {} (accepted: {})", pipeline.path.display(), names.join(", "))
+            }));
+        };
+        service::set_host(host)?;
+        let crossing = pipeline.crossing(host);
+        let arriving = pipeline.arriving(host);
+        #[cfg(feature = "link")]
+        let link = if crossing.is_empty() {
+            None
+        } else {
+            // Each boundary is a publish-subscribe service and the event service of the same name
+            // that wakes its subscribers; the link carries both, by name.
+            let allow = crossing
+                .iter()
+                .map(|b| service::service_name(instance, *b).map(|n| n.as_str().to_string()))
+                .collect::<Result<Vec<_>, _>>()?;
+            let config = reachline_wire::instance_config(instance)?;
+            let prefix = format!("reachline/{instance}");
+            let failed =
+                |e: reachline_link::LinkError| LaunchError::Host(format!("start the link of host {host}: {e}"));
+            let link = reachline_link::LinkThread::spawn(config, endpoints, prefix, allow).map_err(failed)?;
+            let watch = link.watch(&ready_prefix(instance)).map_err(failed)?;
+            Some((link, watch))
+        };
+        #[cfg(not(feature = "link"))]
+        if !crossing.is_empty() {
+            let _ = (endpoints, instance);
+            return Err(LaunchError::Host(format!(
+                "host {host}'s boundaries {} cross to another host, and this build has no link: build with --features link",
+                crossing.iter().map(|b| b.name()).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        Ok(HostRun {
+            name: host.to_string(),
+            others: pipeline.hosts.iter().filter(|h| h.name != host).map(|h| h.name.clone()).collect(),
+            ready_prefix: ready_prefix(instance),
+            crossing,
+            arriving,
+            #[cfg(feature = "link")]
+            link,
+            announced: false,
+            waited: Duration::ZERO,
+            lost: 0,
+            resumed: 0,
+            ended: 0,
+        })
+    }
+
+    /// Waits until the link bridges every crossing boundary's publish-subscribe service and the
+    /// event service of each one read here (its stages' listeners), so what the other hosts send
+    /// from now on arrives.
+    fn wait_bridged(
+        &mut self,
+        instance: &str,
+        timeout: Duration,
+        interrupted: &dyn Fn() -> bool,
+    ) -> Result<(), LaunchError> {
+        #[cfg(feature = "link")]
+        if let Some((link, _)) = &self.link {
+            let start = Instant::now();
+            loop {
+                let c = link.counts();
+                let mut missing = Vec::new();
+                for b in &self.crossing {
+                    let name = service::service_name(instance, *b)?.as_str().to_string();
+                    if !c.bridges(&name, false) {
+                        missing.push(b.name().to_string());
+                    }
+                    if self.arriving.contains(b) && !c.bridges(&name, true) {
+                        missing.push(format!("{} (event)", b.name()));
+                    }
+                }
+                if missing.is_empty() {
+                    break;
+                }
+                if interrupted() || start.elapsed() >= timeout {
+                    return Err(LaunchError::Host(format!(
+                        "host {}: the link did not bridge {} within {} s",
+                        self.name,
+                        missing.join(", "),
+                        timeout.as_secs()
+                    )));
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            self.waited += start.elapsed();
+        }
+        let _ = (instance, timeout, interrupted);
+        Ok(())
+    }
+
+    /// Once the link bridges what crosses, tells the other hosts this one's stages are ready
+    /// (once). Declared on the link's session after its bridges' own declarations, the token
+    /// reaches a peer after them: a peer that sees it has this host's subscribers too.
+    pub(crate) fn announce_ready(&mut self, instance: &str, interrupted: &dyn Fn() -> bool) -> Result<(), LaunchError> {
+        if self.announced {
+            return Ok(());
+        }
+        self.wait_bridged(instance, BRIDGE_TIMEOUT, interrupted)?;
+        self.announced = true;
+        #[cfg(feature = "link")]
+        if let Some((link, _)) = &self.link {
+            let key = format!("{}/{}", self.ready_prefix, self.name);
+            link.announce(&key).map_err(|e| LaunchError::Host(format!("host {}: {e}", self.name)))?;
+        }
+        Ok(())
+    }
+
+    /// The other hosts whose stages are ready and still there.
+    fn ready_hosts(&self) -> Vec<String> {
+        #[cfg(feature = "link")]
+        if let Some((_, watch)) = &self.link {
+            let alive = watch.counts().alive;
+            return self
+                .others
+                .iter()
+                .filter(|h| alive.contains(&format!("{}/{h}", self.ready_prefix)))
+                .cloned()
+                .collect();
+        }
+        Vec::new()
+    }
+
+    /// Before a source starts: announces this host ready and waits until every other host is,
+    /// so no frame is published before the stages that read it on another host can.
+    pub(crate) fn wait_for_hosts_ready(
+        &mut self,
+        instance: &str,
+        timeout: Duration,
+        verbose: bool,
+        interrupted: &dyn Fn() -> bool,
+    ) -> Result<(), LaunchError> {
+        self.announce_ready(instance, interrupted)?;
+        if self.crossing.is_empty() {
+            return Ok(());
+        }
+        let start = Instant::now();
+        let mut said = false;
+        while self.ready_hosts().len() < self.others.len() {
+            if verbose && !said {
+                said = true;
+                eprintln!(
+                    "reachline run: host {}: waiting until hosts {} are ready",
+                    self.name,
+                    self.others.join(", ")
+                );
+            }
+            if interrupted() || start.elapsed() >= timeout {
+                return Err(LaunchError::Host(format!(
+                    "host {}: hosts {} did not say they were ready within {} s",
+                    self.name,
+                    self.others.join(", "),
+                    timeout.as_secs()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.waited += start.elapsed();
+        Ok(())
+    }
+
+    /// Counts another host that went away (its link's token went: the host, its launcher or the
+    /// network is gone) and one that came back; the stages here keep running either way.
+    pub(crate) fn watch(&mut self, verbose: bool) {
+        #[cfg(feature = "link")]
+        if let Some((_, watch)) = &self.link {
+            let seen = watch.counts();
+            if verbose && seen.lost > self.lost {
+                eprintln!("reachline run: host {}: another host went away; the stages here keep running", self.name);
+            }
+            if verbose && seen.resumed > self.resumed {
+                eprintln!("reachline run: host {}: a host that went away is back", self.name);
+            }
+            self.lost = seen.lost;
+            self.resumed = seen.resumed;
+            self.ended = seen.ended;
+        }
+        let _ = verbose;
+    }
+
+    /// Stops the link (its node goes, so the instance's files can be cleaned up); `finished`: the
+    /// run ended as planned, and the other hosts are told so before this one goes.
+    pub(crate) fn stop(&mut self, finished: bool) {
+        #[cfg(feature = "link")]
+        if let Some((link, _)) = self.link.take() {
+            if finished && self.announced {
+                let key = format!("{}/{}/{}", self.ready_prefix, self.name, reachline_link::ENDED);
+                // Best effort: a peer that misses it counts this host as lost, not as ended.
+                if link.announce(&key).is_ok() {
+                    std::thread::sleep(Duration::from_millis(50));
+                }
+            }
+            drop(link);
+        }
+        let _ = finished;
+    }
+
+    /// The summary's `host` part.
+    pub(crate) fn report(&self) -> HostLink {
+        let names = |v: &[BoundaryId]| v.iter().map(|b| b.name().to_string()).collect();
+        #[allow(unused_mut)]
+        let mut out = HostLink {
+            name: self.name.clone(),
+            crossing: names(&self.crossing),
+            arriving: names(&self.arriving),
+            waited_for_peers_s: self.waited.as_secs_f64(),
+            peers_lost: self.lost,
+            peers_resumed: self.resumed,
+            peers_ended: self.ended,
+            ..HostLink::default()
+        };
+        #[cfg(feature = "link")]
+        if let Some((l, _)) = &self.link {
+            use std::sync::atomic::Ordering::Relaxed;
+            let c = l.counts();
+            out.link_cycles = c.cycles.load(Relaxed);
+            out.link_discovery_errors = c.discovery_errors.load(Relaxed);
+            out.link_propagation_errors = c.propagation_errors.load(Relaxed);
+        }
+        out
+    }
+}
