@@ -259,3 +259,36 @@ fn run_refuses_a_duration_it_cannot_read_and_names_the_forms_it_takes() {
     let e = stderr(&out);
     assert!(e.contains("\"12x\"") && e.contains("500ms, 12s, 2m"), "{e}");
 }
+
+/// A split pipeline's refusals, before anything starts: a host the file does not name, `--host`
+/// on a file without hosts, a build without the link, and a bad host or clock offset in the
+/// environment the launcher hands its stages.
+#[test]
+fn a_bad_host_a_bad_clock_offset_and_a_missing_link_are_refused_by_name() {
+    let failed = |args: &[&str], env: &[(&str, &str)], says: &str| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_reachline"));
+        cmd.args(args).current_dir(repo());
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        let out = cmd.output().unwrap();
+        assert!(!out.status.success(), "{args:?} {env:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?} {env:?}: {err}");
+    };
+    failed(&["run", "pipelines/two_hosts.toml", "--host", "gpu", "--frames", "1"], &[], "accepted: camera, arm");
+    failed(&["run", "pipelines/default.toml", "--host", "arm", "--frames", "1"], &[], "names no [[host]]");
+    if cfg!(not(feature = "link")) {
+        failed(&["run", "pipelines/two_hosts.toml", "--host", "arm", "--frames", "1"], &[], "--features link");
+    }
+    failed(
+        &["validate", "pipelines/default.toml"],
+        &[("REACHLINE_CLOCK_OFFSET_NS", "soon")],
+        "REACHLINE_CLOCK_OFFSET_NS=\"soon\"",
+    );
+    failed(
+        &["run", "pipelines/default.toml", "--frames", "1", "--instance", "t-bad-host"],
+        &[("REACHLINE_HOST", "Not A Host")],
+        "REACHLINE_HOST=\"Not A Host\"",
+    );
+}

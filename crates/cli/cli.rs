@@ -655,6 +655,12 @@ fn calibrate(args: CalibrateArgs, diag: &mut impl Write) -> Result<ExitCode> {
 /// Runs the command line: one clear message on stderr and a non-zero exit on error.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Before the first stamp: a stage on one host of a split pipeline reads its reference host's
+    // clock (its launcher measured the offset and passed it down).
+    if let Err(e) = reachline_wire::clock_offset_from_env() {
+        eprintln!("reachline: error: {e}");
+        return ExitCode::FAILURE;
+    }
     match dispatch(cli) {
         Ok(code) => code,
         Err(e) => {

@@ -16,18 +16,50 @@ pub(crate) struct HostRun {
     crossing: Vec<BoundaryId>,
     arriving: Vec<BoundaryId>,
     others: Vec<String>,
+    #[cfg_attr(not(feature = "link"), allow(dead_code))]
     ready_prefix: String,
     #[cfg(feature = "link")]
     link: Option<(reachline_link::LinkThread, reachline_link::PeerWatch)>,
     announced: bool,
+    /// The host whose clock the stages read (the one that captures), and this one's offset to
+    /// it with the round trip it was measured over.
+    reference: Option<String>,
+    clock: Option<(i64, i64)>,
     waited: Duration,
     lost: u64,
     resumed: u64,
     ended: u64,
 }
 
+/// Refuses `--host HOST` before anything starts: a host the pipeline does not name, or boundaries
+/// that cross in a build without the link.
+pub(crate) fn check(pipeline: &Pipeline, host: &str) -> Result<(), LaunchError> {
+    if pipeline.host(host).is_none() {
+        let names: Vec<&str> = pipeline.hosts.iter().map(|h| h.name.as_str()).collect();
+        return Err(LaunchError::Host(if names.is_empty() {
+            format!("--host {host}: {} names no [[host]]", pipeline.path.display())
+        } else {
+            format!("--host {host}: not a [[host]] of {} (accepted: {})", pipeline.path.display(), names.join(", "))
+        }));
+    }
+    let crossing = pipeline.crossing(host);
+    if cfg!(not(feature = "link")) && !crossing.is_empty() {
+        return Err(LaunchError::Host(format!(
+            "host {host}'s boundaries {} cross to another host, and this build has no link: build with --features link",
+            crossing.iter().map(|b| b.name()).collect::<Vec<_>>().join(", ")
+        )));
+    }
+    Ok(())
+}
+
 /// How long a link may take to bridge the crossing boundaries once they exist.
 const BRIDGE_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// Where the reference host answers what its clock reads.
+#[cfg(feature = "link")]
+fn clock_key(instance: &str, host: &str) -> String {
+    format!("reachline/{instance}/clock/{host}")
+}
 
 /// Where each host's launcher says its stages are ready: `<prefix>/<host>`.
 fn ready_prefix(instance: &str) -> String {
@@ -39,17 +71,12 @@ impl HostRun {
     /// once the launcher holds every boundary's service, each crossing one with a publisher more
     /// for the link (it carries both ways), alike on every host.
     pub(crate) fn start(pipeline: &Pipeline, host: &str, instance: &str) -> Result<HostRun, LaunchError> {
-        let Some(endpoints) = pipeline.endpoints(host) else {
-            let names: Vec<&str> = pipeline.hosts.iter().map(|h| h.name.as_str()).collect();
-            return Err(LaunchError::Host(if names.is_empty() {
-                format!("--host {host}: {} names no [[host]]", pipeline.path.display())
-            } else {
-                format!("--host {host}: not a [[host]] of {} (accepted: {})", pipeline.path.display(), names.join(", "))
-            }));
-        };
+        check(pipeline, host)?;
+        let Some(endpoints) = pipeline.endpoints(host) else { unreachable!("check found the host") };
         service::set_host(host)?;
         let crossing = pipeline.crossing(host);
         let arriving = pipeline.arriving(host);
+        let reference = pipeline.stages.iter().find(|s| s.kind.is_source()).and_then(|s| s.host.clone());
         #[cfg(feature = "link")]
         let link = if crossing.is_empty() {
             None
@@ -66,16 +93,13 @@ impl HostRun {
                 |e: reachline_link::LinkError| LaunchError::Host(format!("start the link of host {host}: {e}"));
             let link = reachline_link::LinkThread::spawn(config, endpoints, prefix, allow).map_err(failed)?;
             let watch = link.watch(&ready_prefix(instance)).map_err(failed)?;
+            if reference.as_deref() == Some(host) {
+                link.serve_clock(&clock_key(instance, host), reachline_wire::raw_monotonic_ns).map_err(failed)?;
+            }
             Some((link, watch))
         };
         #[cfg(not(feature = "link"))]
-        if !crossing.is_empty() {
-            let _ = (endpoints, instance);
-            return Err(LaunchError::Host(format!(
-                "host {host}'s boundaries {} cross to another host, and this build has no link: build with --features link",
-                crossing.iter().map(|b| b.name()).collect::<Vec<_>>().join(", ")
-            )));
-        }
+        let _ = (endpoints, instance);
         Ok(HostRun {
             name: host.to_string(),
             others: pipeline.hosts.iter().filter(|h| h.name != host).map(|h| h.name.clone()).collect(),
@@ -85,6 +109,8 @@ impl HostRun {
             #[cfg(feature = "link")]
             link,
             announced: false,
+            reference: reference.clone(),
+            clock: None,
             waited: Duration::ZERO,
             lost: 0,
             resumed: 0,
@@ -133,6 +159,50 @@ impl HostRun {
         }
         let _ = (instance, timeout, interrupted);
         Ok(())
+    }
+
+    /// On a host that does not capture: measures the offset to the capturing host's clock and
+    /// makes it this process's, so every stamp here reads that host's clock; returns it for the
+    /// stages ([`reachline_wire::CLOCK_OFFSET_ENV`]). Waits for that host to answer.
+    pub(crate) fn read_reference_clock(
+        &mut self,
+        instance: &str,
+        timeout: Duration,
+        verbose: bool,
+        interrupted: &dyn Fn() -> bool,
+    ) -> Result<Option<i64>, LaunchError> {
+        #[cfg(feature = "link")]
+        if let (Some((link, _)), Some(reference)) = (&self.link, &self.reference)
+            && reference != &self.name
+        {
+            let key = clock_key(instance, reference);
+            let start = Instant::now();
+            if verbose {
+                eprintln!("reachline run: host {}: reading host {reference}'s clock", self.name);
+            }
+            let measured = loop {
+                let best = link
+                    .clock_offset(&key, reachline_wire::raw_monotonic_ns, 16, Duration::from_millis(500))
+                    .map_err(|e| LaunchError::Host(format!("host {}: {e}", self.name)))?;
+                if let Some(b) = best {
+                    break b;
+                }
+                if interrupted() || start.elapsed() >= timeout {
+                    return Err(LaunchError::Host(format!(
+                        "host {}: host {reference} did not say what its clock reads within {} s; is its `reachline run \
+                         --host {reference}` running, and its address reachable?",
+                        self.name,
+                        timeout.as_secs()
+                    )));
+                }
+            };
+            reachline_wire::set_clock_offset(measured.offset_ns).map_err(LaunchError::Host)?;
+            self.clock = Some((measured.offset_ns, measured.round_trip_ns));
+            self.waited += start.elapsed();
+            return Ok(Some(measured.offset_ns));
+        }
+        let _ = (instance, timeout, verbose, interrupted);
+        Ok(None)
     }
 
     /// Once the link bridges what crosses, tells the other hosts this one's stages are ready
@@ -253,6 +323,9 @@ impl HostRun {
             peers_lost: self.lost,
             peers_resumed: self.resumed,
             peers_ended: self.ended,
+            clock_reference: self.reference.clone(),
+            clock_offset_ns: self.clock.map(|c| c.0),
+            clock_round_trip_ns: self.clock.map(|c| c.1),
             ..HostLink::default()
         };
         #[cfg(feature = "link")]

@@ -125,6 +125,8 @@ struct Launch<'a> {
     tx: mpsc::Sender<Line>,
     /// The launcher's own node, which creates each incarnation's traffic blackboard.
     node: Node<ipc::Service>,
+    /// On a host that does not capture: the offset to the capturing host's clock, for the stages.
+    clock_offset: Option<i64>,
 }
 
 /// The first restart waits this long, each next one twice as long, up to [`MAX_BACKOFF`].
@@ -209,6 +211,9 @@ fn spawn(
     if let Some(h) = &options.host {
         command.env(service::HOST_ENV, h);
     }
+    if let Some(offset) = l.clock_offset {
+        command.env(reachline_wire::CLOCK_OFFSET_ENV, offset.to_string());
+    }
     // 0 tells the stage to run until a signal rather than fall back to the pipeline's `frames`.
     command.arg("--frames").arg(l.frames.unwrap_or(0).to_string());
     if options.trace {
@@ -263,6 +268,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     let instance = options.instance.clone().unwrap_or_else(|| pipeline.instance.clone());
     service::validate_name("instance", &instance)?;
     if let Some(h) = &options.host {
+        crate::hosts::check(pipeline, h)?;
         service::set_host(h)?;
     }
     refuse_if_running(&instance)?;
@@ -312,8 +318,14 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
     // The link after the services: one started first could mirror a peer's service here, with
     // iceoryx2's default settings instead of the boundary's.
     let mut host = options.host.as_deref().map(|h| HostRun::start(whole, h, &instance)).transpose()?;
+    let clock_offset = match &mut host {
+        Some(h) => {
+            h.read_reference_clock(&instance, PEER_TIMEOUT, options.verbose, &SignalHandler::termination_requested)?
+        }
+        None => None,
+    };
     let mut outside = OutsideWatch::open(pipeline, &node, &instance)?;
-    let launch = Launch { pipeline, options, instance: &instance, frames, tx, node };
+    let launch = Launch { pipeline, options, instance: &instance, frames, tx, node, clock_offset };
     let mut running: Vec<Running> = Vec::new();
     let order: Vec<&Process> = pipeline
         .processes

@@ -26,7 +26,7 @@ mod session;
 pub use carrier::{ZenohCarrier, ZenohChannel};
 pub use endpoints::Endpoints;
 #[cfg(feature = "zenoh")]
-pub use run::{ENDED, LinkCounts, LinkThread, PeerCounts, PeerWatch};
+pub use run::{ClockOffset, ENDED, LinkCounts, LinkThread, PeerCounts, PeerWatch};
 #[cfg(feature = "zenoh")]
 pub use session::open_session;
 

@@ -35,6 +35,15 @@ impl LinkCounts {
     }
 }
 
+/// Another host's clock against this one's ([`LinkThread::clock_offset`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClockOffset {
+    /// What to add to this host's clock to read the other's.
+    pub offset_ns: i64,
+    /// The round trip of the query it came from: the offset is right to within half of it.
+    pub round_trip_ns: i64,
+}
+
 /// What a [`PeerWatch`] saw.
 #[derive(Debug, Default, Clone)]
 pub struct PeerCounts {
@@ -73,6 +82,7 @@ impl PeerWatch {
 pub struct LinkThread {
     session: zenoh::Session,
     tokens: std::sync::Mutex<Vec<zenoh::liveliness::LivelinessToken>>,
+    queryables: std::sync::Mutex<Vec<zenoh::query::Queryable<()>>>,
     stop: Arc<AtomicBool>,
     counts: Arc<LinkCounts>,
     thread: Option<JoinHandle<()>>,
@@ -150,7 +160,14 @@ impl LinkThread {
                 .map_err(|e| LinkError::Node(format!("spawn the link thread: {e}")))?
         };
         match started.recv() {
-            Ok(Ok(())) => Ok(LinkThread { session, tokens: Default::default(), stop, counts, thread: Some(thread) }),
+            Ok(Ok(())) => Ok(LinkThread {
+                session,
+                tokens: Default::default(),
+                queryables: Default::default(),
+                stop,
+                counts,
+                thread: Some(thread),
+            }),
             Ok(Err(e)) => Err(e),
             Err(_) => Err(LinkError::Node("the link thread ended before it started".into())),
         }
@@ -167,6 +184,57 @@ impl LinkThread {
             .map_err(|e| LinkError::Zenoh(format!("declare {key}: {e}")))?;
         self.tokens.lock().unwrap_or_else(|e| e.into_inner()).push(token);
         Ok(())
+    }
+
+    /// Answers clock queries on `key` with `now()` (ns, i64 little-endian) while the link runs:
+    /// how the host whose clock a split pipeline reads lets the others measure their offset.
+    pub fn serve_clock(&self, key: &str, now: fn() -> i64) -> Result<(), LinkError> {
+        let reply_key = key.to_string();
+        let queryable = self
+            .session
+            .declare_queryable(key)
+            .callback(move |query| {
+                let _ = query.reply(reply_key.as_str(), now().to_le_bytes().to_vec()).wait();
+            })
+            .wait()
+            .map_err(|e| LinkError::Zenoh(format!("serve the clock on {key}: {e}")))?;
+        self.queryables.lock().unwrap_or_else(|e| e.into_inner()).push(queryable);
+        Ok(())
+    }
+
+    /// The offset from `now()` to the clock served on `key` ([`LinkThread::serve_clock`]), and
+    /// the round trip it was measured over (its uncertainty is at most half of it): the best of
+    /// `rounds` queries, each waiting at most `wait`. `None` when no answer came.
+    pub fn clock_offset(
+        &self,
+        key: &str,
+        now: fn() -> i64,
+        rounds: usize,
+        wait: Duration,
+    ) -> Result<Option<ClockOffset>, LinkError> {
+        let mut best: Option<ClockOffset> = None;
+        for _ in 0..rounds {
+            let t0 = now();
+            let replies = self
+                .session
+                .get(key)
+                .timeout(wait)
+                .wait()
+                .map_err(|e| LinkError::Zenoh(format!("ask {key} the time: {e}")))?;
+            let Ok(reply) = replies.recv() else { continue };
+            let t2 = now();
+            let Ok(sample) = reply.result() else { continue };
+            let bytes = sample.payload().to_bytes();
+            let Ok(stamp) = <[u8; 8]>::try_from(&bytes[..]) else {
+                return Err(LinkError::Zenoh(format!("{key} answered {} bytes, not an i64 of ns", bytes.len())));
+            };
+            let t1 = i64::from_le_bytes(stamp);
+            let here = ClockOffset { offset_ns: t1 - (t0 + (t2 - t0) / 2), round_trip_ns: t2 - t0 };
+            if best.is_none_or(|b| here.round_trip_ns < b.round_trip_ns) {
+                best = Some(here);
+            }
+        }
+        Ok(best)
     }
 
     /// Follows the peers' tokens under `prefix` ([`LinkThread::announce`]): which are alive now,

@@ -157,14 +157,53 @@ fn messages_and_frames_cross_two_domains_only_where_allowed_and_the_link_resumes
     });
 }
 
-/// One-way latency of a 64 B message and a 640x480 RGB frame, within one domain and across the
-/// link, p50 and p99 over 300 samples 10 ms apart (a record, not a check: run with
+/// A 1.5 MB frame: 1024x512 RGB.
+const BIG_FRAME_BYTES: usize = 1024 * 512 * 3;
+
+/// Warm-up samples, then measured ones, 10 ms apart.
+const WARM_UP: usize = 30;
+const SAMPLES: usize = 300;
+
+/// p50 and p99 of one-way latencies, us.
+fn quantiles(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    (q(0.5), q(0.99))
+}
+
+/// One-way latency of one path: `send(t)` sends a sample stamped `t` (ns on `clock`), `receive`
+/// returns the stamp of a sample that arrived. One sample in flight at a time, the receiver
+/// polling; the first [`WARM_UP`] are not counted.
+fn one_way(clock: Instant, mut send: impl FnMut(u64), mut receive: impl FnMut() -> Option<u64>) -> (f64, f64) {
+    let now_ns = || clock.elapsed().as_nanos() as u64;
+    let mut lat = Vec::new();
+    for i in 0..WARM_UP + SAMPLES {
+        send(now_ns());
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(2) {
+            if let Some(stamp) = receive() {
+                if i >= WARM_UP {
+                    lat.push((now_ns() - stamp) as f64 / 1e3);
+                }
+                break;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(lat.len() > SAMPLES * 9 / 10, "most samples arrived: {} of {SAMPLES}", lat.len());
+    quantiles(lat)
+}
+
+/// One-way latency of a 64 B message and a 1.5 MB frame: within one iceoryx2 domain, across the
+/// link, and over zenoh alone (two sessions on 127.0.0.1, put and subscribe with the carrier's
+/// settings), each path and size measured on its own, p50 and p99 over 300 samples 10 ms apart
+/// (a record, not a check: run with
 /// `cargo test --release -p reachline-link --features zenoh --test two_domains -- --ignored --nocapture`).
 #[test]
 #[ignore = "a measurement: run it by name"]
-fn record_the_hop_latency_within_a_domain_and_across_the_link() {
+fn record_the_hop_latency_within_a_domain_across_the_link_and_over_zenoh_alone() {
+    use iceoryx2::service::Service;
     let clock = Instant::now();
-    let now_ns = || clock.elapsed().as_nanos() as u64;
     let (a, b) = (domain("la"), domain("lb"));
     let prefix = format!("reachline/link-hop/{}", std::process::id());
     let names = ["reachline/h/small", "reachline/h/frame"];
@@ -181,7 +220,7 @@ fn record_the_hop_latency_within_a_domain_and_across_the_link() {
         LinkThread::spawn(b.clone(), Endpoints { listen: vec![port_b], connect: vec![port_a] }, prefix, allow).unwrap();
     let (node_a, node_b) = (node(&a), node(&b));
     let name = |n: &str| ServiceName::new(n).unwrap();
-    let small_a = node_a.service_builder(&name(names[0])).publish_subscribe::<Header>().open_or_create().unwrap();
+    let small_a = node_a.service_builder(&name(names[0])).publish_subscribe::<Message>().open_or_create().unwrap();
     let frame_a = node_a
         .service_builder(&name(names[1]))
         .publish_subscribe::<[u8]>()
@@ -189,59 +228,101 @@ fn record_the_hop_latency_within_a_domain_and_across_the_link() {
         .open_or_create()
         .unwrap();
     let small_pub = small_a.publisher_builder().create().unwrap();
-    let frame_pub = frame_a.publisher_builder().initial_max_slice_len(FRAME_BYTES).create().unwrap();
+    let frame_pub = frame_a.publisher_builder().initial_max_slice_len(BIG_FRAME_BYTES).create().unwrap();
     let local_small = small_a.subscriber_builder().create().unwrap();
     let local_frame = frame_a.subscriber_builder().create().unwrap();
-    use iceoryx2::service::Service;
     let exists = |n: &str| {
         ipc::Service::does_exist(&name(n), &b, iceoryx2::service::messaging_pattern::MessagingPattern::PublishSubscribe)
             .unwrap()
     };
     until("mirrored", || (exists(names[0]) && exists(names[1])).then_some(()));
-    let small_b = node_b.service_builder(&name(names[0])).publish_subscribe::<Header>().open().unwrap();
+    let small_b = node_b.service_builder(&name(names[0])).publish_subscribe::<Message>().open().unwrap();
     let frame_b =
         node_b.service_builder(&name(names[1])).publish_subscribe::<[u8]>().user_header::<Header>().open().unwrap();
     let far_small = small_b.subscriber_builder().create().unwrap();
     let far_frame = frame_b.subscriber_builder().create().unwrap();
-    let frame = vec![7u8; FRAME_BYTES];
-    let mut lat: [Vec<f64>; 4] = Default::default();
-    for i in 0..330u64 {
-        let sent = now_ns();
-        small_pub.send_copy(Header { seq: sent, width: 0, height: 0 }).unwrap();
-        let mut s = frame_pub.loan_slice_uninit(FRAME_BYTES).unwrap();
-        *s.user_header_mut() = Header { seq: sent, width: 640, height: 480 };
+    let frame = vec![7u8; BIG_FRAME_BYTES];
+    let send_small = |t: u64| small_pub.send_copy(Message { seq: t, values: [0.0; 7] }).map(|_| ()).unwrap();
+    let send_frame = |t: u64| {
+        let mut s = frame_pub.loan_slice_uninit(BIG_FRAME_BYTES).unwrap();
+        *s.user_header_mut() = Header { seq: t, width: 1024, height: 512 };
         s.write_from_slice(&frame).send().unwrap();
-        let mut got = [false; 4];
-        let start = Instant::now();
-        while got != [true; 4] && start.elapsed() < Duration::from_secs(1) {
-            if let Some(m) = local_small.receive().unwrap() {
-                lat[0].push((now_ns() - m.payload().seq) as f64 / 1e3);
-                got[0] = true;
-            }
-            if let Some(m) = local_frame.receive().unwrap() {
-                lat[1].push((now_ns() - m.user_header().seq) as f64 / 1e3);
-                got[1] = true;
-            }
-            if let Some(m) = far_small.receive().unwrap() {
-                if i >= 30 {
-                    lat[2].push((now_ns() - m.payload().seq) as f64 / 1e3);
-                }
-                got[2] = true;
-            }
-            if let Some(m) = far_frame.receive().unwrap() {
-                if i >= 30 {
-                    lat[3].push((now_ns() - m.user_header().seq) as f64 / 1e3);
-                }
-                got[3] = true;
-            }
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let cycles = |l: &LinkThread| l.counts().cycles.load(std::sync::atomic::Ordering::Relaxed);
-    println!("link cycles: A {} B {}", cycles(&_la), cycles(&_lb));
-    for (label, v) in ["local 64 B", "local 1.5 MB", "link 64 B", "link 1.5 MB"].iter().zip(lat.iter_mut()) {
-        v.sort_by(f64::total_cmp);
-        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-        println!("{label}: n {} p50 {:.1} us p99 {:.1} us", v.len(), q(0.5), q(0.99));
+    };
+    // Until the far side is bridged end to end, sends may go nowhere.
+    until("the link carries", || {
+        send_small(0);
+        std::thread::sleep(Duration::from_millis(20));
+        far_small.receive().unwrap().map(|_| ())
+    });
+    let drain = || {
+        while far_small.receive().unwrap().is_some() || far_frame.receive().unwrap().is_some() {}
+        while local_small.receive().unwrap().is_some() || local_frame.receive().unwrap().is_some() {}
+    };
+    let mut rows = Vec::new();
+    drain();
+    rows.push((
+        "iceoryx2, one domain",
+        "64 B",
+        one_way(clock, send_small, || local_small.receive().unwrap().map(|m| m.payload().seq)),
+    ));
+    drain();
+    rows.push((
+        "iceoryx2, one domain",
+        "1.5 MB",
+        one_way(clock, send_frame, || local_frame.receive().unwrap().map(|m| m.user_header().seq)),
+    ));
+    drain();
+    rows.push((
+        "iceoryx2 link over zenoh",
+        "64 B",
+        one_way(clock, send_small, || far_small.receive().unwrap().map(|m| m.payload().seq)),
+    ));
+    drain();
+    rows.push((
+        "iceoryx2 link over zenoh",
+        "1.5 MB",
+        one_way(clock, send_frame, || far_frame.receive().unwrap().map(|m| m.user_header().seq)),
+    ));
+
+    // zenoh alone: two peer sessions on 127.0.0.1, the carrier's publisher settings.
+    use zenoh::Wait;
+    let (port_c, port_d) = (free_port(), free_port());
+    let from = reachline_link::open_session(&Endpoints { listen: vec![port_c], connect: vec![port_d] }).unwrap();
+    let to = reachline_link::open_session(&Endpoints { listen: vec![port_d], connect: vec![port_c] }).unwrap();
+    let key = format!("reachline/zenoh-hop/{}", std::process::id());
+    let (tx, rx) = std::sync::mpsc::channel::<u64>();
+    let _sub = to
+        .declare_subscriber(key.clone())
+        .callback(move |sample| {
+            let bytes = sample.payload().to_bytes();
+            let _ = tx.send(u64::from_le_bytes(bytes[..8].try_into().unwrap()));
+        })
+        .wait()
+        .unwrap();
+    let publisher = from
+        .declare_publisher(key)
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .express(true)
+        .allowed_destination(zenoh::sample::Locality::Remote)
+        .wait()
+        .unwrap();
+    let put = |t: u64, len: usize| {
+        let mut bytes = vec![7u8; len];
+        bytes[..8].copy_from_slice(&t.to_le_bytes());
+        publisher.put(bytes).wait().unwrap();
+    };
+    until("zenoh carries", || {
+        put(0, 64);
+        std::thread::sleep(Duration::from_millis(20));
+        rx.try_recv().ok().map(|_| ())
+    });
+    while rx.try_recv().is_ok() {}
+    rows.push(("zenoh alone", "64 B", one_way(clock, |t| put(t, 64), || rx.try_recv().ok())));
+    while rx.try_recv().is_ok() {}
+    rows.push(("zenoh alone", "1.5 MB", one_way(clock, |t| put(t, BIG_FRAME_BYTES), || rx.try_recv().ok())));
+
+    println!("| path | size | p50 | p99 |\n|---|---|---|---|");
+    for (path, size, (p50, p99)) in rows {
+        println!("| {path} | {size} | {p50:.0} us | {p99:.0} us |");
     }
 }

@@ -83,9 +83,11 @@ pub struct Publish {
     truths: BTreeMap<u64, GroundTruth>,
     /// The wake-up's targets with their verdicts, for [`Stage::postprocess`].
     done: Vec<(Target, Verdict)>,
-    /// The detections with a verdict, per frame `seq`: bit `i` for detection index `i` (the
-    /// capacity is 128), the last [`WEIGHED_FRAMES`] frames.
-    weighed: BTreeMap<u64, u128>,
+    /// The detections with a verdict, per frame (capture time, `seq`): bit `i` for detection
+    /// index `i` (the capacity is 128), the last [`WEIGHED_FRAMES`] frames. The capture time
+    /// tells a copy from a camera that started over (another host's, come back), whose frame
+    /// numbers repeat.
+    weighed: BTreeMap<(i64, u64), u128>,
     /// What the next liveness announcement says, and when the last went out.
     alive: Liveness,
     last_alive_ns: i64,
@@ -120,10 +122,11 @@ impl Publish {
         reach.workspace.within_envelope_bounds(&reachline_frames::Point::new(p_A.x, p_A.y, p_A.z), 1e-9)
     }
 
-    /// Records that detection `index` of frame `seq` has its verdict; false if it already had.
-    fn first_verdict(&mut self, seq: u64, index: u32) -> bool {
+    /// Records that detection `index` of the frame captured at `capture_ns` as `seq` has its
+    /// verdict; false if it already had.
+    fn first_verdict(&mut self, capture_ns: i64, seq: u64, index: u32) -> bool {
         let bit = 1u128 << (index % 128);
-        let seen = self.weighed.entry(seq).or_default();
+        let seen = self.weighed.entry((capture_ns, seq)).or_default();
         let first = *seen & bit == 0;
         *seen |= bit;
         while self.weighed.len() > WEIGHED_FRAMES {
@@ -252,7 +255,7 @@ impl Stage for Publish {
             }
             // A detection gets one verdict: a second is a copy (a rogue, a replay), refused
             // whatever it says, so it is neither a second target nor a second latency sample.
-            if !self.first_verdict(out.header.seq, out.detection_index) {
+            if !self.first_verdict(out.header.capture_ns, out.header.seq, out.detection_index) {
                 stats.label(Group::Rejected, Refusal::Duplicate.as_str());
                 continue;
             }

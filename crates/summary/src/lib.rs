@@ -190,6 +190,13 @@ pub struct HostLink {
     pub peers_resumed: u64,
     /// Times another host ended its run and said so.
     pub peers_ended: u64,
+    /// The host whose clock every stamp of the run is on: the one that captures.
+    pub clock_reference: Option<String>,
+    /// On any other host: what its stages add to their `CLOCK_MONOTONIC` to read the
+    /// reference's, measured over the link before they started.
+    pub clock_offset_ns: Option<i64>,
+    /// The round trip that offset was measured over: it is right to within half of it.
+    pub clock_round_trip_ns: Option<i64>,
     /// The link's cycles, and those whose discovery or propagation failed (each retried).
     pub link_cycles: u64,
     /// Discovery cycles that failed.
@@ -561,6 +568,9 @@ mod tests {
                 peers_lost: 1,
                 peers_resumed: 1,
                 peers_ended: 1,
+                clock_reference: Some("camera".into()),
+                clock_offset_ns: Some(-1200),
+                clock_round_trip_ns: Some(90_000),
                 link_cycles: 20_000,
                 link_discovery_errors: 0,
                 link_propagation_errors: 0,

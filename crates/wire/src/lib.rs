@@ -96,7 +96,7 @@ mod trail;
 mod transport_error;
 mod truth;
 
-pub use clock::{monotonic_ns, unix_ns};
+pub use clock::{CLOCK_OFFSET_ENV, clock_offset_from_env, monotonic_ns, raw_monotonic_ns, set_clock_offset, unix_ns};
 pub use detection::{Detection, Detections};
 pub use error::WireError;
 pub use extrinsic::{Extrinsic, ExtrinsicSource};

@@ -26,7 +26,7 @@
 //! A pipeline split across computers (`[[host]]`, `reachline run --host NAME`) gives each host
 //! its own iceoryx2 domain: with a host set ([`set_host`], or [`HOST_ENV`] in the environment,
 //! which the launcher passes to its stages), the prefix is `iox2_rl_u<uid>_<instance>.<host>.`
-//! and the root `/tmp/reachline_iox2_u<uid>/host.<host>/`. On two computers that changes
+//! (instance and host short enough together for iceoryx2's socket paths). On two computers that changes
 //! nothing; on one (tests, trying a split out) the two hosts' stages cannot see each other
 //! through shared memory, and only the link carries what crosses.
 //!
@@ -155,19 +155,29 @@ pub fn host() -> Result<Option<&'static str>, TransportError> {
 pub fn instance_prefix(instance: &str) -> Result<String, TransportError> {
     validate_name("instance", instance)
         .map_err(|e| TransportError::new(format!("name the files of instance {instance:?}"), e))?;
-    Ok(match host()? {
-        None => format!("iox2_rl_u{}_{instance}_", user_id()?),
-        Some(h) => format!("iox2_rl_u{}_{instance}.{h}.", user_id()?),
-    })
+    let Some(h) = host()? else {
+        return Ok(format!("iox2_rl_u{}_{instance}_", user_id()?));
+    };
+    let prefix = format!("iox2_rl_u{}_{instance}.{h}.", user_id()?);
+    // An event listener is a Unix socket at `<root><prefix><u128 hash>.event`, and a socket's
+    // path holds at most 107 bytes: iceoryx2 fails to create it past that.
+    let path = root_dir()?.len() + prefix.len() + 39 + ".event".len();
+    if path > 107 {
+        return Err(TransportError::new(
+            format!("name the files of instance {instance:?} on host {h:?}"),
+            std::io::Error::other(format!(
+                "together they make iceoryx2's socket paths {path} bytes long, past the 107 a Unix socket allows: shorten \
+                 the instance or the host name"
+            )),
+        ));
+    }
+    Ok(prefix)
 }
 
-/// The iceoryx2 root directory of this user's pipelines: `/tmp/reachline_iox2_u<uid>/`, or
-/// `/tmp/reachline_iox2_u<uid>/host.<host>/` on a host ([`host`]).
+/// The iceoryx2 root directory of this user's pipelines: `/tmp/reachline_iox2_u<uid>/` (a host's
+/// domain differs by its prefix alone).
 pub fn root_dir() -> Result<String, TransportError> {
-    Ok(match host()? {
-        None => format!("/tmp/reachline_iox2_u{}/", user_id()?),
-        Some(h) => format!("/tmp/reachline_iox2_u{}/host.{h}/", user_id()?),
-    })
+    Ok(format!("/tmp/reachline_iox2_u{}/", user_id()?))
 }
 
 /// iceoryx2's global configuration with the file prefix of `instance` ([`instance_prefix`]).
