@@ -29,6 +29,10 @@ pub(crate) struct HostRun {
     lost: u64,
     resumed: u64,
     ended: u64,
+    /// When another host last said it ended, and whether this launcher then ended the arriving
+    /// streams itself.
+    ended_at: Option<Instant>,
+    ended_here: Vec<BoundaryId>,
 }
 
 /// Refuses `--host HOST` before anything starts: a host the pipeline does not name, or boundaries
@@ -51,6 +55,9 @@ pub(crate) fn check(pipeline: &Pipeline, host: &str) -> Result<(), LaunchError> 
     }
     Ok(())
 }
+
+/// How long after another host says it ended this one waits for the end of its streams.
+const END_GRACE: Duration = Duration::from_secs(3);
 
 /// How long a link may take to bridge the crossing boundaries once they exist.
 const BRIDGE_TIMEOUT: Duration = Duration::from_secs(20);
@@ -115,6 +122,8 @@ impl HostRun {
             lost: 0,
             resumed: 0,
             ended: 0,
+            ended_at: None,
+            ended_here: Vec::new(),
         })
     }
 
@@ -287,11 +296,44 @@ impl HostRun {
             if verbose && seen.resumed > self.resumed {
                 eprintln!("reachline run: host {}: a host that went away is back", self.name);
             }
+            if seen.ended > self.ended {
+                self.ended_at = Some(Instant::now());
+            }
             self.lost = seen.lost;
             self.resumed = seen.resumed;
             self.ended = seen.ended;
         }
         let _ = verbose;
+    }
+
+    /// Ends the arriving streams here, once [`END_GRACE`] after another host said it ended,
+    /// should its end of stream not have crossed (a notification the link did not carry before
+    /// that host's session closed): what it sent before saying so has crossed by then, since one
+    /// session delivers in order.
+    pub(crate) fn end_streams_after_peer(
+        &mut self,
+        node: &iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+        instance: &str,
+        verbose: bool,
+    ) {
+        use iceoryx2::prelude::EventId;
+        let due = self.ended_at.is_some_and(|t| t.elapsed() >= END_GRACE);
+        if !due || !self.ended_here.is_empty() || self.arriving.is_empty() {
+            return;
+        }
+        for &b in &self.arriving {
+            let notified = reachline_wire::open_event_service(node, instance, b).ok().and_then(|events| {
+                let notifier = events.notifier_builder().create().ok()?;
+                notifier.notify_with_custom_event_id(EventId::new(service::END_OF_STREAM)).ok()
+            });
+            match notified {
+                Some(_) => self.ended_here.push(b),
+                None => eprintln!("reachline run: host {}: cannot end {b} after its host ended", self.name),
+            }
+        }
+        if verbose {
+            eprintln!("reachline run: host {}: the other host ended; ended its streams here", self.name);
+        }
     }
 
     /// Stops the link (its node goes, so the instance's files can be cleaned up); `finished`: the
@@ -323,6 +365,7 @@ impl HostRun {
             peers_lost: self.lost,
             peers_resumed: self.resumed,
             peers_ended: self.ended,
+            streams_ended_here: names(&self.ended_here),
             clock_reference: self.reference.clone(),
             clock_offset_ns: self.clock.map(|c| c.0),
             clock_round_trip_ns: self.clock.map(|c| c.1),

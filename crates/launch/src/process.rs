@@ -419,6 +419,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions) -> Result<Summary, LaunchE
         }
         if let Some(h) = &mut host {
             h.watch(options.verbose);
+            h.end_streams_after_peer(&launch.node, &instance, options.verbose);
         }
         // A host without a source (its frames come from another) ends when its stages have.
         let ended = |r: &Running| r.exit.is_some();

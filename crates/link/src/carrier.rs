@@ -44,6 +44,42 @@ impl Shared {
     }
 }
 
+/// How a carrier orders a service's notifications after its samples, when a link asks it to
+/// ([`ZenohCarrier::events_after_samples`]). A subscriber woken by a notification whose sample
+/// has not crossed yet finds nothing and sleeps until the next one: so a cycle's notifications
+/// are sent after its samples, and an arriving notification is handed out only in a cycle after
+/// every frame that arrived before it.
+#[derive(Default)]
+struct Order {
+    defer: std::sync::atomic::AtomicBool,
+    /// Frames arrived, of any channel: each arriving frame's index.
+    arrivals: std::sync::atomic::AtomicU64,
+    /// Notifications that arrived before this index may be handed out.
+    released: std::sync::atomic::AtomicU64,
+    /// Notifications to send at the end of the cycle.
+    deferred: Mutex<Vec<(Arc<Publisher<'static>>, Vec<u8>)>>,
+}
+
+/// A link's hold on a carrier's ordering of notifications after samples.
+pub struct EventOrder(Arc<Order>);
+
+impl EventOrder {
+    /// Call before a cycle: the mark [`EventOrder::after_cycle`] takes.
+    pub fn before_cycle(&self) -> u64 {
+        self.0.arrivals.load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    /// Call after a cycle: sends its notifications, and releases those that arrived before it began.
+    pub fn after_cycle(&self, mark: u64) -> Result<(), LinkError> {
+        let deferred = std::mem::take(&mut *self.0.deferred.lock().unwrap_or_else(|e| e.into_inner()));
+        self.0.released.store(mark, std::sync::atomic::Ordering::Release);
+        for (publisher, bytes) in deferred {
+            publisher.put(bytes).wait().map_err(|e| LinkError::Zenoh(format!("send: {e}")))?;
+        }
+        Ok(())
+    }
+}
+
 /// A carrier over one zenoh session: a peer of every other carrier with the same key prefix
 /// that its session reaches.
 pub struct ZenohCarrier {
@@ -52,6 +88,7 @@ pub struct ZenohCarrier {
     peer: PeerId,
     shared: Arc<Mutex<Shared>>,
     tokens: BTreeMap<String, LivelinessToken>,
+    order: Arc<Order>,
     _offers: Subscriber<()>,
 }
 
@@ -93,7 +130,23 @@ impl ZenohCarrier {
             .callback(on_offer)
             .wait()
             .map_err(|e| LinkError::Zenoh(format!("subscribe to the offers: {e}")))?;
-        Ok(ZenohCarrier { session, prefix: prefix.to_string(), peer, shared, tokens: BTreeMap::new(), _offers: offers })
+        Ok(ZenohCarrier {
+            session,
+            prefix: prefix.to_string(),
+            peer,
+            shared,
+            tokens: BTreeMap::new(),
+            order: Arc::default(),
+            _offers: offers,
+        })
+    }
+
+    /// Orders every service's notifications after its samples, cycle by cycle, for a link that
+    /// calls the returned hold's [`EventOrder::before_cycle`] and [`EventOrder::after_cycle`]
+    /// around each propagation (without it, each frame is sent and handed out as it comes).
+    pub fn events_after_samples(&self) -> EventOrder {
+        self.order.defer.store(true, std::sync::atomic::Ordering::Release);
+        EventOrder(self.order.clone())
     }
 
     /// This carrier's peer id (its session's zenoh id).
@@ -197,12 +250,13 @@ impl Carrier for ZenohCarrier {
             .map_err(|e| LinkError::Zenoh(format!("publish {key}: {e}")))?;
         let queue = Arc::new(Mutex::new(VecDeque::new()));
         let on_frame = {
-            let (queue, shared) = (queue.clone(), self.shared.clone());
+            let (queue, shared, order) = (queue.clone(), self.shared.clone(), self.order.clone());
             move |sample: zenoh::sample::Sample| {
                 let bytes = sample.payload().to_bytes().into_owned();
+                let index = order.arrivals.fetch_add(1, std::sync::atomic::Ordering::AcqRel);
                 // The contract allows no loss, and zenoh's receive thread must not wait on the
                 // link: the queue is unbounded, and the link empties it on every propagation.
-                queue.lock().unwrap_or_else(|e| e.into_inner()).push_back(bytes);
+                queue.lock().unwrap_or_else(|e| e.into_inner()).push_back((index, bytes));
                 shared.lock().unwrap_or_else(|e| e.into_inner()).signal();
             }
         };
@@ -213,7 +267,14 @@ impl Carrier for ZenohCarrier {
             .callback(on_frame)
             .wait()
             .map_err(|e| LinkError::Zenoh(format!("subscribe {key}: {e}")))?;
-        Ok(ZenohChannel { publisher, queue, _subscriber: subscriber })
+        let event = matches!(descriptor.types, iceoryx2_link_backend::service_description::ServiceTypes::Event);
+        Ok(ZenohChannel {
+            publisher: Arc::new(publisher),
+            queue,
+            event,
+            order: self.order.clone(),
+            _subscriber: subscriber,
+        })
     }
 }
 
@@ -223,10 +284,17 @@ impl Reactive for ZenohCarrier {
     }
 }
 
+/// A channel's arrived frames, each with its arrival index ([`Order`]).
+type Arrived = Arc<Mutex<VecDeque<(u64, Vec<u8>)>>>;
+
 /// One service's frames, both ways.
 pub struct ZenohChannel {
-    publisher: Publisher<'static>,
-    queue: Arc<Mutex<VecDeque<Vec<u8>>>>,
+    publisher: Arc<Publisher<'static>>,
+    /// Arrived frames, each with its arrival index.
+    queue: Arrived,
+    /// An event service's channel: its notifications are ordered after samples ([`Order`]).
+    event: bool,
+    order: Arc<Order>,
     _subscriber: Subscriber<()>,
 }
 
@@ -234,12 +302,25 @@ impl Channel for ZenohChannel {
     type Error = LinkError;
 
     fn send(&mut self, frame: Frame<'_>) -> Result<(), LinkError> {
+        if self.event && self.order.defer.load(std::sync::atomic::Ordering::Acquire) {
+            let mut deferred = self.order.deferred.lock().unwrap_or_else(|e| e.into_inner());
+            deferred.push((self.publisher.clone(), frame.to_bytes().to_vec()));
+            return Ok(());
+        }
         self.publisher.put(frame.to_bytes()).wait().map_err(|e| LinkError::Zenoh(format!("send: {e}")))
     }
 
     fn receive<R>(&mut self, on_frame: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, LinkError> {
-        let next = self.queue.lock().unwrap_or_else(|e| e.into_inner()).pop_front();
-        Ok(next.map(|bytes| on_frame(&bytes)))
+        let mut queue = self.queue.lock().unwrap_or_else(|e| e.into_inner());
+        if self.event && self.order.defer.load(std::sync::atomic::Ordering::Acquire) {
+            let released = self.order.released.load(std::sync::atomic::Ordering::Acquire);
+            if queue.front().is_none_or(|(index, _)| *index >= released) {
+                return Ok(None);
+            }
+        }
+        let next = queue.pop_front();
+        drop(queue);
+        Ok(next.map(|(_, bytes)| on_frame(&bytes)))
     }
 }
 

@@ -23,7 +23,7 @@ mod run;
 mod session;
 
 #[cfg(feature = "zenoh")]
-pub use carrier::{ZenohCarrier, ZenohChannel};
+pub use carrier::{EventOrder, ZenohCarrier, ZenohChannel};
 pub use endpoints::Endpoints;
 #[cfg(feature = "zenoh")]
 pub use run::{ClockOffset, ENDED, LinkCounts, LinkThread, PeerCounts, PeerWatch};

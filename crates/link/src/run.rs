@@ -121,13 +121,14 @@ impl LinkThread {
                             .create::<ipc::Service>()
                             .map_err(|e| LinkError::Node(format!("{e:?}")))?;
                         let carrier = ZenohCarrier::new(session, &prefix)?;
+                        let order = carrier.events_after_samples();
                         let allowed = allow.clone();
                         let mut link = Link::new(node, Tunnel::new(carrier, &config))
                             .with_filter(move |name| allowed.iter().any(|a| a == name.as_str()));
                         let listener = link.listener().map_err(|e| LinkError::Node(format!("{e:?}")))?;
-                        Ok((link, listener))
+                        Ok((link, listener, order))
                     };
-                    let (mut link, listener) = match setup() {
+                    let (mut link, listener, order) = match setup() {
                         Ok(l) => {
                             let _ = ready.send(Ok(()));
                             l
@@ -139,6 +140,7 @@ impl LinkThread {
                     };
                     let mut discovered: Option<std::time::Instant> = None;
                     while !stop.load(Ordering::Relaxed) {
+                        let mark = order.before_cycle();
                         // Discovery lists the domain's services from the file system: milliseconds
                         // a cycle, so it runs every DISCOVER, not on every wake-up for a frame.
                         if discovered.is_none_or(|t| t.elapsed() >= DISCOVER) {
@@ -149,7 +151,8 @@ impl LinkThread {
                             *counts.bridged.lock().unwrap_or_else(|e| e.into_inner()) = bridged;
                             discovered = Some(std::time::Instant::now());
                         }
-                        if link.propagate().is_err() {
+                        let propagated = link.propagate();
+                        if propagated.is_err() || order.after_cycle(mark).is_err() {
                             counts.propagation_errors.fetch_add(1, Ordering::Relaxed);
                         }
                         counts.cycles.fetch_add(1, Ordering::Relaxed);

@@ -190,6 +190,9 @@ pub struct HostLink {
     pub peers_resumed: u64,
     /// Times another host ended its run and said so.
     pub peers_ended: u64,
+    /// The boundaries this host's launcher ended itself, 3 s after the host that publishes them
+    /// said it had ended and their own end had not crossed.
+    pub streams_ended_here: Vec<String>,
     /// The host whose clock every stamp of the run is on: the one that captures.
     pub clock_reference: Option<String>,
     /// On any other host: what its stages add to their `CLOCK_MONOTONIC` to read the
@@ -568,6 +571,7 @@ mod tests {
                 peers_lost: 1,
                 peers_resumed: 1,
                 peers_ended: 1,
+                streams_ended_here: vec!["frames".into()],
                 clock_reference: Some("camera".into()),
                 clock_offset_ns: Some(-1200),
                 clock_round_trip_ns: Some(90_000),
