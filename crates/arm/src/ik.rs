@@ -23,6 +23,9 @@ use crate::chain::{Chain, Joints, MAX_CHAIN_JOINTS};
 /// The largest change of any joint in one iteration, radians (or metres for a prismatic joint).
 pub const MAX_STEP_RAD: f64 = 0.4;
 
+/// Iterations over which [`IkOptions::creep_gain`] is measured.
+pub const CREEP_WINDOW: usize = 10;
+
 /// What the tool must do.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Goal {
@@ -55,6 +58,11 @@ pub struct IkOptions {
     pub rotation_weight_m: f64,
     /// Keep every joint within its limits (off only to ask whether the limits are why it fails).
     pub respect_limits: bool,
+    /// A seed whose error falls by less than this share over [`CREEP_WINDOW`] iterations is
+    /// abandoned (0: never). Damped least squares toward a point just beyond the arm's reach
+    /// keeps creeping toward the boundary by a fraction of a percent a step, and would spend
+    /// every iteration of every seed; near a solution it converges quadratically instead.
+    pub creep_gain: f64,
     /// Solutions the caller's test may refuse ([`solve_where`]) before the solver gives up: a
     /// target whose solutions all collide would otherwise cost every seed.
     pub max_refused: usize,
@@ -69,6 +77,7 @@ impl Default for IkOptions {
             angle_tolerance_rad: 1e-3,
             rotation_weight_m: 0.2,
             respect_limits: true,
+            creep_gain: 0.01,
             max_refused: 3,
         }
     }
@@ -102,6 +111,9 @@ pub struct Failure {
     pub iterations: usize,
     /// The first solution the caller's test refused ([`solve_where`]), if any converged.
     pub refused: Option<Solution>,
+    /// Whether a joint limit ever stopped a step. When none did, the search was the same as
+    /// without limits: solving again without them would retrace it.
+    pub limited: bool,
 }
 
 /// The error of pose `X` against `goal`: the weighted 6-vector (position, then rotation), the
@@ -206,6 +218,7 @@ pub fn solve_where(
     let mut iterations = 0;
     let mut refused = None;
     let mut refusals = 0;
+    let mut limited = false;
     let total = seeds.len() + options.random_seeds;
     for s in 0..total {
         if refusals >= options.max_refused.max(1) && refused.is_some() {
@@ -222,7 +235,8 @@ pub fn solve_where(
         }
         let mut last = f64::INFINITY;
         let mut stalled = 0;
-        for _ in 0..options.max_iterations {
+        let mut window = f64::INFINITY;
+        for it in 0..options.max_iterations {
             iterations += 1;
             let X = chain.tool_pose_and_jacobian(&q, &mut J);
             let (e, dp, da, free) = residual(&X, goal, a_T, w);
@@ -243,6 +257,12 @@ pub fn solve_where(
             stalled = if norm > 0.999 * last { stalled + 1 } else { 0 };
             if stalled >= 8 {
                 break;
+            }
+            if options.creep_gain > 0.0 && it % CREEP_WINDOW == 0 {
+                if norm > (1.0 - options.creep_gain) * window {
+                    break;
+                }
+                window = norm;
             }
             last = norm;
             // Weighted rows; for an approach, rotation about the tool's own axis is free, so
@@ -274,11 +294,13 @@ pub fn solve_where(
             for (k, v) in q.as_mut_slice().iter_mut().enumerate() {
                 *v += scale * dq[k];
                 if options.respect_limits {
-                    *v = v.clamp(limits[k].0, limits[k].1);
+                    let inside = v.clamp(limits[k].0, limits[k].1);
+                    limited |= inside != *v;
+                    *v = inside;
                 }
             }
         }
     }
     let (_, closest, dp, da) = best.unwrap_or((f64::INFINITY, Joints::zeros(n), f64::INFINITY, f64::INFINITY));
-    Err(Failure { closest, position_error_m: dp, angle_error_rad: da, seeds: total, iterations, refused })
+    Err(Failure { closest, position_error_m: dp, angle_error_rad: da, seeds: total, iterations, refused, limited })
 }

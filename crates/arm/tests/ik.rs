@@ -97,6 +97,42 @@ fn a_point_beyond_reach_fails_with_the_closest_configuration() {
 }
 
 #[test]
+fn a_search_pressed_against_a_limit_says_so() {
+    // Stretched toward a far point, the Panda's elbow (joint 4, at most -0.07 rad) stops at its
+    // limit; without limits nothing stops it.
+    let chain = panda();
+    let goal = Goal::Approach { position: Point3::new(2.0, 0.0, 0.5), axis: -Vector3::z_axis(), cone_rad: 0.2 };
+    let f = ik::solve(&chain, &Vector3::z_axis(), &goal, &[], &IkOptions::default()).unwrap_err();
+    assert!(f.limited, "{f:?}");
+    let free = IkOptions { respect_limits: false, ..IkOptions::default() };
+    let f = ik::solve(&chain, &Vector3::z_axis(), &goal, &[], &free).unwrap_err();
+    assert!(!f.limited, "{f:?}");
+}
+
+#[test]
+fn a_seed_creeping_toward_a_point_just_out_of_reach_is_given_up_early() {
+    // 2 cm beyond the farthest the UR5's tool gets from its base: damped least squares creeps
+    // toward the boundary a fraction of a percent a step.
+    let chain = ur5();
+    let X = chain.tool_pose(&reachline_arm::Joints::from_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    let p = Point3::from(X.translation.vector);
+    let farthest = reachline_arm::map::sampled_reach_m(&chain) / reachline_arm::map::REACH_MARGIN;
+    let out = Point3::from(p.coords.normalize() * (farthest + 0.02));
+    let axis = Unit::new_normalize(X.rotation * Vector3::z());
+    let goal = Goal::Approach { position: out, axis, cone_rad: 0.5 };
+    let seed = [reachline_arm::Joints::from_slice(&[0.1, -0.3, 0.6, 0.1, 0.1, 0.0])];
+    let run = |creep_gain| {
+        let o = IkOptions { random_seeds: 0, creep_gain, ..IkOptions::default() };
+        ik::solve(&chain, &Vector3::z_axis(), &goal, &seed, &o).unwrap_err()
+    };
+    let (all, early) = (run(0.0), run(0.01));
+    eprintln!("every iteration: {all:?}\ngiven up: {early:?}");
+    assert!(early.iterations < all.iterations, "{} >= {}", early.iterations, all.iterations);
+    // It stops near where the whole run ends: within a centimetre of the boundary's distance.
+    assert!((early.position_error_m - all.position_error_m).abs() < 0.01, "{early:?} against {all:?}");
+}
+
+#[test]
 fn the_cone_allows_a_tilt_and_no_more() {
     let chain = panda();
     let down = -Vector3::z_axis();

@@ -113,6 +113,8 @@ pub struct IkMiss {
     pub angle_error_rad: f64,
     /// The configuration that came closest (zero joints when the solver did not run).
     pub closest: Joints,
+    /// Whether a joint limit stopped any of the solver's steps.
+    pub limited: bool,
 }
 
 impl IkMiss {
@@ -123,6 +125,7 @@ impl IkMiss {
             position_error_m: f64::INFINITY,
             angle_error_rad: f64::INFINITY,
             closest: Joints::zeros(dof),
+            limited: false,
         }
     }
 }
@@ -240,6 +243,7 @@ impl Arm {
                 position_error_m: f.position_error_m,
                 angle_error_rad: f.angle_error_rad,
                 closest: f.closest,
+                limited: f.limited,
             };
             (miss, f.refused)
         })
@@ -266,7 +270,8 @@ impl Arm {
             }
             Err((miss, None)) => miss,
         };
-        if miss.decided_by != DecidedBy::Solver {
+        // A search no limit ever stopped is the same without limits, so they are not why.
+        if miss.decided_by != DecidedBy::Solver || !miss.limited {
             return ArmCheck::Miss(miss);
         }
         // Would the arm get there without its limits? Then the limits are why. From the closest

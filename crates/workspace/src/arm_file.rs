@@ -26,6 +26,7 @@
 //! random_seeds = 10
 //! position_tolerance_m = 1e-4
 //! angle_tolerance_deg = 0.06
+//! creep_gain = 0.01                 # a seed gaining under 1 % in 10 iterations is given up (0: off)
 //! ```
 //!
 //! Paths are relative to the workspace file. A workspace with `[arm]` needs `[approach]` (the
@@ -85,6 +86,7 @@ struct IkDoc {
     random_seeds: Option<usize>,
     position_tolerance_m: Option<f64>,
     angle_tolerance_deg: Option<f64>,
+    creep_gain: Option<f64>,
 }
 
 /// Reads `[arm]`; `path` is the workspace file and `dir` its directory.
@@ -146,6 +148,12 @@ pub(crate) fn load(doc: &ArmDoc, path: &Path, dir: &Path) -> Result<(Arm, PathBu
         }
         if let Some(t) = d.angle_tolerance_deg {
             ik.angle_tolerance_rad = ctx.positive("angle_tolerance_deg", t)?.to_radians();
+        }
+        if let Some(g) = d.creep_gain {
+            if !(g.is_finite() && (0.0..1.0).contains(&g)) {
+                return Err(ctx.err("creep_gain", format!("{g}: expected 0 (off) to below 1")));
+            }
+            ik.creep_gain = g;
         }
     }
     // The ball beyond which no IK is tried: sampled, grown by 5 % (the map's own reach).

@@ -160,3 +160,25 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_shipped_ur10_map_rules_out_no_point_the_arm_reaches() {
+    // The default pipeline's map: 5 cm voxels. Tool points of random configurations are
+    // reachable (with some axis); the map's O(1) rule-out must never refuse one.
+    let ws: Workspace<Base> =
+        file::load(&config().join("workspaces/mobile_ur10.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let arm = ws.arm().unwrap();
+    let map = arm.map().expect("mobile_ur10.toml names a map");
+    assert_eq!(map.grid().voxel_m, 0.05);
+    let chain = arm.chain();
+    let ruled_out = (0..20_000u64)
+        .map(|i| {
+            nalgebra::Point3::from(
+                chain.tool_pose(&reachline_arm::ik::random_configuration(chain, 70_000 + i)).translation.vector,
+            )
+        })
+        .filter(|p| map.lookup(p) == reachline_arm::map::MapAnswer::Unreachable)
+        .inspect(|p| eprintln!("ruled out: {p}"))
+        .count();
+    assert_eq!(ruled_out, 0, "the map rules out {ruled_out} of 20000 reachable tool points");
+}

@@ -8,13 +8,20 @@ use nalgebra::{Point3, Unit, Vector3};
 
 use super::{BuiltFor, CapabilityMap, Grid, MAX_DIRECTIONS, MapSpec, NO_SEED, fibonacci_directions};
 use crate::chain::{Chain, Joints};
-use crate::ik::{self, Goal};
+use crate::ik::{self, Goal, IkOptions};
 
 /// Random configurations whose tool distance from the base estimates the reach.
 pub const REACH_SAMPLES: u64 = 20_000;
 
 /// The sampled reach is grown by this factor: sampling only ever underestimates it.
 pub const REACH_MARGIN: f64 = 1.05;
+
+/// The position-only solve, which alone leaves a voxel empty, tries this many times the
+/// random seeds of each direction's solve.
+pub const EMPTY_SEEDS_FACTOR: usize = 4;
+
+/// Spacing of the voxels' random seed indices: room for every seed a voxel draws.
+const RANDOM_STRIDE: u64 = 1 << 16;
 
 /// Worker threads: the machine this targets has two cores.
 const THREADS: usize = 2;
@@ -150,7 +157,8 @@ fn solve_layer(
             let (done_row, rest) = row.split_at_mut(i * nd);
             let left = if i > 0 { &done_row[(i - 1) * nd..] } else { &[][..] };
             let up = &above[i * nd..(i + 1) * nd];
-            let (mask, seed) = solve_voxel(chain, spec, &c, directions, left, up, &mut rest[..nd]);
+            let key = grid.index([i, j, k]) as u64;
+            let (mask, seed) = solve_voxel(chain, spec, key, &c, directions, left, up, &mut rest[..nd]);
             layer.masks[i + nx * j] = mask;
             if let Some(q) = seed {
                 layer.seeds.push((i + nx * j, q));
@@ -165,9 +173,17 @@ fn solve_layer(
 /// Solves voxel centre `c` for every direction, from its neighbours' solutions `left` and `up`
 /// (one per direction each, or empty), writing its own into `out`; returns the mask and the
 /// seed to keep (the solution of the solved direction nearest `spec.seed_axis`).
+///
+/// The random seeds are drawn for this voxel (`key`), not the same few everywhere: a voxel left
+/// empty rules points out, and with the same seeds everywhere one unlucky pair would leave a
+/// whole region empty, each empty voxel denying its neighbours a seed (the UR10's 5 cm map had
+/// such holes, around points the arm reaches easily). The position-only solve, which alone
+/// decides that a voxel is empty, gets [`EMPTY_SEEDS_FACTOR`] times as many.
+#[allow(clippy::too_many_arguments)] // one voxel's inputs, called from one place
 fn solve_voxel(
     chain: &Chain,
     spec: &MapSpec,
+    key: u64,
     c: &Point3<f64>,
     directions: &[Unit<Vector3<f64>>],
     left: &[Option<Joints>],
@@ -175,9 +191,15 @@ fn solve_voxel(
     out: &mut [Option<Joints>],
 ) -> (u64, Option<Joints>) {
     let any = |s: &[Option<Joints>]| s.iter().flatten().next().copied();
-    let near: Vec<Joints> = [any(left), any(up)].into_iter().flatten().collect();
+    let random = |s: usize| ik::random_configuration(chain, key.wrapping_mul(RANDOM_STRIDE).wrapping_add(s as u64));
+    let own_random = IkOptions { random_seeds: 0, ..spec.ik };
+    let near: Vec<Joints> = [any(left), any(up)]
+        .into_iter()
+        .flatten()
+        .chain((0..EMPTY_SEEDS_FACTOR * spec.ik.random_seeds).map(random))
+        .collect();
     let anywhere = Goal::Approach { position: *c, axis: Vector3::z_axis(), cone_rad: std::f64::consts::PI };
-    let Ok(reached) = ik::solve(chain, &spec.a_T, &anywhere, &near, &spec.ik) else { return (0, None) };
+    let Ok(reached) = ik::solve(chain, &spec.a_T, &anywhere, &near, &own_random) else { return (0, None) };
     let mut mask = 0;
     for (d, axis) in directions.iter().enumerate() {
         let own = (0..d)
@@ -187,9 +209,13 @@ fn solve_voxel(
         let seeds: Vec<Joints> = [left.get(d).copied().flatten(), up.get(d).copied().flatten(), own, Some(reached.q)]
             .into_iter()
             .flatten()
+            .chain(
+                (0..spec.ik.random_seeds)
+                    .map(|s| random(EMPTY_SEEDS_FACTOR * spec.ik.random_seeds + d * spec.ik.random_seeds + s)),
+            )
             .collect();
         let goal = Goal::Approach { position: *c, axis: *axis, cone_rad: spec.cone_rad };
-        if let Ok(s) = ik::solve(chain, &spec.a_T, &goal, &seeds, &spec.ik) {
+        if let Ok(s) = ik::solve(chain, &spec.a_T, &goal, &seeds, &own_random) {
             mask |= 1 << d;
             out[d] = Some(s.q);
         }

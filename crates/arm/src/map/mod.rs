@@ -58,7 +58,9 @@ impl Default for MapSpec {
     /// from it, so random seeds are paid nearly only by samples that fail: on the Panda, 10
     /// seeds take three times as long (150 s against 50 s on two cores) to solve 5 % more
     /// (voxel, direction) pairs, nearly all at full stretch, where an inner neighbour already
-    /// keeps a point from being ruled out.
+    /// keeps a point from being ruled out. A seed creeping toward a solution is followed to the
+    /// end (`creep_gain` 0): the map is built once, and each voxel it misses can rule a
+    /// reachable point out.
     fn default() -> MapSpec {
         MapSpec {
             voxel_m: 0.05,
@@ -66,7 +68,7 @@ impl Default for MapSpec {
             cone_rad: cap_radius(32),
             a_T: Vector3::z_axis(),
             seed_axis: -Vector3::z_axis(),
-            ik: IkOptions { random_seeds: 2, ..IkOptions::default() },
+            ik: IkOptions { random_seeds: 2, creep_gain: 0.0, ..IkOptions::default() },
         }
     }
 }
