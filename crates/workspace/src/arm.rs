@@ -31,6 +31,8 @@ use crate::solid::{Geometry, Solid};
 /// Random seeds of the second, unlimited solve that asks whether the limits are why.
 const LIMIT_RETRY_SEEDS: usize = 3;
 
+const FRINGE_RANDOM_SEEDS: usize = 2;
+
 /// The arm a workspace's verdicts come from.
 pub struct Arm {
     /// The chain from the base link to the tool link.
@@ -226,18 +228,22 @@ impl Arm {
         }
         let mut own = [self.home; 2];
         let mut n = 1;
+        let mut options = self.ik;
         if let Some(map) = &self.map {
             match map.lookup(&p_B) {
                 MapAnswer::Unreachable => return Err((IkMiss::undecided(DecidedBy::Map, self.chain.dof()), None)),
-                MapAnswer::Try { seed, .. } => {
+                MapAnswer::Try { seed, fraction } => {
                     own = [seed, self.home];
                     n = 2;
+                    if fraction == 0.0 {
+                        options.random_seeds = options.random_seeds.min(FRINGE_RANDOM_SEEDS);
+                    }
                 }
             }
         }
         let seeds = if seeds.is_empty() { &own[..n] } else { seeds };
         let mut clear = |q: &Joints| self.touches(q, obstacles, zones).is_none();
-        ik::solve_where(&self.chain, &self.a_T, &self.goal(p_F, d_F), seeds, &self.ik, &mut clear).map_err(|f| {
+        ik::solve_where(&self.chain, &self.a_T, &self.goal(p_F, d_F), seeds, &options, &mut clear).map_err(|f| {
             let miss = IkMiss {
                 decided_by: DecidedBy::Solver,
                 position_error_m: f.position_error_m,
