@@ -2,7 +2,7 @@
 
 mod support;
 
-use support::{csv_cells, reachline, scratch, stderr, stdout};
+use support::{csv_cells, reachline, repo, scratch, stderr, stdout};
 
 const TABLE_TOP: &str = "config/workspaces/table_top_arm.toml";
 const MOBILE: &str = "config/workspaces/mobile_manipulator.toml";
@@ -183,4 +183,44 @@ fn a_bad_workspace_is_refused_naming_the_file_and_key() {
 fn needs_input_or_plot() {
     let out = reachline(&["reach", "--workspace", TABLE_TOP]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}
+
+#[test]
+fn reach_map_builds_a_map_that_loads_and_logs_progress_a_line_at_a_time() {
+    // The Panda cell with a 0.5 m map, so a debug build makes it in moments.
+    let dir = scratch("reach_map");
+    let cell = std::fs::read_to_string(repo().join("config/workspaces/table_top_panda.toml")).unwrap();
+    let root = repo().join("config");
+    let cell = cell
+        .replace("\"../robots/", &format!("\"{}/robots/", root.display()))
+        .replace("\"meshes/", &format!("\"{}/workspaces/meshes/", root.display()))
+        .replace("file = \"maps/panda.reachmap\"", "file = \"coarse.reachmap\"")
+        .replace("voxel_m = 0.1", "voxel_m = 0.5");
+    let ws = dir.join("panda.toml");
+    std::fs::write(&ws, cell).unwrap();
+    let points = dir.join("points.csv");
+    std::fs::write(&points, "x,y,z\n0.5,0.0,0.3\n").unwrap();
+    let (ws, points) = (ws.to_str().unwrap(), points.to_str().unwrap());
+
+    // Without its map the workspace is refused, saying how to build it.
+    let out = reachline(&["reach", "--workspace", ws, "--input", points]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("reachline reach-map --workspace"), "{}", stderr(&out));
+
+    let out = reachline(&["reach-map", "--workspace", ws]);
+    let err = stderr(&out);
+    assert!(out.status.success(), "{err}");
+    // Not a terminal: no carriage returns, a line per tenth, the last one at the total.
+    assert!(!err.contains('\r'), "{err:?}");
+    let progress: Vec<&str> = err.lines().filter(|l| l.starts_with("reach-map: [")).collect();
+    assert!((2..=11).contains(&progress.len()), "{err}");
+    let last = progress.last().unwrap();
+    let counts = last.split("] ").nth(1).unwrap().split(' ').next().unwrap();
+    let (done, total) = counts.split_once('/').unwrap();
+    assert_eq!(done, total, "{last}");
+    assert!(err.contains("coarse.reachmap: ") && err.contains(" voxels of 0.5 m"), "{err}");
+
+    let out = reachline(&["reach", "--workspace", ws, "--input", points]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(csv_cells(&stdout(&out)).len(), 2, "{}", stdout(&out));
 }

@@ -390,7 +390,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Reach(args) => reach(args, &mut diag),
-        Command::ReachMap { workspace, out } => reach_map(&workspace, out.as_deref(), &mut diag),
+        Command::ReachMap { workspace, out } => {
+            use std::io::IsTerminal;
+            let bar = io::stderr().is_terminal();
+            reach_map(&workspace, out.as_deref(), bar, &mut diag)
+        }
         Command::Run { pipeline, frames, duration, out, instance, quiet, trace, host } => {
             let duration = duration.map(|d| d.0);
             let args = commands::pipeline::RunArgs { frames, duration, out, instance, quiet, trace, host };
@@ -478,7 +482,9 @@ fn reach(args: ReachArgs, diag: &mut impl Write) -> Result<ExitCode> {
     Ok(code)
 }
 
-fn reach_map(workspace: &Path, out: Option<&Path>, diag: &mut impl Write) -> Result<ExitCode> {
+/// Builds the workspace's map. `bar`: progress as one line redrawn in place (a terminal);
+/// otherwise a line of its own every 10 % (a log).
+fn reach_map(workspace: &Path, out: Option<&Path>, bar: bool, diag: &mut impl Write) -> Result<ExitCode> {
     let ws = reachline_workspace::file::load_without_map::<reachline_frames::Base>(workspace)?;
     let arm = ws.arm().with_context(|| format!("{}: no [arm]: a capability map is of an arm", workspace.display()))?;
     let plan = arm.map_plan().with_context(|| {
@@ -487,26 +493,33 @@ fn reach_map(workspace: &Path, out: Option<&Path>, diag: &mut impl Write) -> Res
     let file = out.unwrap_or(&plan.file);
     let started = std::time::Instant::now();
     let mut last = std::time::Instant::now();
+    let mut tenths_written = 0;
     let mut progress = |done: usize, total: usize| {
-        // One line, rewritten at most a few times a second, with the time left at the rate so far.
-        if done < total && last.elapsed().as_millis() < 250 {
+        // With the time left at the rate so far: on a terminal one line, rewritten at most a few
+        // times a second; in a log a line at each tenth.
+        let tenths = 10 * done / total.max(1);
+        if bar && done < total && last.elapsed().as_millis() < 250 || !bar && tenths <= tenths_written {
             return;
         }
         last = std::time::Instant::now();
+        tenths_written = tenths;
         let t = started.elapsed().as_secs_f64();
         let left = if done > 0 { t * (total - done) as f64 / done as f64 } else { 0.0 };
         let width = 30;
         let filled = width * done / total.max(1);
+        let (start, end) = if bar { ("\r", " ") } else { ("", "\n") };
         let _ = write!(
             diag,
-            "\rreach-map: [{}{}] {done}/{total} voxels, {t:.0} s, about {left:.0} s left ",
+            "{start}reach-map: [{}{}] {done}/{total} voxels, {t:.0} s, about {left:.0} s left{end}",
             "#".repeat(filled),
             " ".repeat(width - filled)
         );
         let _ = diag.flush();
     };
     let map = reachline_arm::map::CapabilityMap::build(arm.chain(), &plan.spec, &mut progress);
-    writeln!(diag)?;
+    if bar {
+        writeln!(diag)?;
+    }
     if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }

@@ -79,7 +79,10 @@ impl HostRun {
     /// for the link (it carries both ways), alike on every host.
     pub(crate) fn start(pipeline: &Pipeline, host: &str, instance: &str) -> Result<HostRun, LaunchError> {
         check(pipeline, host)?;
-        let Some(endpoints) = pipeline.endpoints(host) else { unreachable!("check found the host") };
+        // `check` refused a host the file does not name; this says so again rather than panic.
+        let endpoints = pipeline.endpoints(host).ok_or_else(|| {
+            LaunchError::Host(format!("--host {host}: not a [[host]] of {}", pipeline.path.display()))
+        })?;
         service::set_host(host)?;
         let crossing = pipeline.crossing(host);
         let arriving = pipeline.arriving(host);
