@@ -31,6 +31,9 @@ use crate::solid::{Geometry, Solid};
 /// Random seeds of the second, unlimited solve that asks whether the limits are why.
 const LIMIT_RETRY_SEEDS: usize = 3;
 
+/// Random seeds for a target at the workspace's fringe: its voxel has no solution in the map,
+/// only a neighbour's. Most such targets are just beyond reach, where every seed fails at full
+/// cost, and the neighbour's seed is the start most likely to converge (docs/arm.md).
 const FRINGE_RANDOM_SEEDS: usize = 2;
 
 /// The arm a workspace's verdicts come from.
