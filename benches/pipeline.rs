@@ -240,9 +240,10 @@ fn replay(recording: &Path, pipeline: &Path, out: &Path, rate_hz: f64, subscribe
 }
 
 /// The run's latency distributions from publish's report, to pool over rounds: ingest's send to
-/// publish's send, and each hop into `HOPS`.
+/// publish's send, the stages' work summed along the same path, and each hop into `HOPS`.
 struct Latencies {
     pipeline: Distribution,
+    work: Distribution,
     hops: [Distribution; 4],
 }
 
@@ -256,18 +257,23 @@ impl Latencies {
             Distribution::from_json(&report["samples"][name]["distribution"])
                 .unwrap_or_else(|e| panic!("{path}: {name}: {e}"))
         };
-        Latencies { pipeline: series("pipeline_us"), hops: HOPS.map(|st| series(&format!("transit_us.{st}"))) }
+        Latencies {
+            pipeline: series("pipeline_us"),
+            work: series("pipeline_work_us"),
+            hops: HOPS.map(|st| series(&format!("transit_us.{st}"))),
+        }
     }
 
     fn merge(&mut self, other: &Latencies) {
         self.pipeline.merge(&other.pipeline);
+        self.work.merge(&other.work);
         for (a, b) in self.hops.iter_mut().zip(&other.hops) {
             a.merge(b);
         }
     }
 
-    /// The pooled figures: pipeline p50 and p99 with the p99's rank interval, each hop's p99, and
-    /// the pipeline's tail, `[share of targets slower, µs]` from a half down to one target in
+    /// The pooled figures: pipeline p50 and p99 with the p99's rank interval, the work's p50 and
+    /// p99, each hop's p99, and the pipeline's tail, `[share of targets slower, µs]` from a half down to one target in
     /// ten steps a decade, then the slowest (share 0).
     fn figures(&self) -> Value {
         let q = |d: &Distribution, q: f64| json!(d.quantile(q));
@@ -286,6 +292,7 @@ impl Latencies {
                 "n": self.pipeline.len(), "p50": q(&self.pipeline, 0.5), "p99": q(&self.pipeline, 0.99),
                 "p99_interval": interval, "tail": tail,
             },
+            "pipeline_work_us": { "p50": q(&self.work, 0.5), "p99": q(&self.work, 0.99) },
             "hops": hops,
         })
     }
@@ -345,7 +352,7 @@ fn figures(s: &Value) -> Value {
     json!({
         "frames": s["frames_captured"], "processed": s["frames_processed"], "detections": s["detections"],
         "targets": s["targets_published"], "sustained": sustained(s),
-        "pipeline_us": lat["pipeline"],
+        "pipeline_us": lat["pipeline"], "pipeline_work_us": lat["pipeline_work"],
         "hops": { "detect": hop("detect"), "backproject": hop("backproject"), "reach": hop("reach"), "publish": hop("publish") },
         "cpu_us_per_frame": { "stages": cpu, "pipeline": pipeline_cpu / frames * 1e6 },
         "subscribers": subscribers,

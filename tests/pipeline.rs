@@ -87,6 +87,10 @@ fn the_default_pipeline_places_targets_at_the_true_points_and_shuts_down_cleanly
     assert!(f(&acc["p90"]) < 0.02, "p90 world error {} m", acc["p90"]);
     let e2e = &s["latency_us"]["e2e"];
     assert!(e2e["n"].as_u64().unwrap() > 0 && f(&e2e["p50"]) >= 8000.0, "the camera's 8 ms is part of e2e: {e2e}");
+    // The stages' work on a target's path is part of its pipeline latency, never more.
+    let (pipeline, work) = (&s["latency_us"]["pipeline"], &s["latency_us"]["pipeline_work"]);
+    assert_eq!(work["n"], pipeline["n"], "a work sum for every published target: {work} {pipeline}");
+    assert!(f(&work["p50"]) > 0.0 && f(&work["max"]) <= f(&pipeline["max"]), "work {work} within pipeline {pipeline}");
     for stage in ["ingest", "detect", "backproject", "reach"] {
         assert!(s["latency_us"]["stages"][stage]["n"].as_u64().unwrap_or(0) > 0, "no {stage} hop in the trails: {s:#}");
     }

@@ -152,6 +152,7 @@ pub fn build(
         latency_us: Latency {
             e2e: series(publish, "e2e_us"),
             pipeline: series(publish, "pipeline_us"),
+            pipeline_work: series(publish, "pipeline_work_us"),
             stages: by.work,
             hops: by.transit,
             wake: by.wake,

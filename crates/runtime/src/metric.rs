@@ -120,6 +120,7 @@ names! {
         FrameTakenAfterSendMs = "frame_taken_after_send_ms",
         LateByMs = "late_by_ms",
         PipelineUs = "pipeline_us",
+        PipelineWorkUs = "pipeline_work_us",
         RenderMs = "render_ms",
         SolveMs = "solve_ms",
         StampOffsetUncertaintyUs = "stamp_offset_uncertainty_us",

@@ -295,7 +295,11 @@ impl Stage for Publish {
                 target.verdict = verdict.code();
                 out.send(target)?;
             }
-            for hop in target.header.trail.per_hop(target.header.capture_ns) {
+            // The stages' work after ingest's send: what `pipeline_us` would be if every hop
+            // cost nothing.
+            let mut work_ns = 0;
+            for (k, hop) in target.header.trail.per_hop(target.header.capture_ns).enumerate() {
+                work_ns += if k > 0 { hop.work_ns } else { 0 };
                 sample_hop(stats, hop);
             }
             if verdict != Verdict::Reachable {
@@ -307,6 +311,7 @@ impl Stage for Publish {
             stats.sample(Measure::E2eUs, (send_ns - target.header.capture_ns) as f64 * 1e-3);
             let first_send = target.header.trail.hops().first().map_or(target.header.capture_ns, |h| h.send_ns);
             stats.sample(Measure::PipelineUs, (send_ns - first_send) as f64 * 1e-3);
+            stats.sample(Measure::PipelineWorkUs, work_ns as f64 * 1e-3);
         }
         if let Some(input) = &io.truth_in {
             while let Some(sample) = input.receive()? {

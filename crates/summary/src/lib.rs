@@ -128,6 +128,10 @@ pub struct Latency {
     pub e2e: Percentiles,
     /// Ingest's send to publish's send (without the camera's latency).
     pub pipeline: Percentiles,
+    /// The stages' own work along each published target's path after ingest's send, summed:
+    /// `pipeline` less its hops.
+    #[serde(default)]
+    pub pipeline_work: Percentiles,
     /// The stage's own work (receive to send).
     pub stages: BTreeMap<String, Percentiles>,
     /// Transport and wake-up into the stage (the previous send to its receive; for ingest the
@@ -467,6 +471,7 @@ mod tests {
             latency_us: Latency {
                 e2e: percentiles(120),
                 pipeline: percentiles(120),
+                pipeline_work: percentiles(120),
                 stages: by_stage("detect"),
                 hops: by_stage("detect"),
                 wake: by_stage("detect"),

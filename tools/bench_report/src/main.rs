@@ -135,12 +135,17 @@ fn criterion(dir: &Path, group: &str, id: &str) -> Option<f64> {
 /// The transport floor for a payload of `bytes`: the p50 of the smallest measured payload that
 /// holds it, in `column` (the transport's name in transport.json).
 fn floor(transport: &Value, column: &str, bytes: f64) -> f64 {
+    floor_at(transport, column, bytes, "p50_us")
+}
+
+/// [`floor`] at the quantile `key` of transport.json (`p50_us`, `p99_us`).
+fn floor_at(transport: &Value, column: &str, bytes: f64, key: &str) -> f64 {
     let mut cells: Vec<(f64, f64)> = transport["cells"]
         .as_array()
         .into_iter()
         .flatten()
         .filter(|c| c["transport"] == column)
-        .map(|c| (num(&c["payload_bytes"]), num(&c["p50_us"])))
+        .map(|c| (num(&c["payload_bytes"]), num(&c[key])))
         .collect();
     cells.sort_by(|a, b| a.0.total_cmp(&b.0));
     cells.iter().find(|(b, _)| *b >= bytes).or(cells.last()).map_or(f64::NAN, |c| c.1)
@@ -565,36 +570,52 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
         )?;
         writeln!(
             md,
-            "| variant | pipeline p50 | pipeline p99 | into backproject | into reach | into publish | CPU per frame |"
+            "| variant | pipeline p50 | pipeline p99 | stages' work on the path, p50 / p99 | into backproject | into reach | into publish | CPU per frame |"
         )?;
-        writeln!(md, "|---|---|---|---|---|---|---|")?;
+        writeln!(md, "|---|---|---|---|---|---|---|---|")?;
         for (name, key) in [("separate processes", "separate"), ("composed", "composed")] {
             let e = &c[key];
             let hop = |st: &str| us(over_runs(e, |r| num(&r["hops"][st]["p50"])).0);
+            let work = |q: &str| e["pooled"]["pipeline_work_us"][q].as_f64().map_or("-".into(), us);
             writeln!(
                 md,
-                "| {name} | {} | {} | {} | {} | {} | {} |",
+                "| {name} | {} | {} | {} / {} | {} | {} | {} | {} |",
                 pooled_with_rounds(e, "p50"),
                 pooled_with_rounds(e, "p99"),
+                work("p50"),
+                work("p99"),
                 hop("backproject"),
                 hop("reach"),
                 hop("publish"),
                 us(over_runs(e, |r| num(&r["cpu_us_per_frame"]["pipeline"])).0),
             )?;
         }
+        // The floor is one paced wake-up plus the stages' work on the same targets' paths: the
+        // pooled quantile of each target's summed work (results from before that sum was
+        // recorded: the stages' work p50s, summed).
         let composed = &c["composed"];
-        let work: f64 = HOPS.iter().map(|st| over_runs(composed, |r| num(&r["hops"][st]["work_p50"])).0).sum();
-        let paced = floor(transport, PACED, hop_bytes(640.0, 480.0)[0]);
+        let frame = hop_bytes(640.0, 480.0)[0];
+        let work = |q: &str| {
+            composed["pooled"]["pipeline_work_us"][q].as_f64().or_else(|| {
+                (q == "p50")
+                    .then(|| HOPS.iter().map(|st| over_runs(composed, |r| num(&r["hops"][st]["work_p50"])).0).sum())
+            })
+        };
+        for (q, key) in [("p50", "p50_us"), ("p99", "p99_us")] {
+            let Some(work) = work(q) else { continue };
+            let paced = floor_at(transport, PACED, frame, key);
+            let got = pooled(composed, q);
+            let ratio = got / (paced + work);
+            writeln!(
+                aims,
+                "| composed {q} within 1.2x of one paced wake-up's {q} plus the stages' work's (640x480, 30 Hz) | {} µs against {} + {} µs: {ratio:.2}x | {} |",
+                us(got),
+                us(paced),
+                us(work),
+                if ratio <= 1.2 { "yes" } else { "no" }
+            )?;
+        }
         let p50 = pooled(composed, "p50");
-        let ratio = p50 / (paced + work);
-        writeln!(
-            aims,
-            "| composed p50 within 1.2x of one paced wake-up plus the stages' work (640x480, 30 Hz) | {} µs against {} + {} µs: {ratio:.2}x | {} |",
-            us(p50),
-            us(paced),
-            us(work),
-            if ratio <= 1.2 { "yes" } else { "no" }
-        )?;
         writeln!(
             aims,
             "| composed p50 10x below dora-rs's bare five-hop relay at 1.5 MB ({} µs, an earlier measurement) | {:.1}x | {} |",
