@@ -184,10 +184,39 @@ fn record(out: &Path, name: &str, setup: &Setup, frames: u64) -> PathBuf {
     run_dir
 }
 
+/// The machine's CPU time so far, in clock ticks: (stolen by the hypervisor, all), from the
+/// `cpu` line of /proc/stat; (0, 0) where there is none.
+fn cpu_ticks() -> (u64, u64) {
+    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    let fields: Vec<u64> = stat
+        .lines()
+        .find_map(|l| l.strip_prefix("cpu "))
+        .map(|l| l.split_whitespace().filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_default();
+    // user nice system idle iowait irq softirq steal (guest time is inside user already).
+    (fields.get(7).copied().unwrap_or(0), fields.iter().take(8).sum())
+}
+
+/// Runs `run`, and puts the share of the machine's CPU time the hypervisor stole meanwhile into
+/// its summary (`steal_share`): on a shared host, what a run's tail is to be read against.
+fn with_steal(run: impl FnOnce() -> Value) -> Value {
+    let (steal0, all0) = cpu_ticks();
+    let mut summary = run();
+    let (steal1, all1) = cpu_ticks();
+    let all = all1.saturating_sub(all0);
+    summary["steal_share"] =
+        if all > 0 { json!(steal1.saturating_sub(steal0) as f64 / all as f64) } else { Value::Null };
+    summary
+}
+
 /// Replays `recording` through `pipeline` at `rate_hz`, with `subscribers` `reachline targets`
 /// processes joined once the stages are ready; returns the run's summary, with the
 /// subscribers' summaries under `subscribers`.
 fn replay(recording: &Path, pipeline: &Path, out: &Path, rate_hz: f64, subscribers: usize) -> Value {
+    with_steal(|| replay_once(recording, pipeline, out, rate_hz, subscribers))
+}
+
+fn replay_once(recording: &Path, pipeline: &Path, out: &Path, rate_hz: f64, subscribers: usize) -> Value {
     let _ = std::fs::remove_dir_all(out);
     let mut child = Command::new(exe())
         .args(["replay", "--speed", &format!("{}", rate_hz / RECORDED_HZ), "--pipeline"])
@@ -357,6 +386,7 @@ fn figures(s: &Value) -> Value {
         "cpu_us_per_frame": { "stages": cpu, "pipeline": pipeline_cpu / frames * 1e6 },
         "subscribers": subscribers,
         "recording_lost": s["recording"]["lost"],
+        "steal_share": s["steal_share"],
     })
 }
 
@@ -565,10 +595,13 @@ fn composition(out: &Path, recording: &Path, rounds: u64) -> Value {
     for round in 0..rounds {
         for (k, (name, pipeline)) in variants.iter().enumerate() {
             let s = replay(recording, pipeline, &out.join(name), 30.0, 0);
+            let p = &s["latency_us"]["pipeline"];
             eprintln!(
-                "round {}/{rounds}: {name}: pipeline p50 {:.0} us",
+                "round {}/{rounds}: {name}: pipeline p50 {:.0} us, p99 {:.0} us, {:.1} % of the CPU stolen",
                 round + 1,
-                num(&s["latency_us"]["pipeline"]["p50"])
+                num(&p["p50"]),
+                num(&p["p99"]),
+                num(&s["steal_share"]) * 100.0
             );
             runs[k].push(figures(&s));
             let latencies = Latencies::of(&s);
@@ -603,18 +636,20 @@ fn main_job(out: &Path, recording: &Path, frames: u64, rounds: u64) -> Value {
     let nice_0_path = dir.join("pipeline.toml");
     std::fs::write(&nice_0_path, nice_0).unwrap();
     let live = |pipeline: &Path, name: &str| {
-        let run_dir = out.join(name);
-        let _ = std::fs::remove_dir_all(&run_dir);
-        let status = Command::new(exe())
-            .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", "bench-main-job", "--out"])
-            .arg(&run_dir)
-            .arg(pipeline)
-            .stdout(Stdio::null())
-            .status()
-            .expect("start reachline run");
-        let s = read_json(&run_dir.join("summary.json"));
-        assert!(status.success() && s["ok"] == json!(true), "{name} failed: see {}", run_dir.display());
-        s
+        with_steal(|| {
+            let run_dir = out.join(name);
+            let _ = std::fs::remove_dir_all(&run_dir);
+            let status = Command::new(exe())
+                .args(["run", "--quiet", "--frames", &frames.to_string(), "--instance", "bench-main-job", "--out"])
+                .arg(&run_dir)
+                .arg(pipeline)
+                .stdout(Stdio::null())
+                .status()
+                .expect("start reachline run");
+            let s = read_json(&run_dir.join("summary.json"));
+            assert!(status.success() && s["ok"] == json!(true), "{name} failed: see {}", run_dir.display());
+            s
+        })
     };
     let names = ["live-render-nice-10", "live-render-nice-0", "replay"];
     let mut runs: [Vec<Value>; 3] = Default::default();
@@ -627,10 +662,11 @@ fn main_job(out: &Path, recording: &Path, frames: u64, rounds: u64) -> Value {
             };
             let p = &s["latency_us"]["pipeline"];
             eprintln!(
-                "round {}/{rounds}: main job, {name}: pipeline p50 {:.0} us, p99 {:.0} us",
+                "round {}/{rounds}: main job, {name}: pipeline p50 {:.0} us, p99 {:.0} us, {:.1} % of the CPU stolen",
                 round + 1,
                 num(&p["p50"]),
-                num(&p["p99"])
+                num(&p["p99"]),
+                num(&s["steal_share"]) * 100.0
             );
             runs[k].push(figures(&s));
         }

@@ -558,6 +558,19 @@ fn section(results: &Path, transport: &Value, pipeline: &Value, plots: &str) -> 
 /// round (docs/performance.md's comparison), not by `tools/bench`.
 const DORA_RELAY_P50_US: f64 = 3600.0;
 
+/// Each run's share of the machine's CPU time the hypervisor stole (`steal_share`), as per
+/// cent by round; "-" for results from before it was recorded.
+fn stolen(runs: &Value) -> String {
+    let shares: Vec<String> = runs
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|r| r["steal_share"].as_f64())
+        .map(|s| format!("{:.0} %", s * 100.0))
+        .collect();
+    if shares.is_empty() { "-".into() } else { shares.join(", ") }
+}
+
 /// The composed-stages and main-job tables (`composition` and `main_job` in `pipeline.json`,
 /// docs/composition.md) into `md`; their rows of the aims table, returned.
 fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<String> {
@@ -570,16 +583,16 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
         )?;
         writeln!(
             md,
-            "| variant | pipeline p50 | pipeline p99 | stages' work on the path, p50 / p99 | into backproject | into reach | into publish | CPU per frame |"
+            "| variant | pipeline p50 | pipeline p99 | stages' work on the path, p50 / p99 | into backproject | into reach | into publish | CPU per frame | CPU stolen by the host, by round |"
         )?;
-        writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+        writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
         for (name, key) in [("separate processes", "separate"), ("composed", "composed")] {
             let e = &c[key];
             let hop = |st: &str| us(over_runs(e, |r| num(&r["hops"][st]["p50"])).0);
             let work = |q: &str| e["pooled"]["pipeline_work_us"][q].as_f64().map_or("-".into(), us);
             writeln!(
                 md,
-                "| {name} | {} | {} | {} / {} | {} | {} | {} | {} |",
+                "| {name} | {} | {} | {} / {} | {} | {} | {} | {} | {} |",
                 pooled_with_rounds(e, "p50"),
                 pooled_with_rounds(e, "p99"),
                 work("p50"),
@@ -588,6 +601,7 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
                 hop("reach"),
                 hop("publish"),
                 us(over_runs(e, |r| num(&r["cpu_us_per_frame"]["pipeline"])).0),
+                stolen(&e["runs"]),
             )?;
         }
         // The floor is one paced wake-up plus the stages' work on the same targets' paths: the
@@ -630,8 +644,8 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
             md,
             "\n**The main job live** (`reachline run pipelines/default.toml`, the synthetic camera rendering beside the stages) against the same frames replayed through it at 30 Hz, µs by round:\n"
         )?;
-        writeln!(md, "| variant | pipeline p50 | pipeline p99 |")?;
-        writeln!(md, "|---|---|---|")?;
+        writeln!(md, "| variant | pipeline p50 | pipeline p99 | CPU stolen by the host |")?;
+        writeln!(md, "|---|---|---|---|")?;
         let by_round = |runs: &Value, q: &str| -> Vec<f64> {
             runs.as_array().into_iter().flatten().map(|r| num(&r["pipeline_us"][q])).collect()
         };
@@ -641,7 +655,13 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
             ("live, render threads at nice 0", "live-render-nice-0"),
             ("replay", "replay"),
         ] {
-            writeln!(md, "| {name} | {} | {} |", list(&by_round(&m[key], "p50")), list(&by_round(&m[key], "p99")))?;
+            writeln!(
+                md,
+                "| {name} | {} | {} | {} |",
+                list(&by_round(&m[key], "p50")),
+                list(&by_round(&m[key], "p99")),
+                stolen(&m[key])
+            )?;
         }
         let ratios: Vec<f64> = by_round(&m["live-render-nice-10"], "p99")
             .iter()
