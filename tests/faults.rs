@@ -235,3 +235,59 @@ fn a_run_after_everything_was_killed_hard_starts_without_manual_cleanup() {
     assert!(reachline_wire::service::instance_files(&instance).unwrap().is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A launcher killed with SIGKILL leaves no stage running: each finds its heartbeat pipe
+/// closed and stops as on SIGTERM, saying why in its log.
+#[test]
+fn stages_whose_launcher_was_killed_stop_on_their_own() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("orphans-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let instance = format!("t-orphans-{}", std::process::id());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reachline"))
+        .args(["run", "--duration", "60", "--instance", &instance, "--out"])
+        .arg(&dir)
+        .arg(root().join("pipelines/default.toml"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stages: Vec<(String, u32)> = Vec::new();
+    for line in BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        if let Some(rest) = line.strip_prefix("reachline run: started ") {
+            let (name, pid) = rest.split_once(" (pid ").unwrap_or_else(|| panic!("a stage and its pid in {line:?}"));
+            stages.push((name.to_string(), pid.trim_end_matches(')').parse().unwrap()));
+        }
+        if line.contains("stages ready") {
+            break;
+        }
+    }
+    assert_eq!(stages.len(), 7, "the default pipeline's stages: {stages:?}");
+    std::thread::sleep(Duration::from_millis(1500));
+    child.kill().unwrap();
+    child.wait().unwrap();
+
+    // Alive: its /proc entry is there and not a zombie (once orphaned, init reaps it).
+    let alive = |pid: u32| {
+        std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .is_ok_and(|s| s.rsplit(')').next().is_some_and(|rest| !rest.trim_start().starts_with('Z')))
+    };
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while stages.iter().any(|(_, pid)| alive(*pid)) && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let running: Vec<&(String, u32)> = stages.iter().filter(|(_, pid)| alive(*pid)).collect();
+    for (_, pid) in &running {
+        let _ = Command::new("kill").args(["-KILL", &pid.to_string()]).status();
+    }
+    assert!(running.is_empty(), "still running 30 s after their launcher was killed: {running:?}");
+    // Ingest stops first; a stage downstream may instead see its inputs end. Either way a stage
+    // that was woken by its beat says so.
+    let logs: Vec<String> = stages
+        .iter()
+        .map(|(name, _)| std::fs::read_to_string(dir.join("logs").join(format!("{name}.log"))).unwrap_or_default())
+        .collect();
+    let told = logs.iter().filter(|l| l.contains("the launcher is gone")).count();
+    assert!(told >= 1, "no stage's log names the lost launcher:\n{}", logs.join("\n---\n"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

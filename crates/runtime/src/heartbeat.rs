@@ -7,18 +7,30 @@
 //! every slice of [`MonotonicClock`](crate::MonotonicClock)'s
 //! [`sleep_until`](crate::Clock::sleep_until), so a long planned sleep beats while a stuck loop
 //! does not. It is process-wide because a stage is a process.
+//!
+//! The beats also tell a stage that its launcher is gone. Once the launcher has died (killed
+//! with SIGKILL, or crashed), the read end of the pipe is closed, and the next beat fails with
+//! a broken pipe. The stage then ends as on SIGTERM: its outputs end and its report is written.
+//! Without that, a stage would go on publishing targets with no one supervising it.
 
-use std::io::Write;
+use std::io::{ErrorKind, Write};
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+
+use iceoryx2_bb_posix::process::Process;
+use iceoryx2_bb_posix::signal::{Signal, SignalHandler};
 
 /// The shortest time between two `ALIVE` lines, ns.
 pub const PERIOD_NS: i64 = 250_000_000;
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
 static LAST: AtomicI64 = AtomicI64::new(i64::MIN);
+static ORPHANED: AtomicBool = AtomicBool::new(false);
 
 /// Starts beating (once per process; `reachline stage --heartbeat`).
 pub fn enable() {
+    // Installs the SIGINT/SIGTERM handlers, so that the SIGTERM a lost launcher leads to
+    // ends the stage cleanly rather than killing it.
+    let _ = SignalHandler::termination_requested();
     ENABLED.store(true, Ordering::Relaxed);
 }
 
@@ -32,7 +44,19 @@ pub fn beat() {
     if now.saturating_sub(last) >= PERIOD_NS {
         LAST.store(now, Ordering::Relaxed);
         let mut out = std::io::stdout().lock();
-        let _ = writeln!(out, "ALIVE");
-        let _ = out.flush();
+        let written = writeln!(out, "ALIVE").and_then(|()| out.flush());
+        if written.is_err_and(|e| e.kind() == ErrorKind::BrokenPipe) {
+            orphaned();
+        }
     }
+}
+
+/// No one reads the beats any more: the stage stops itself as SIGTERM would stop it, once.
+fn orphaned() {
+    if ORPHANED.swap(true, Ordering::Relaxed) {
+        return;
+    }
+    // The log is a file of the launcher's making, not a pipe to it, so this line is kept.
+    let _ = writeln!(std::io::stderr(), "the launcher is gone (its end of the heartbeat pipe closed): stopping");
+    let _ = Process::from_self().send_signal(Signal::Terminate);
 }
