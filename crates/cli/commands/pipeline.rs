@@ -215,7 +215,7 @@ pub fn process(args: ProcessArgs) -> Result<ExitCode> {
         Ok(reports) => reports,
         Err(fault) => {
             let stage = fault.stage.as_deref().unwrap_or("(the process's wait loop)");
-            println!("FAILED {stage}");
+            let _ = writeln!(std::io::stdout(), "FAILED {stage}"); // not a panic if the launcher is gone
             let _ = std::io::stdout().flush();
             return Err(anyhow::Error::new(fault.error)
                 .context(format!("process {name}: stage {stage} failed, and the process with it")));
@@ -282,8 +282,11 @@ impl ProcessRun {
     /// configs (the ray table).
     fn ready(&mut self) {
         self.at_ready = main_thread_cpu_seconds();
-        println!("READY");
-        let _ = std::io::stdout().flush();
+        let mut out = std::io::stdout().lock();
+        if writeln!(out, "READY").and_then(|()| out.flush()).is_err_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+        {
+            reachline_stages::heartbeat::orphaned();
+        }
     }
 
     fn write_trace(&self, path: Option<&Path>, name: &str) -> Result<()> {

@@ -51,8 +51,9 @@ pub fn beat() {
     }
 }
 
-/// No one reads the beats any more: the stage stops itself as SIGTERM would stop it, once.
-fn orphaned() {
+/// No one reads the stage's stdout any more (a beat, or `READY`, met a broken pipe): the stage
+/// stops itself as SIGTERM would stop it, once.
+pub fn orphaned() {
     if ORPHANED.swap(true, Ordering::Relaxed) {
         return;
     }
