@@ -619,7 +619,8 @@ fn composition(out: &Path, recording: &Path, rounds: u64) -> Value {
 
 /// The main job's tail: `reachline run pipelines/default.toml` live (the synthetic camera
 /// rendering beside the stages, its render threads at the shipped nice 10, and at 0 as before),
-/// beside a replay of 640x480 frames through the same pipeline at 30 Hz, in interleaved rounds.
+/// beside a replay of 640x480 frames through the same pipeline at 30 Hz, in interleaved rounds;
+/// each variant's runs, and under `pooled` its latencies over all the rounds' targets.
 fn main_job(out: &Path, recording: &Path, frames: u64, rounds: u64) -> Value {
     let shipped = root().join("pipelines/default.toml");
     let dir = out.join("config").join("main-job-render-nice-0");
@@ -653,6 +654,7 @@ fn main_job(out: &Path, recording: &Path, frames: u64, rounds: u64) -> Value {
     };
     let names = ["live-render-nice-10", "live-render-nice-0", "replay"];
     let mut runs: [Vec<Value>; 3] = Default::default();
+    let mut pooled: [Option<Latencies>; 3] = [None, None, None];
     for round in 0..rounds {
         for (k, name) in names.iter().enumerate() {
             let s = match k {
@@ -669,7 +671,20 @@ fn main_job(out: &Path, recording: &Path, frames: u64, rounds: u64) -> Value {
                 num(&s["steal_share"]) * 100.0
             );
             runs[k].push(figures(&s));
+            let latencies = Latencies::of(&s);
+            match &mut pooled[k] {
+                Some(p) => p.merge(&latencies),
+                None => pooled[k] = Some(latencies),
+            }
         }
     }
-    Value::Object(names.iter().zip(runs).map(|(n, r)| (n.to_string(), Value::Array(r))).collect())
+    let mut out: Map<String, Value> = names.iter().zip(runs).map(|(n, r)| (n.to_string(), Value::Array(r))).collect();
+    // Each variant's targets pooled over the rounds: a p99 of three times as many targets.
+    let pooled: Map<String, Value> = names
+        .iter()
+        .zip(&pooled)
+        .map(|(n, p)| (n.to_string(), p.as_ref().map_or(Value::Null, Latencies::figures)))
+        .collect();
+    out.insert("pooled".into(), Value::Object(pooled));
+    Value::Object(out)
 }

@@ -632,7 +632,7 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
         let p50 = pooled(composed, "p50");
         writeln!(
             aims,
-            "| composed p50 10x below dora-rs's bare five-hop relay at 1.5 MB ({} µs, an earlier measurement) | {:.1}x | {} |",
+            "| composed p50 10x below dora-rs's bare five-hop relay at 1.5 MB ({} µs, an earlier measurement) | {:.2}x | {} |",
             us(DORA_RELAY_P50_US),
             DORA_RELAY_P50_US / p50,
             if DORA_RELAY_P50_US / p50 >= 10.0 { "yes" } else { "no" }
@@ -644,8 +644,8 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
             md,
             "\n**The main job live** (`reachline run pipelines/default.toml`, the synthetic camera rendering beside the stages) against the same frames replayed through it at 30 Hz, µs by round:\n"
         )?;
-        writeln!(md, "| variant | pipeline p50 | pipeline p99 | CPU stolen by the host |")?;
-        writeln!(md, "|---|---|---|---|")?;
+        writeln!(md, "| variant | pipeline p50 | pipeline p99 | pooled p50 / p99 | CPU stolen by the host |")?;
+        writeln!(md, "|---|---|---|---|---|")?;
         let by_round = |runs: &Value, q: &str| -> Vec<f64> {
             runs.as_array().into_iter().flatten().map(|r| num(&r["pipeline_us"][q])).collect()
         };
@@ -657,9 +657,11 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
         ] {
             writeln!(
                 md,
-                "| {name} | {} | {} | {} |",
+                "| {name} | {} | {} | {} / {} | {} |",
                 list(&by_round(&m[key], "p50")),
                 list(&by_round(&m[key], "p99")),
+                m["pooled"][key]["pipeline_us"]["p50"].as_f64().map_or("-".into(), us),
+                m["pooled"][key]["pipeline_us"]["p99"].as_f64().map_or("-".into(), us),
                 stolen(&m[key])
             )?;
         }
@@ -668,9 +670,23 @@ fn composition(md: &mut String, transport: &Value, pipeline: &Value) -> Result<S
             .zip(by_round(&m["replay"], "p99"))
             .map(|(live, replay)| live / replay)
             .collect();
-        if !ratios.is_empty() {
+        let text: Vec<String> = ratios.iter().map(|r| format!("{r:.2}x")).collect();
+        let pooled_p99 = |key: &str| m["pooled"][key]["pipeline_us"]["p99"].as_f64();
+        if let (Some(live), Some(replay)) = (pooled_p99("live-render-nice-10"), pooled_p99("replay")) {
+            // A run's p99 is its 4th-slowest target or so, and two runs of the same variant
+            // differ by a third: the aim is judged on the rounds' targets pooled, a p99 of
+            // three to five times as many.
+            let ratio = live / replay;
+            writeln!(
+                aims,
+                "| the live main job's p99 within 1.5x of a replay's (the interleaved rounds pooled) | {} against {} µs: {ratio:.2}x (by round {}) | {} |",
+                us(live),
+                us(replay),
+                text.join(", "),
+                if ratio <= 1.5 { "yes" } else { "no" }
+            )?;
+        } else if !ratios.is_empty() {
             let worst = ratios.iter().copied().fold(0.0, f64::max);
-            let text: Vec<String> = ratios.iter().map(|r| format!("{r:.2}x")).collect();
             writeln!(
                 aims,
                 "| the live main job's p99 within 1.5x of a replay's (each round) | {} | {} |",
