@@ -210,10 +210,11 @@ fn reach_map_builds_a_map_that_loads_and_logs_progress_a_line_at_a_time() {
     let out = reachline(&["reach-map", "--workspace", ws]);
     let err = stderr(&out);
     assert!(out.status.success(), "{err}");
-    // Not a terminal: no carriage returns, a line per tenth, the last one at the total.
+    // Not a terminal: no carriage returns, at most a line per tenth, the last one at the total.
+    // (The build is polled every 50 ms, so a build this small may log only its last line.)
     assert!(!err.contains('\r'), "{err:?}");
     let progress: Vec<&str> = err.lines().filter(|l| l.starts_with("reach-map: [")).collect();
-    assert!((2..=11).contains(&progress.len()), "{err}");
+    assert!((1..=11).contains(&progress.len()), "{err}");
     let last = progress.last().unwrap();
     let counts = last.split("] ").nth(1).unwrap().split(' ').next().unwrap();
     let (done, total) = counts.split_once('/').unwrap();
