@@ -126,7 +126,8 @@ fn messages_and_frames_cross_two_domains_only_where_allowed_and_the_link_resumes
         send(seq + k);
         let m = until("a target", || targets_sub.receive().unwrap());
         assert_eq!(*m.payload(), Message { seq: seq + k, values: [(seq + k) as f64; 7] });
-        let f = until("a frame", || frames_sub.receive().unwrap());
+        // A frame sent while the link was still being bridged may land after the drain above.
+        let f = until("a frame", || frames_sub.receive().unwrap().filter(|f| f.user_header().seq >= seq + k));
         assert_eq!(*f.user_header(), Header { seq: seq + k, width: 640, height: 480 });
         assert!(f.payload() == &frame[..], "the frame's bytes crossed unchanged");
     }
